@@ -1,0 +1,199 @@
+//! A scene: one case to compute. A target, a projectile, impact speeds, the A0 and
+//! b0 laws, and the solver. [`PreparedScene`] computes everything that does not
+//! depend on the speed once (nose factors, A0*Y0), so each speed costs only the
+//! b0 law and the solver.
+
+use crate::b0::{B0AtShot, NamedLaw};
+use crate::cavity::A0Law;
+use crate::error::PhysicsError;
+use crate::nose::NoseFactors;
+use crate::projectile::Projectile;
+use crate::solver::{Final, History, Inertia, Motion, Solver, SolverChoice};
+use crate::target::Target;
+use crate::tolerance::{QUADRATURE_DEFAULT_REL, RIGID_LIMIT_V_OVER_C};
+use crate::warning::Warning;
+
+/// One case to compute.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scene {
+    /// The target.
+    pub target: Target,
+    /// The projectile.
+    pub projectile: Projectile,
+    /// Impact speeds v0 (m/s).
+    pub speeds: Vec<f64>,
+    /// The b0 law.
+    pub b0: NamedLaw,
+    /// The A0 law.
+    pub a0: A0Law,
+    /// Which solver.
+    pub solver: SolverChoice,
+    /// Relative tolerance of the numerical solvers.
+    pub rel_tol: f64,
+}
+
+impl Scene {
+    /// A scene with the automatic solver and the default tolerance.
+    pub fn new(
+        target: Target,
+        projectile: Projectile,
+        speeds: Vec<f64>,
+        b0: NamedLaw,
+        a0: A0Law,
+    ) -> Self {
+        Scene {
+            target,
+            projectile,
+            speeds,
+            b0,
+            a0,
+            solver: SolverChoice::Auto,
+            rel_tol: QUADRATURE_DEFAULT_REL,
+        }
+    }
+}
+
+/// The prediction for one impact speed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Prediction {
+    /// Impact speed v0 (m/s).
+    pub v0: f64,
+    /// b0 for this shot.
+    pub b0: B0AtShot,
+    /// Lf, tf and how they were computed.
+    pub result: Final,
+    /// Cautions.
+    pub warnings: Vec<Warning>,
+}
+
+/// A scene with its speed-independent parts computed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PreparedScene {
+    scene: Scene,
+    factors: NoseFactors,
+    a0: Option<f64>,
+    strength_force: f64,
+    inertia_per_b0: f64,
+}
+
+impl PreparedScene {
+    /// Computes the nose factors and A0*Y0 once.
+    ///
+    /// # Errors
+    /// [`PhysicsError`] if the rel_tol is not in (0, 1), a speed is negative or
+    /// not finite, or the A0 law or nose factors fail.
+    pub fn new(scene: Scene) -> Result<Self, PhysicsError> {
+        if !(scene.rel_tol > 0.0 && scene.rel_tol < 1.0) {
+            return Err(crate::error::ParamError::new(
+                "solver relative tolerance",
+                scene.rel_tol,
+                "in (0, 1)",
+            )
+            .into());
+        }
+        for &v in &scene.speeds {
+            crate::error::non_negative("impact velocity v0 (m/s)", v)?;
+        }
+        let p = &scene.projectile;
+        let factors = p.nose().factors(p.friction())?;
+        let a0 = scene.a0.a0(&scene.target)?;
+        let strength = scene.a0.strength(&scene.target)?;
+        let strength_force = p.area() * factors.ka * strength;
+        let inertia_per_b0 = p.area() * factors.kb * scene.target.density();
+        Ok(PreparedScene {
+            scene,
+            factors,
+            a0,
+            strength_force,
+            inertia_per_b0,
+        })
+    }
+
+    /// The scene.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+    /// kA and kB.
+    pub fn factors(&self) -> NoseFactors {
+        self.factors
+    }
+    /// A0 (None when Y0 = 0).
+    pub fn a0(&self) -> Option<f64> {
+        self.a0
+    }
+    /// F0 = (pi D0^2/4) kA A0 Y0 (N).
+    pub fn strength_force(&self) -> f64 {
+        self.strength_force
+    }
+
+    /// The equation of motion at impact speed v0, with b0 and warnings.
+    ///
+    /// # Errors
+    /// [`PhysicsError`] if b0 is unusable at v0 or v0 is invalid.
+    pub fn motion(&self, v0: f64) -> Result<(Motion, B0AtShot, Vec<Warning>), PhysicsError> {
+        crate::error::non_negative("impact velocity v0 (m/s)", v0)?;
+        let s = &self.scene;
+        let (b0, mut warnings) = s.b0.law.at_shot(&s.b0.name, v0, &s.target)?;
+        let inertia = match b0 {
+            B0AtShot::Impact(b) => Inertia::Constant(self.inertia_per_b0 * b),
+            B0AtShot::Instantaneous { b0_at_rest, slope } => Inertia::Linear {
+                k0: self.inertia_per_b0 * b0_at_rest,
+                k1: self.inertia_per_b0 * slope,
+            },
+        };
+        let ratio = v0 / s.target.wave_speed();
+        if ratio > RIGID_LIMIT_V_OVER_C {
+            warnings.push(Warning::NotRigid { v0, ratio });
+        }
+        Ok((
+            Motion::new(s.projectile.mass(), v0, self.strength_force, inertia)?,
+            b0,
+            warnings,
+        ))
+    }
+
+    /// Lf and tf at v0.
+    ///
+    /// # Errors
+    /// As [`PreparedScene::motion`] and [`Motion::solve`].
+    pub fn predict(&self, v0: f64) -> Result<Prediction, PhysicsError> {
+        let (motion, b0, warnings) = self.motion(v0)?;
+        let result = motion.solve(self.scene.solver, self.scene.rel_tol)?;
+        Ok(Prediction {
+            v0,
+            b0,
+            result,
+            warnings,
+        })
+    }
+
+    /// Predictions at every speed of the scene.
+    ///
+    /// # Errors
+    /// The first failing speed's error.
+    pub fn predict_all(&self) -> Result<Vec<Prediction>, PhysicsError> {
+        self.scene.speeds.iter().map(|&v| self.predict(v)).collect()
+    }
+
+    /// A time history at v0 with `samples` points.
+    ///
+    /// # Errors
+    /// As [`Motion::history`].
+    pub fn history(
+        &self,
+        v0: f64,
+        samples: usize,
+        t_end: Option<f64>,
+    ) -> Result<History, PhysicsError> {
+        let (motion, _, _) = self.motion(v0)?;
+        motion.history(samples, t_end, self.scene.solver, self.scene.rel_tol)
+    }
+
+    /// The solver that will run for the final state at v0.
+    ///
+    /// # Errors
+    /// As [`PreparedScene::motion`].
+    pub fn solver_for(&self, v0: f64) -> Result<Solver, PhysicsError> {
+        self.motion(v0)?.0.final_solver(self.scene.solver)
+    }
+}

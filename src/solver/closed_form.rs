@@ -1,0 +1,128 @@
+//! The closed-form motion for constant F0 and k (PHYSICS.md section 3), in forms
+//! that stay accurate in the limits k -> 0 (no inertial term), F0 -> 0 (no
+//! strength) and v0 >> alpha = sqrt(F0/k).
+//!
+//! With omega = sqrt(F0 k)/m and tau = tan(omega t)/(omega t):
+//! ```text
+//! v(t) = (v0 - (F0/m) t tau) / (1 + v0 (k/m) t tau)
+//! L(t) = m (v0^2 - v^2) / (2 (F0 + k v^2)) * ln(1 + x)/x,   x = k (v0^2 - v^2)/(F0 + k v^2)
+//! ```
+//! which is alpha tan(gamma - alpha beta t) and ln(cos(..)/cos(gamma))/beta of Shaw
+//! (2012) eqs. 13-14, rearranged by the tangent subtraction formula.
+
+use super::{sample_times, Final, History, Inertia, Motion, Solver, Stop};
+use crate::error::PhysicsError;
+use crate::numerics::special::{atan_over_x, ln1p_over_x, tan_over_x};
+use crate::tolerance::CLOSED_FORM_REL;
+
+fn constant_k(motion: &Motion) -> f64 {
+    match motion.inertia() {
+        Inertia::Constant(k) => k,
+        // Callers check the law first; a linear k is never routed here.
+        Inertia::Linear { k0, .. } => k0,
+    }
+}
+
+/// Lf and tf in closed form.
+pub(super) fn final_state(motion: &Motion) -> Final {
+    let (m, v0, f0, k) = (
+        motion.mass(),
+        motion.impact_velocity(),
+        motion.strength_force(),
+        constant_k(motion),
+    );
+    Final {
+        stop: stop(m, v0, f0, k),
+        solver: Solver::ClosedForm,
+        rel_error: CLOSED_FORM_REL,
+        evaluations: 0,
+    }
+}
+
+/// Lf and tf for mass m, impact speed v0, strength force F0 and inertia k.
+#[inline]
+pub(super) fn stop(m: f64, v0: f64, f0: f64, k: f64) -> Stop {
+    if v0 == 0.0 {
+        return Stop::At {
+            depth: 0.0,
+            time: 0.0,
+        };
+    }
+    if f0 == 0.0 {
+        return Stop::Never;
+    }
+    let x = k * v0 * v0 / f0;
+    let depth = if x < 1e15 {
+        m * v0 * v0 / (2.0 * f0) * ln1p_over_x(x)
+    } else {
+        // v0 >> alpha: Lf = m/(2k) ln(1 + x), with ln x taken in pieces so a tiny
+        // F0 cannot overflow x.
+        m / (2.0 * k) * (k.ln() + 2.0 * v0.ln() - f0.ln() + (f0 / (k * v0 * v0)).ln_1p())
+    };
+    let y = v0 * (k.sqrt() / f0.sqrt());
+    let time = if y < 1e15 {
+        m * v0 / f0 * atan_over_x(y)
+    } else {
+        m * y.atan() / (f0.sqrt() * k.sqrt())
+    };
+    Stop::At { depth, time }
+}
+
+/// Depth (m) and velocity (m/s) at time t, 0 <= t <= tf.
+#[inline]
+pub(super) fn state_at(m: f64, v0: f64, f0: f64, k: f64, t: f64) -> (f64, f64) {
+    let omega_t = (f0.sqrt() * k.sqrt() / m) * t;
+    let tau = tan_over_x(omega_t);
+    let a = f0 / m * t * tau;
+    let b = v0 * (k / m) * t * tau;
+    let v = ((v0 - a) / (1.0 + b)).max(0.0);
+    let lost = ((a + v0 * b) / (1.0 + b)).min(v0); // v0 - v, without cancellation
+    let resisting = f0 + k * v * v;
+    if resisting == 0.0 {
+        return (v0 * t, v0); // no resistance at all
+    }
+    let sum = v0 + v;
+    let x = k * lost * sum / resisting;
+    (m * lost * sum / (2.0 * resisting) * ln1p_over_x(x), v)
+}
+
+/// A history in closed form.
+pub(super) fn history(
+    motion: &Motion,
+    samples: usize,
+    t_end: Option<f64>,
+) -> Result<History, PhysicsError> {
+    let (m, v0, f0, k) = (
+        motion.mass(),
+        motion.impact_velocity(),
+        motion.strength_force(),
+        constant_k(motion),
+    );
+    let stopped = stop(m, v0, f0, k);
+    let t_last = match (stopped, t_end) {
+        (Stop::At { time, .. }, Some(t)) => time.min(t),
+        (Stop::At { time, .. }, None) => time,
+        (Stop::Never, Some(t)) => t,
+        (Stop::Never, None) => return Err(PhysicsError::NeedsEndTime),
+    };
+    let mut h = History {
+        time: Vec::with_capacity(samples),
+        depth: Vec::with_capacity(samples),
+        velocity: Vec::with_capacity(samples),
+        deceleration: Vec::with_capacity(samples),
+        solver: Solver::ClosedForm,
+        rel_error: CLOSED_FORM_REL,
+    };
+    for t in sample_times(samples, t_last) {
+        // At the stop itself the state is known exactly: (tf, Lf, 0).
+        let (l, v) = match stopped {
+            Stop::At { depth, time } if t == time => (depth, 0.0),
+            _ => state_at(m, v0, f0, k, t),
+        };
+        h.time.push(t);
+        h.depth.push(l);
+        h.velocity.push(v);
+        h.deceleration.push((f0 + k * v * v) / m);
+    }
+    Ok(h)
+}
