@@ -1,1 +1,53 @@
-fn main() {}
+//! Speed of the physics core (issue 2). Run: `cargo bench --bench physics`.
+//! The numbers go in the README's "Speed" table.
+
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use penfit::b0::LawLibrary;
+use penfit::nose::{Flat, Nose};
+use penfit::{A0Law, PreparedScene, Projectile, Scene, Solver, SolverChoice, TargetLibrary};
+
+fn scene(law: &str) -> PreparedScene {
+    let target = TargetLibrary::shipped().get("aluminium-1").unwrap().clone();
+    let law = LawLibrary::shipped().resolve(law, Some("aluminium-1")).unwrap();
+    let p = Projectile::new(3.6e-3, 6.4e-3, Nose::Flat(Flat), 0.0).unwrap();
+    PreparedScene::new(Scene::new(target, p, vec![], law, A0Law::Bishop)).unwrap()
+}
+
+fn benches(c: &mut Criterion) {
+    let quartic = scene("quartic");
+    let (motion, _, _) = quartic.motion(1500.0).unwrap();
+    c.bench_function("closed-form Lf+tf, motion prepared", |b| {
+        b.iter(|| black_box(black_box(&motion).solve(SolverChoice::Auto, 1e-10).unwrap()))
+    });
+    c.bench_function("closed-form Lf, law and nose prepared (quartic b0 at v0)", |b| {
+        b.iter(|| black_box(quartic.depth(black_box(1500.0)).unwrap()))
+    });
+    c.bench_function("closed-form predict (b0 law, warnings, Lf, tf)", |b| {
+        b.iter(|| black_box(quartic.predict(black_box(1500.0)).unwrap()))
+    });
+    let md = scene("masri-durban");
+    let (md_motion, _, _) = md.motion(1500.0).unwrap();
+    c.bench_function("Masri-Durban quadrature Lf+tf to 1e-10", |b| {
+        b.iter(|| black_box(black_box(&md_motion).solve(SolverChoice::Auto, 1e-10).unwrap()))
+    });
+    c.bench_function("Masri-Durban ODE Lf+tf to 1e-10", |b| {
+        b.iter(|| {
+            black_box(
+                black_box(&md_motion)
+                    .solve(SolverChoice::Force(Solver::Ode), 1e-10)
+                    .unwrap(),
+            )
+        })
+    });
+    c.bench_function("1000-sample history, closed form", |b| {
+        b.iter(|| black_box(motion.history(1000, None, SolverChoice::Auto, 1e-10).unwrap()))
+    });
+    c.bench_function("1000-sample history, Masri-Durban ODE 1e-10", |b| {
+        b.iter(|| black_box(md_motion.history(1000, None, SolverChoice::Auto, 1e-10).unwrap()))
+    });
+}
+
+criterion_group!(physics, benches);
+criterion_main!(physics);

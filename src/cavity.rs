@@ -52,11 +52,7 @@ impl A0Law {
     /// [`PhysicsError`] if A0 would be negative (Y0/E so large the logarithm is
     /// below -1) or a given value is not finite and >= 0.
     pub fn a0(&self, target: &Target) -> Result<Option<f64>, PhysicsError> {
-        let (e, nu, y) = (
-            target.youngs_modulus(),
-            target.poisson_ratio(),
-            target.yield_stress(),
-        );
+        let (e, nu, y) = (target.youngs_modulus(), target.poisson_ratio(), target.yield_stress());
         let a0 = match self {
             A0Law::Given(v) => {
                 return crate::error::non_negative("A0 (dimensionless)", *v)
@@ -93,9 +89,7 @@ impl A0Law {
     /// assert!((s / 1e9 - 1.4535).abs() < 5e-4);
     /// ```
     pub fn strength(&self, target: &Target) -> Result<f64, PhysicsError> {
-        Ok(self
-            .a0(target)?
-            .map_or(0.0, |a0| a0 * target.yield_stress()))
+        Ok(self.a0(target)?.map_or(0.0, |a0| a0 * target.yield_stress()))
     }
 }
 

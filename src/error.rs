@@ -22,11 +22,7 @@ pub struct ParamError {
 impl ParamError {
     /// A new refusal.
     pub fn new(name: &'static str, value: f64, expected: &'static str) -> Self {
-        ParamError {
-            name,
-            value,
-            expected,
-        }
+        ParamError { name, value, expected }
     }
 }
 
@@ -60,14 +56,9 @@ pub enum PhysicsError {
     NonPositiveForce { velocity: f64, force: f64 },
     /// The chosen solver cannot treat this law.
     #[error("the {solver} solver cannot be used here: {reason}")]
-    SolverUnsuitable {
-        solver: &'static str,
-        reason: String,
-    },
+    SolverUnsuitable { solver: &'static str, reason: String },
     /// The b0 law gives an unusable value at this speed.
-    #[error(
-        "the b0 law '{law}' gives b0 = {b0} at v0 = {velocity} m/s; b0 must be finite and >= 0"
-    )]
+    #[error("the b0 law '{law}' gives b0 = {b0} at v0 = {velocity} m/s; b0 must be finite and >= 0")]
     BadB0 { law: String, velocity: f64, b0: f64 },
     /// A history of a projectile that never stops needs an end time.
     #[error("the projectile never stops (no strength term): give an end time for the history")]

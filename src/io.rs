@@ -12,10 +12,7 @@ use std::path::Path;
 /// write fails; the target is then untouched.
 pub fn atomic_write(path: &Path, bytes: &[u8], overwrite: bool) -> Result<(), String> {
     if !overwrite && path.exists() {
-        return Err(format!(
-            "{} exists; pass --force to replace it",
-            path.display()
-        ));
+        return Err(format!("{} exists; pass --force to replace it", path.display()));
     }
     let dir = path
         .parent()

@@ -21,6 +21,7 @@
 
 pub mod b0;
 pub mod cavity;
+pub mod data;
 pub mod error;
 pub mod io;
 pub mod nose;

@@ -3,12 +3,12 @@
 //! depend on the speed once (nose factors, A0*Y0), so each speed costs only the
 //! b0 law and the solver.
 
-use crate::b0::{B0AtShot, NamedLaw};
+use crate::b0::{B0AtShot, B0Law, NamedLaw};
 use crate::cavity::A0Law;
 use crate::error::PhysicsError;
 use crate::nose::NoseFactors;
 use crate::projectile::Projectile;
-use crate::solver::{Final, History, Inertia, Motion, Solver, SolverChoice};
+use crate::solver::{closed_form_depth, Final, History, Inertia, Motion, Solver, SolverChoice};
 use crate::target::Target;
 use crate::tolerance::{QUADRATURE_DEFAULT_REL, RIGID_LIMIT_V_OVER_C};
 use crate::warning::Warning;
@@ -34,13 +34,7 @@ pub struct Scene {
 
 impl Scene {
     /// A scene with the automatic solver and the default tolerance.
-    pub fn new(
-        target: Target,
-        projectile: Projectile,
-        speeds: Vec<f64>,
-        b0: NamedLaw,
-        a0: A0Law,
-    ) -> Self {
+    pub fn new(target: Target, projectile: Projectile, speeds: Vec<f64>, b0: NamedLaw, a0: A0Law) -> Self {
         Scene {
             target,
             projectile,
@@ -84,12 +78,7 @@ impl PreparedScene {
     /// not finite, or the A0 law or nose factors fail.
     pub fn new(scene: Scene) -> Result<Self, PhysicsError> {
         if !(scene.rel_tol > 0.0 && scene.rel_tol < 1.0) {
-            return Err(crate::error::ParamError::new(
-                "solver relative tolerance",
-                scene.rel_tol,
-                "in (0, 1)",
-            )
-            .into());
+            return Err(crate::error::ParamError::new("solver relative tolerance", scene.rel_tol, "in (0, 1)").into());
         }
         for &v in &scene.speeds {
             crate::error::non_negative("impact velocity v0 (m/s)", v)?;
@@ -152,6 +141,36 @@ impl PreparedScene {
         ))
     }
 
+    /// Lf alone (m) at v0, the cheapest path: for a b0 set by the impact speed it
+    /// is one b0 evaluation and one closed form, with no warnings collected.
+    /// `None` if the projectile never stops.
+    ///
+    /// # Errors
+    /// As [`PreparedScene::motion`], and the quadrature's errors for an
+    /// instantaneous law.
+    pub fn depth(&self, v0: f64) -> Result<Option<f64>, PhysicsError> {
+        let s = &self.scene;
+        if let (B0Law::Polynomial(_) | B0Law::Constant(_) | B0Law::Bounded(_), SolverChoice::Auto) =
+            (&s.b0.law, s.solver)
+        {
+            let b0 = match &s.b0.law {
+                B0Law::Polynomial(p) => p.eval(v0),
+                B0Law::Constant(c) => c.value(),
+                B0Law::Bounded(b) => b.eval(v0),
+                B0Law::MasriDurban(_) => unreachable!("excluded by the match above"),
+            };
+            if v0.is_finite() && v0 >= 0.0 && b0.is_finite() && b0 >= 0.0 {
+                return Ok(closed_form_depth(
+                    s.projectile.mass(),
+                    v0,
+                    self.strength_force,
+                    self.inertia_per_b0 * b0,
+                ));
+            }
+        }
+        Ok(self.predict(v0)?.result.stop.depth())
+    }
+
     /// Lf and tf at v0.
     ///
     /// # Errors
@@ -179,12 +198,7 @@ impl PreparedScene {
     ///
     /// # Errors
     /// As [`Motion::history`].
-    pub fn history(
-        &self,
-        v0: f64,
-        samples: usize,
-        t_end: Option<f64>,
-    ) -> Result<History, PhysicsError> {
+    pub fn history(&self, v0: f64, samples: usize, t_end: Option<f64>) -> Result<History, PhysicsError> {
         let (motion, _, _) = self.motion(v0)?;
         motion.history(samples, t_end, self.scene.solver, self.scene.rel_tol)
     }

@@ -142,15 +142,11 @@ impl SceneSpec {
     /// # Errors
     /// [`SceneError`] naming the section and key, with the expected unit.
     pub fn from_toml(text: &str, file: &str) -> Result<SceneSpec, SceneError> {
-        let doc: toml::Table = text
-            .parse()
-            .map_err(|e: toml::de::Error| err(file, e.to_string()))?;
+        let doc: toml::Table = text.parse().map_err(|e: toml::de::Error| err(file, e.to_string()))?;
         let mut spec = SceneSpec::default();
         for (section, value) in &doc {
             let origin = format!("{file} [{section}]");
-            let table = value
-                .as_table()
-                .ok_or_else(|| err(&origin, "expected a table"))?;
+            let table = value.as_table().ok_or_else(|| err(&origin, "expected a table"))?;
             for (key, value) in table {
                 spec.read_key(section, key, value)
                     .map_err(|m| err(format!("{origin} key '{key}'"), m))?;
@@ -237,9 +233,11 @@ impl SceneSpec {
             }
             ("model", "solver") => self.solver = Some(text(value)?),
             ("model", "rel_tol") => self.rel_tol = Some(number(value)?),
-            _ => return Err(format!(
-                "unknown key in [{section}]; see `penfit predict --help` for the scene file's keys"
-            )),
+            _ => {
+                return Err(format!(
+                    "unknown key in [{section}]; see `penfit predict --help` for the scene file's keys"
+                ))
+            }
         }
         Ok(())
     }
@@ -286,9 +284,7 @@ impl SceneSpec {
             )
         })?;
         let nose_text = self.nose.clone().unwrap_or_else(|| "flat".into());
-        let nose = if nose_text.trim().eq_ignore_ascii_case("profile")
-            || nose_text.starts_with("profile:")
-        {
+        let nose = if nose_text.trim().eq_ignore_ascii_case("profile") || nose_text.starts_with("profile:") {
             let path = match nose_text.split_once(':') {
                 Some((_, p)) => PathBuf::from(p),
                 None => self.profile.clone().ok_or_else(|| {
@@ -299,8 +295,7 @@ impl SceneSpec {
                 })?,
             };
             Nose::Profile(
-                Profile::from_csv(&path, self.interpolation.unwrap_or_default())
-                    .map_err(|e| err("nose profile", e))?,
+                Profile::from_csv(&path, self.interpolation.unwrap_or_default()).map_err(|e| err("nose profile", e))?,
             )
         } else {
             Nose::parse(&nose_text, diameter).map_err(|e| err("nose", e))?
@@ -367,9 +362,7 @@ pub fn speed_range(from: f64, to: f64, step: f64) -> Result<Vec<f64>, String> {
 /// A message naming the expected form and units.
 pub fn parse_speeds(text: &str) -> Result<Vec<f64>, String> {
     let t = text.trim();
-    let unit_at = t
-        .rfind(|c: char| c.is_ascii_digit() || c == '.')
-        .map_or(0, |i| i + 1);
+    let unit_at = t.rfind(|c: char| c.is_ascii_digit() || c == '.').map_or(0, |i| i + 1);
     let (numbers, unit) = t.split_at(unit_at);
     let one = |n: &str| parse_quantity(&format!("{n}{unit}"), Quantity::Velocity);
     if numbers.contains(':') {
@@ -414,9 +407,7 @@ mod tests {
         "#;
         let spec = SceneSpec::from_toml(text, "s.toml").unwrap();
         assert_eq!(spec.mass, Some(3.6e-3));
-        let scene = spec
-            .build(&TargetLibrary::shipped(), &LawLibrary::shipped())
-            .unwrap();
+        let scene = spec.build(&TargetLibrary::shipped(), &LawLibrary::shipped()).unwrap();
         assert_eq!(scene.speeds.len(), 9);
         assert_eq!(scene.b0.name, "quartic-0.4gpa");
     }
@@ -427,9 +418,7 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(
-            e.contains("s.toml [projectile] key 'mass'")
-                && e.contains("mass_<unit>")
-                && e.contains("g"),
+            e.contains("s.toml [projectile] key 'mass'") && e.contains("mass_<unit>") && e.contains("g"),
             "{e}"
         );
         let e = SceneSpec::from_toml("[projectile]\ncolour = 1\n", "s.toml")

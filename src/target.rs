@@ -47,11 +47,7 @@ impl Target {
         positive("Young's modulus E (Pa)", youngs_modulus)?;
         non_negative("yield stress Y0 (Pa)", yield_stress)?;
         if !(poisson_ratio.is_finite() && poisson_ratio > -1.0 && poisson_ratio < 0.5) {
-            return Err(ParamError::new(
-                "Poisson's ratio nu",
-                poisson_ratio,
-                "in (-1, 0.5)",
-            ));
+            return Err(ParamError::new("Poisson's ratio nu", poisson_ratio, "in (-1, 0.5)"));
         }
         Ok(Target {
             name: name.into(),
@@ -165,32 +161,31 @@ impl TargetLibrary {
                 message: e.to_string(),
             })?
             .clone();
-        let find =
-            |base: &str, quantity: Option<Quantity>| -> Result<(usize, f64), TargetFileError> {
-                for (i, h) in headers.iter().enumerate() {
-                    let (b, unit) = split_column(h);
-                    match (quantity, unit) {
-                        (Some(q), Some(u)) if b.eq_ignore_ascii_case(base) && u.quantity == q => {
-                            return Ok((i, u.factor()))
-                        }
-                        (None, None) if b.eq_ignore_ascii_case(base) => return Ok((i, 1.0)),
-                        _ => {}
+        let find = |base: &str, quantity: Option<Quantity>| -> Result<(usize, f64), TargetFileError> {
+            for (i, h) in headers.iter().enumerate() {
+                let (b, unit) = split_column(h);
+                match (quantity, unit) {
+                    (Some(q), Some(u)) if b.eq_ignore_ascii_case(base) && u.quantity == q => {
+                        return Ok((i, u.factor()))
                     }
+                    (None, None) if b.eq_ignore_ascii_case(base) => return Ok((i, 1.0)),
+                    _ => {}
                 }
-                let expected = match quantity {
-                    Some(q) => format!(
-                        "a column '{base}_<unit>' with a unit of {q} ({})",
-                        q.accepted_suffixes().join(", ")
-                    ),
-                    None => format!("a column '{base}'"),
-                };
-                Err(TargetFileError::Cell {
-                    file: file.into(),
-                    row: 1,
-                    column: base.into(),
-                    message: format!("missing: expected {expected}"),
-                })
+            }
+            let expected = match quantity {
+                Some(q) => format!(
+                    "a column '{base}_<unit>' with a unit of {q} ({})",
+                    q.accepted_suffixes().join(", ")
+                ),
+                None => format!("a column '{base}'"),
             };
+            Err(TargetFileError::Cell {
+                file: file.into(),
+                row: 1,
+                column: base.into(),
+                message: format!("missing: expected {expected}"),
+            })
+        };
         let name_col = headers
             .iter()
             .position(|h| h.eq_ignore_ascii_case("name") || h.eq_ignore_ascii_case("target"))
@@ -225,13 +220,11 @@ impl TargetLibrary {
             }
             let name = record.get(name_col).unwrap_or("").to_string();
             let target =
-                Target::new(name, values[0], values[1], values[2], values[3]).map_err(|e| {
-                    TargetFileError::Cell {
-                        file: file.into(),
-                        row,
-                        column: headers[cols[param_index(e.name)].0].to_string(),
-                        message: e.to_string(),
-                    }
+                Target::new(name, values[0], values[1], values[2], values[3]).map_err(|e| TargetFileError::Cell {
+                    file: file.into(),
+                    row,
+                    column: headers[cols[param_index(e.name)].0].to_string(),
+                    message: e.to_string(),
                 })?;
             targets.push(target);
         }
@@ -295,11 +288,7 @@ mod tests {
         assert!((al1.youngs_modulus() - 68.9e9).abs() < 1.0);
         assert_eq!(al1.poisson_ratio(), 0.33);
         assert!((lib.get("Aluminium-2").unwrap().yield_stress() - 0.8e9).abs() < 1e-3);
-        assert!(lib
-            .get("steel")
-            .unwrap_err()
-            .to_string()
-            .contains("aluminium-1"));
+        assert!(lib.get("steel").unwrap_err().to_string().contains("aluminium-1"));
     }
 
     #[test]
@@ -309,10 +298,7 @@ mod tests {
         assert!(e.contains("t.csv: row 2, column 'yield_stress_gpa'"), "{e}");
         let text = "name,density_kg_m3,youngs_modulus,poisson_ratio,yield_stress_gpa\n";
         let e = TargetLibrary::parse(text, "t.csv").unwrap_err().to_string();
-        assert!(
-            e.contains("youngs_modulus_<unit>") && e.contains("gpa"),
-            "{e}"
-        );
+        assert!(e.contains("youngs_modulus_<unit>") && e.contains("gpa"), "{e}");
     }
 
     #[test]

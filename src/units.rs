@@ -46,11 +46,7 @@ impl Quantity {
 
     /// The units penfit accepts for this quantity, as column-name suffixes.
     pub fn accepted_suffixes(self) -> Vec<&'static str> {
-        UNITS
-            .iter()
-            .filter(|u| u.quantity == self)
-            .map(|u| u.suffix)
-            .collect()
+        UNITS.iter().filter(|u| u.quantity == self).map(|u| u.suffix).collect()
     }
 }
 
@@ -234,34 +230,20 @@ mod tests {
         let (base, unit) = split_column("t_us");
         assert_eq!((base, unit.unwrap().quantity), ("t", Quantity::Time));
         let (base, unit) = split_column("density_kg_m3");
-        assert_eq!(
-            (base, unit.unwrap().quantity),
-            ("density", Quantity::Density)
-        );
+        assert_eq!((base, unit.unwrap().quantity), ("density", Quantity::Density));
         let (base, unit) = split_column("deceleration_m_s2");
-        assert_eq!(
-            (base, unit.unwrap().quantity),
-            ("deceleration", Quantity::Acceleration)
-        );
+        assert_eq!((base, unit.unwrap().quantity), ("deceleration", Quantity::Acceleration));
         assert_eq!(split_column("poisson_ratio").1, None);
     }
 
     #[test]
     fn quantities_parse_with_units() {
         assert_eq!(parse_quantity("6.4mm", Quantity::Length).unwrap(), 6.4e-3);
-        assert_eq!(
-            parse_quantity("1.2 km/s", Quantity::Velocity).unwrap(),
-            1200.0
-        );
+        assert_eq!(parse_quantity("1.2 km/s", Quantity::Velocity).unwrap(), 1200.0);
         assert_eq!(parse_quantity("3.6g", Quantity::Mass).unwrap(), 3.6e-3);
         assert_eq!(parse_quantity("0.4GPa", Quantity::Pressure).unwrap(), 0.4e9);
-        assert_eq!(
-            parse_quantity("2710kg/m3", Quantity::Density).unwrap(),
-            2710.0
-        );
-        assert!(parse_quantity("6.4", Quantity::Length)
-            .unwrap_err()
-            .contains("mm"));
+        assert_eq!(parse_quantity("2710kg/m3", Quantity::Density).unwrap(), 2710.0);
+        assert!(parse_quantity("6.4", Quantity::Length).unwrap_err().contains("mm"));
         assert!(parse_quantity("6.4 kg", Quantity::Length)
             .unwrap_err()
             .contains("not a unit of length"));

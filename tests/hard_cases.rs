@@ -6,10 +6,7 @@ mod common;
 use penfit::b0::{B0Law, Constant, LawLibrary, NamedLaw};
 use penfit::nose::{Cone, Flat, Hemisphere, Nose, Ogive};
 use penfit::solver::{Inertia, Motion};
-use penfit::{
-    A0Law, PreparedScene, Projectile, Scene, Solver, SolverChoice, Stop, Target, TargetLibrary,
-    Warning,
-};
+use penfit::{A0Law, PreparedScene, Projectile, Scene, Solver, SolverChoice, Stop, Target, TargetLibrary, Warning};
 
 fn al1() -> Target {
     TargetLibrary::shipped().get("aluminium-1").unwrap().clone()
@@ -50,23 +47,9 @@ fn finite_stop(s: &PreparedScene, v0: f64) -> (f64, f64) {
 
 #[test]
 fn speeds_from_a_micrometre_per_second_to_the_wave_speed() {
-    let s = prepared(
-        al1(),
-        3.6e-3,
-        Nose::Flat(Flat),
-        constant(1.041),
-        A0Law::Bishop,
-    );
+    let s = prepared(al1(), 3.6e-3, Nose::Flat(Flat), constant(1.041), A0Law::Bishop);
     let f0 = s.strength_force();
-    for v0 in [
-        1e-6,
-        1e-3,
-        1.0,
-        100.0,
-        1000.0,
-        3000.0,
-        0.99 * al1().wave_speed(),
-    ] {
+    for v0 in [1e-6, 1e-3, 1.0, 100.0, 1000.0, 3000.0, 0.99 * al1().wave_speed()] {
         let (l, t) = finite_stop(&s, v0);
         assert!(l > 0.0 && t > 0.0);
         if v0 <= 1e-3 {
@@ -76,10 +59,7 @@ fn speeds_from_a_micrometre_per_second_to_the_wave_speed() {
         }
     }
     let p = s.predict(0.99 * al1().wave_speed()).unwrap();
-    assert!(p
-        .warnings
-        .iter()
-        .any(|w| matches!(w, Warning::NotRigid { .. })));
+    assert!(p.warnings.iter().any(|w| matches!(w, Warning::NotRigid { .. })));
     assert!(s.predict(1000.0).unwrap().warnings.is_empty());
     // Far past any physical speed the closed form still returns a number.
     let (l, t) = (
@@ -88,25 +68,13 @@ fn speeds_from_a_micrometre_per_second_to_the_wave_speed() {
     );
     assert!(l.is_finite() && t.is_finite() && l > 0.0);
     // v0 = 0 is a zero depth, not 0/0.
-    assert_eq!(
-        s.predict(0.0).unwrap().result.stop,
-        Stop::At {
-            depth: 0.0,
-            time: 0.0
-        }
-    );
+    assert_eq!(s.predict(0.0).unwrap().result.stop, Stop::At { depth: 0.0, time: 0.0 });
 }
 
 #[test]
 fn masses_from_a_milligram_to_a_tonne() {
     // Lf and tf are exactly proportional to m at fixed D0 (PHYSICS.md section 3).
-    let light = prepared(
-        al1(),
-        1e-6,
-        Nose::Flat(Flat),
-        constant(1.041),
-        A0Law::Bishop,
-    );
+    let light = prepared(al1(), 1e-6, Nose::Flat(Flat), constant(1.041), A0Law::Bishop);
     let heavy = prepared(al1(), 1e3, Nose::Flat(Flat), constant(1.041), A0Law::Bishop);
     for v0 in [1.0, 1000.0] {
         let (l1, t1) = finite_stop(&light, v0);
@@ -135,13 +103,7 @@ fn tiny_and_huge_strengths() {
 #[test]
 fn no_inertial_term_b_zero_is_linear_deceleration() {
     // B = 0 exactly: Lf = m v0^2 / (2 F0), tf = m v0 / F0, no 0/0.
-    let s = prepared(
-        al1(),
-        3.6e-3,
-        Nose::Flat(Flat),
-        constant(0.0),
-        A0Law::Bishop,
-    );
+    let s = prepared(al1(), 3.6e-3, Nose::Flat(Flat), constant(0.0), A0Law::Bishop);
     let f0 = s.strength_force();
     for v0 in [1.0, 1000.0, 5000.0] {
         let (l, t) = finite_stop(&s, v0);
@@ -151,10 +113,7 @@ fn no_inertial_term_b_zero_is_linear_deceleration() {
         for (i, &ti) in h.time.iter().enumerate() {
             let v = v0 - f0 / 3.6e-3 * ti;
             assert!((h.velocity[i] - v.max(0.0)).abs() < 1e-9 * v0);
-            assert!(
-                (h.depth[i] - (v0 * ti - f0 / 3.6e-3 * ti * ti / 2.0)).abs()
-                    < 1e-12 * l.max(1e-300) + 1e-15
-            );
+            assert!((h.depth[i] - (v0 * ti - f0 / 3.6e-3 * ti * ti / 2.0)).abs() < 1e-12 * l.max(1e-300) + 1e-15);
         }
     }
 }
@@ -163,10 +122,7 @@ fn no_inertial_term_b_zero_is_linear_deceleration() {
 fn no_strength_never_stops_and_is_an_answer() {
     for (target, a0) in [
         (al1(), A0Law::Given(0.0)),
-        (
-            Target::new("soft", 2710.0, 68.9e9, 0.33, 0.0).unwrap(),
-            A0Law::Bishop,
-        ),
+        (Target::new("soft", 2710.0, 68.9e9, 0.33, 0.0).unwrap(), A0Law::Bishop),
     ] {
         let s = prepared(target, 3.6e-3, Nose::Flat(Flat), constant(1.041), a0);
         for choice in [
@@ -216,10 +172,7 @@ fn no_strength_never_stops_and_is_an_answer() {
 #[test]
 fn no_resistance_at_all_coasts() {
     let m = Motion::new(1.0, 100.0, 0.0, Inertia::Constant(0.0)).unwrap();
-    assert_eq!(
-        m.solve(SolverChoice::Auto, 1e-10).unwrap().stop,
-        Stop::Never
-    );
+    assert_eq!(m.solve(SolverChoice::Auto, 1e-10).unwrap().stop, Stop::Never);
     let h = m.history(3, Some(2.0), SolverChoice::Auto, 1e-10).unwrap();
     assert_eq!(h.depth, vec![0.0, 100.0, 200.0]);
 }
@@ -235,9 +188,7 @@ fn extreme_noses_give_numbers() {
     ] {
         for mu in [0.0, 0.1] {
             let p = Projectile::new(3.6e-3, 6.4e-3, nose.clone(), mu).unwrap();
-            let s =
-                PreparedScene::new(Scene::new(al1(), p, vec![], constant(1.041), A0Law::Bishop))
-                    .unwrap();
+            let s = PreparedScene::new(Scene::new(al1(), p, vec![], constant(1.041), A0Law::Bishop)).unwrap();
             let (l, t) = finite_stop(&s, 1000.0);
             assert!(l > 0.0 && t > 0.0, "{nose:?} mu={mu}");
         }
@@ -245,8 +196,7 @@ fn extreme_noses_give_numbers() {
     // CRH 0.5 predicts exactly as the hemisphere.
     let lf = |nose: Nose| {
         let p = Projectile::new(3.6e-3, 6.4e-3, nose, 0.125).unwrap();
-        let s = PreparedScene::new(Scene::new(al1(), p, vec![], constant(1.041), A0Law::Bishop))
-            .unwrap();
+        let s = PreparedScene::new(Scene::new(al1(), p, vec![], constant(1.041), A0Law::Bishop)).unwrap();
         s.predict(800.0).unwrap().result.stop.depth().unwrap()
     };
     let (a, b) = (
@@ -258,9 +208,7 @@ fn extreme_noses_give_numbers() {
 
 #[test]
 fn nan_and_negative_inputs_are_clear_errors() {
-    let e = Target::new("x", f64::NAN, 68.9e9, 0.33, 0.4e9)
-        .unwrap_err()
-        .to_string();
+    let e = Target::new("x", f64::NAN, 68.9e9, 0.33, 0.4e9).unwrap_err().to_string();
     assert!(e.contains("density") && e.contains("NaN"), "{e}");
     let e = Projectile::new(-1.0, 6.4e-3, Nose::Flat(Flat), 0.0)
         .unwrap_err()
@@ -278,46 +226,24 @@ fn nan_and_negative_inputs_are_clear_errors() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("resistive force"), "{e}");
-    let s = prepared(
-        al1(),
-        3.6e-3,
-        Nose::Flat(Flat),
-        constant(1.0),
-        A0Law::Bishop,
-    );
-    assert!(s
-        .predict(-1.0)
-        .unwrap_err()
-        .to_string()
-        .contains("impact velocity"));
+    let s = prepared(al1(), 3.6e-3, Nose::Flat(Flat), constant(1.0), A0Law::Bishop);
+    assert!(s.predict(-1.0).unwrap_err().to_string().contains("impact velocity"));
     assert!(s.predict(f64::NAN).is_err());
     assert!(Constant::new(-0.1).is_err());
 }
 
 #[test]
 fn polynomial_outside_its_range_warns_and_a_negative_b0_is_an_error() {
-    let law = LawLibrary::shipped()
-        .resolve("quartic", Some("aluminium-1"))
-        .unwrap();
+    let law = LawLibrary::shipped().resolve("quartic", Some("aluminium-1")).unwrap();
     let s = prepared(al1(), 3.6e-3, Nose::Flat(Flat), law, A0Law::Bishop);
     assert!(s.predict(1500.0).unwrap().warnings.is_empty());
     let p = s.predict(3000.0).unwrap();
-    let text = p
-        .warnings
-        .iter()
-        .map(|w| w.to_string())
-        .collect::<Vec<_>>()
-        .join("\n");
-    assert!(
-        text.contains("outside its fitted range 0.500-2.500 km/s"),
-        "{text}"
-    );
+    let text = p.warnings.iter().map(|w| w.to_string()).collect::<Vec<_>>().join("\n");
+    assert!(text.contains("outside its fitted range 0.500-2.500 km/s"), "{text}");
     let p = s.predict(200.0).unwrap();
     assert!(!p.warnings.is_empty());
     // The linear law extrapolated far enough goes negative: an error, not a NaN depth.
-    let lin = LawLibrary::shipped()
-        .resolve("linear", Some("aluminium-1"))
-        .unwrap();
+    let lin = LawLibrary::shipped().resolve("linear", Some("aluminium-1")).unwrap();
     let s = prepared(al1(), 3.6e-3, Nose::Flat(Flat), lin, A0Law::Bishop);
     let e = s.predict(7000.0).unwrap_err().to_string();
     assert!(e.contains("b0 must be finite and >= 0"), "{e}");

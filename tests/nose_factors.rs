@@ -2,9 +2,7 @@
 //! parametric profile (PHYSICS.md section 2: "verified against that quadrature
 //! to 1e-12"), and the limits of each shape.
 
-use penfit::nose::{
-    integrate_curve, Cone, Flat, Hemisphere, Interpolation, Nose, NoseCurve, Ogive, Profile,
-};
+use penfit::nose::{integrate_curve, Cone, Flat, Hemisphere, Interpolation, Nose, NoseCurve, Ogive, Profile};
 use penfit::tolerance::accept::NOSE_CLOSED_VS_QUADRATURE_REL;
 
 fn rel(a: f64, b: f64) -> f64 {
@@ -48,15 +46,7 @@ fn cone_closed_form_equals_quadrature_including_near_0_and_90_degrees() {
 
 #[test]
 fn ogive_closed_form_equals_quadrature_from_crh_half_to_the_switch() {
-    for crh in [
-        0.5,
-        0.75,
-        1.0,
-        3.0,
-        10.0,
-        50.0,
-        penfit::nose::CLOSED_FORM_MAX_CRH,
-    ] {
+    for crh in [0.5, 0.75, 1.0, 3.0, 10.0, 50.0, penfit::nose::CLOSED_FORM_MAX_CRH] {
         let o = Ogive::new(crh).unwrap();
         for mu in FRICTIONS {
             let closed = o.factors(mu);
@@ -153,16 +143,9 @@ fn linear_profile_of_a_truncated_cone() {
     // A blunted cone: flat tip of radius 0.3 then a 30 deg cone to radius 1.
     let phi = 30f64.to_radians();
     let pts = vec![[0.0, 0.0], [0.0, 0.3], [0.7 / phi.tan(), 1.0]];
-    let f = Profile::new(pts, Interpolation::Linear)
-        .unwrap()
-        .factors(0.0)
-        .unwrap();
+    let f = Profile::new(pts, Interpolation::Linear).unwrap().factors(0.0).unwrap();
     // Area-weighted: the tip (area 0.09) has kB = 1, the cone annulus (0.91) has sin^2(phi).
-    assert!(
-        (f.kb - (0.09 + 0.91 * phi.sin().powi(2))).abs() < 1e-14,
-        "{}",
-        f.kb
-    );
+    assert!((f.kb - (0.09 + 0.91 * phi.sin().powi(2))).abs() < 1e-14, "{}", f.kb);
     assert_eq!(f.method, penfit::nose::NoseMethod::ExactSegments);
 }
 

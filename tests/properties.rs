@@ -10,9 +10,7 @@ use proptest::prelude::*;
 fn lf(v0: f64, m: f64, d: f64, y0: f64, rho: f64) -> (f64, f64) {
     let t = Target::new("t", rho, 68.9e9, 0.33, y0).unwrap();
     let p = Projectile::new(m, d, Nose::Hemisphere(Hemisphere), 0.1).unwrap();
-    let law = LawLibrary::shipped()
-        .resolve("forrestal1988", None)
-        .unwrap();
+    let law = LawLibrary::shipped().resolve("forrestal1988", None).unwrap();
     let s = PreparedScene::new(Scene::new(t, p, vec![], law, A0Law::Bishop)).unwrap();
     let r = s.predict(v0).unwrap().result;
     (r.stop.depth().unwrap(), r.stop.time().unwrap())

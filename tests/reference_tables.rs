@@ -21,26 +21,17 @@ fn table2_interface_stress_a0y0() {
     // Shaw (2012) Table 2, cavity-expansion column: 1.466 and 2.562 GPa.
     // PHYSICS.md section 1: Bishop gives 1.4535 and 2.537 GPa.
     let lib = TargetLibrary::shipped();
-    for (name, paper, bishop) in [
-        ("aluminium-1", 1.466, 1.4535),
-        ("aluminium-2", 2.562, 2.537),
-    ] {
+    for (name, paper, bishop) in [("aluminium-1", 1.466, 1.4535), ("aluminium-2", 2.562, 2.537)] {
         let s = A0Law::Bishop.strength(lib.get(name).unwrap()).unwrap() / 1e9;
         assert!(
             ((s - paper) / paper).abs() < TABLE2_STRESS_REL,
             "{name}: {s} GPa vs Table 2 {paper}"
         );
-        assert!(
-            (s - bishop).abs() < 5e-4,
-            "{name}: {s} GPa vs PHYSICS.md {bishop}"
-        );
+        assert!((s - bishop).abs() < 5e-4, "{name}: {s} GPa vs PHYSICS.md {bishop}");
     }
     // And the table's rows, against the SPH stress at rest (1.45-1.48 and 2.51-2.56 GPa).
     for row in csv_rows("data/reference/interface_stress.csv") {
-        let s = A0Law::Bishop
-            .strength(lib.get(&row["target"]).unwrap())
-            .unwrap()
-            / 1e9;
+        let s = A0Law::Bishop.strength(lib.get(&row["target"]).unwrap()).unwrap() / 1e9;
         let sph: f64 = row["stress_sph_gpa"].parse().unwrap();
         assert!(((s - sph) / sph).abs() < 0.025, "{row:?}: {s}");
     }
@@ -92,8 +83,7 @@ fn table3_and_4_against_the_printed_model_columns() {
         let v: f64 = row["impact_velocity_km_s"].parse().unwrap();
         let printed: f64 = row["depth_shaw_model_mm"].parse().unwrap();
         let lf = s.predict(v * 1e3).unwrap().result.stop.depth().unwrap() * 1e3;
-        let ok = (lf - printed).abs() <= PRINTED_DEPTH_MM
-            || ((lf - printed) / printed).abs() <= PRINTED_DEPTH_REL;
+        let ok = (lf - printed).abs() <= PRINTED_DEPTH_MM || ((lf - printed) / printed).abs() <= PRINTED_DEPTH_REL;
         assert!(ok, "{row:?}: Lf {lf}");
     }
     for row in csv_rows("data/reference/flat_sph_time.csv") {
@@ -101,10 +91,7 @@ fn table3_and_4_against_the_printed_model_columns() {
         let v: f64 = row["impact_velocity_km_s"].parse().unwrap();
         let printed: f64 = row["stop_time_shaw_model_us"].parse().unwrap();
         let tf = s.predict(v * 1e3).unwrap().result.stop.time().unwrap() * 1e6;
-        assert!(
-            ((tf - printed) / printed).abs() <= PRINTED_TIME_REL,
-            "{row:?}: tf {tf}"
-        );
+        assert!(((tf - printed) / printed).abs() <= PRINTED_TIME_REL, "{row:?}: tf {tf}");
     }
 }
 
@@ -124,13 +111,7 @@ fn forrestal_depth(row: &std::collections::HashMap<String, String>, nose: Nose) 
     s.predict(v).unwrap().result.stop.depth().unwrap() * 1e3
 }
 
-fn check_nose_table(
-    nose_name: &str,
-    nose: Nose,
-    expected: &[f64],
-    tol_mm: f64,
-    printed_check: bool,
-) {
+fn check_nose_table(nose_name: &str, nose: Nose, expected: &[f64], tol_mm: f64, printed_check: bool) {
     let rows = forrestal_rows(nose_name);
     assert_eq!(rows.len(), expected.len());
     for (row, want) in rows.iter().zip(expected) {
@@ -185,14 +166,8 @@ fn table7_cone_with_the_sin_squared_correction() {
 fn table3_masri_durban_column() {
     // PHYSICS.md section 4, Masri-Durban flat nose 3.6 g, Lf by quadrature.
     let expected = [
-        (
-            "aluminium-1",
-            [7.6, 14.0, 20.3, 26.3, 31.7, 36.8, 41.5, 45.9, 50.1],
-        ),
-        (
-            "aluminium-2",
-            [4.8, 9.4, 14.5, 19.6, 24.5, 29.2, 33.7, 38.0, 42.1],
-        ),
+        ("aluminium-1", [7.6, 14.0, 20.3, 26.3, 31.7, 36.8, 41.5, 45.9, 50.1]),
+        ("aluminium-2", [4.8, 9.4, 14.5, 19.6, 24.5, 29.2, 33.7, 38.0, 42.1]),
     ];
     for (target, depths) in expected {
         let s = flat(target, "masri-durban");
@@ -213,8 +188,8 @@ fn table3_masri_durban_column() {
         let v: f64 = row["impact_velocity_km_s"].parse().unwrap();
         let printed: f64 = row["depth_masri_durban_mm"].parse().unwrap();
         let lf = s.predict(v * 1e3).unwrap().result.stop.depth().unwrap() * 1e3;
-        let ok = (lf - printed).abs() <= PRINTED_MD_DEPTH_MM
-            || ((lf - printed) / printed).abs() <= PRINTED_MD_DEPTH_REL;
+        let ok =
+            (lf - printed).abs() <= PRINTED_MD_DEPTH_MM || ((lf - printed) / printed).abs() <= PRINTED_MD_DEPTH_REL;
         assert!(ok, "{row:?}: {lf}");
     }
 }

@@ -22,14 +22,7 @@ fn speeds() -> Vec<f64> {
 
 #[test]
 fn closed_form_equals_ode_and_quadrature() {
-    let s = scene(
-        "aluminium-1",
-        "forrestal1988",
-        3.6e-3,
-        6.4e-3,
-        Nose::Flat(Flat),
-        0.0,
-    );
+    let s = scene("aluminium-1", "forrestal1988", 3.6e-3, 6.4e-3, Nose::Flat(Flat), 0.0);
     for v0 in speeds() {
         let (motion, _, _) = s.motion(v0).unwrap();
         let exact = motion.solve(SolverChoice::Auto, 1e-12).unwrap();
@@ -39,45 +32,23 @@ fn closed_form_equals_ode_and_quadrature() {
             assert_eq!(r.solver, solver);
             let (l, t) = (r.stop.depth().unwrap(), r.stop.time().unwrap());
             let (le, te) = (exact.stop.depth().unwrap(), exact.stop.time().unwrap());
-            assert!(
-                rel(l, le) < SOLVERS_AGREE_REL,
-                "{solver} v0={v0}: Lf {l} vs {le}"
-            );
-            assert!(
-                rel(t, te) < SOLVERS_AGREE_REL,
-                "{solver} v0={v0}: tf {t} vs {te}"
-            );
-            assert!(
-                r.rel_error < 1e-6,
-                "{solver} v0={v0}: error estimate {}",
-                r.rel_error
-            );
+            assert!(rel(l, le) < SOLVERS_AGREE_REL, "{solver} v0={v0}: Lf {l} vs {le}");
+            assert!(rel(t, te) < SOLVERS_AGREE_REL, "{solver} v0={v0}: tf {t} vs {te}");
+            assert!(r.rel_error < 1e-6, "{solver} v0={v0}: error estimate {}", r.rel_error);
         }
     }
 }
 
 #[test]
 fn closed_form_history_equals_ode_history() {
-    let s = scene(
-        "aluminium-2",
-        "quartic",
-        3.6e-3,
-        6.4e-3,
-        Nose::Flat(Flat),
-        0.0,
-    );
+    let s = scene("aluminium-2", "quartic", 3.6e-3, 6.4e-3, Nose::Flat(Flat), 0.0);
     for v0 in [1.0, 100.0, 1500.0, 2016.0] {
         let (motion, _, _) = s.motion(v0).unwrap();
-        let exact = motion
-            .history(200, None, SolverChoice::Auto, 1e-12)
-            .unwrap();
+        let exact = motion.history(200, None, SolverChoice::Auto, 1e-12).unwrap();
         let ode = motion
             .history(200, None, SolverChoice::Force(Solver::Ode), 1e-12)
             .unwrap();
-        assert_eq!(
-            (exact.solver, ode.solver),
-            (Solver::ClosedForm, Solver::Ode)
-        );
+        assert_eq!((exact.solver, ode.solver), (Solver::ClosedForm, Solver::Ode));
         let lf = *exact.depth.last().unwrap();
         for i in 0..200 {
             assert!(rel(ode.time[i].max(1e-300), exact.time[i].max(1e-300)) < SOLVERS_AGREE_REL);
@@ -99,21 +70,12 @@ fn closed_form_history_equals_ode_history() {
 
 #[test]
 fn masri_durban_ode_equals_quadrature() {
-    let s = scene(
-        "aluminium-1",
-        "masri-durban",
-        3.6e-3,
-        6.4e-3,
-        Nose::Flat(Flat),
-        0.0,
-    );
+    let s = scene("aluminium-1", "masri-durban", 3.6e-3, 6.4e-3, Nose::Flat(Flat), 0.0);
     for v0 in speeds() {
         let (motion, _, _) = s.motion(v0).unwrap();
         let q = motion.solve(SolverChoice::Auto, 1e-12).unwrap();
         assert_eq!(q.solver, Solver::Quadrature);
-        let o = motion
-            .solve(SolverChoice::Force(Solver::Ode), 1e-12)
-            .unwrap();
+        let o = motion.solve(SolverChoice::Force(Solver::Ode), 1e-12).unwrap();
         assert!(
             rel(o.stop.depth().unwrap(), q.stop.depth().unwrap()) < SOLVERS_AGREE_REL,
             "v0={v0}"
@@ -122,9 +84,7 @@ fn masri_durban_ode_equals_quadrature() {
             rel(o.stop.time().unwrap(), q.stop.time().unwrap()) < SOLVERS_AGREE_REL,
             "v0={v0}"
         );
-        let h = motion
-            .history(100, None, SolverChoice::Auto, 1e-12)
-            .unwrap();
+        let h = motion.history(100, None, SolverChoice::Auto, 1e-12).unwrap();
         assert_eq!(h.solver, Solver::Ode);
         assert!(rel(*h.depth.last().unwrap(), q.stop.depth().unwrap()) < SOLVERS_AGREE_REL);
     }
@@ -132,23 +92,13 @@ fn masri_durban_ode_equals_quadrature() {
 
 #[test]
 fn closed_form_cannot_be_forced_on_an_instantaneous_law() {
-    let s = scene(
-        "aluminium-1",
-        "masri-durban",
-        3.6e-3,
-        6.4e-3,
-        Nose::Flat(Flat),
-        0.0,
-    );
+    let s = scene("aluminium-1", "masri-durban", 3.6e-3, 6.4e-3, Nose::Flat(Flat), 0.0);
     let (motion, _, _) = s.motion(1000.0).unwrap();
     let e = motion
         .solve(SolverChoice::Force(Solver::ClosedForm), 1e-10)
         .unwrap_err()
         .to_string();
-    assert!(
-        e.contains("closed-form") && e.contains("Masri-Durban"),
-        "{e}"
-    );
+    assert!(e.contains("closed-form") && e.contains("Masri-Durban"), "{e}");
     let e = motion
         .history(10, None, SolverChoice::Force(Solver::Quadrature), 1e-10)
         .unwrap_err()
@@ -169,5 +119,18 @@ fn quadrature_is_accurate_to_its_tolerance() {
             "estimate {} should not be far below the error {err}",
             r.rel_error
         );
+    }
+}
+
+#[test]
+fn fast_depth_path_equals_the_full_prediction() {
+    for law in ["quartic", "forrestal1988", "masri-durban"] {
+        let s = scene("aluminium-1", law, 3.6e-3, 6.4e-3, Nose::Flat(Flat), 0.0);
+        for v0 in [0.0, 1.0, 700.0, 2500.0] {
+            let fast = s.depth(v0).unwrap();
+            let full = s.predict(v0).unwrap().result.stop.depth();
+            assert_eq!(fast, full, "{law} v0={v0}");
+        }
+        assert!(s.depth(-1.0).is_err() && s.depth(f64::NAN).is_err());
     }
 }

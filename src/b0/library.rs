@@ -91,11 +91,7 @@ pub enum LawError {
     },
     /// No law of that name.
     #[error("no b0 law named '{name}'{hint}; known laws: {known}")]
-    Unknown {
-        name: String,
-        hint: String,
-        known: String,
-    },
+    Unknown { name: String, hint: String, known: String },
 }
 
 impl LawSpec {
@@ -112,29 +108,18 @@ impl LawSpec {
                     self.velocity_unit
                 )
             })?;
-        let range = self
-            .valid_range
-            .map(|[a, b]| (unit.to_si(a), unit.to_si(b)));
+        let range = self.valid_range.map(|[a, b]| (unit.to_si(a), unit.to_si(b)));
         let need = |what: &str| format!("form '{}' needs the key '{what}'", self.form);
         let law = match self.form.as_str() {
-            "constant" => B0Law::Constant(
-                Constant::new(self.value.ok_or_else(|| need("value"))?)
-                    .map_err(|e| e.to_string())?,
-            ),
+            "constant" => {
+                B0Law::Constant(Constant::new(self.value.ok_or_else(|| need("value"))?).map_err(|e| e.to_string())?)
+            }
             "polynomial" | "linear" => {
-                let c = self
-                    .coefficients
-                    .clone()
-                    .ok_or_else(|| need("coefficients"))?;
+                let c = self.coefficients.clone().ok_or_else(|| need("coefficients"))?;
                 if self.form == "linear" && c.len() != 2 {
-                    return Err(format!(
-                        "form 'linear' needs 2 coefficients, got {}",
-                        c.len()
-                    ));
+                    return Err(format!("form 'linear' needs 2 coefficients, got {}", c.len()));
                 }
-                B0Law::Polynomial(
-                    Polynomial::new(c, unit.factor(), range).map_err(|e| e.to_string())?,
-                )
+                B0Law::Polynomial(Polynomial::new(c, unit.factor(), range).map_err(|e| e.to_string())?)
             }
             "bounded" => B0Law::Bounded(
                 Bounded::new(
@@ -145,9 +130,11 @@ impl LawSpec {
                 .map_err(|e| e.to_string())?,
             ),
             "masri-durban" => B0Law::MasriDurban(MasriDurban),
-            other => return Err(format!(
-                "form '{other}' is not one of constant, polynomial, linear, bounded, masri-durban"
-            )),
+            other => {
+                return Err(format!(
+                    "form '{other}' is not one of constant, polynomial, linear, bounded, masri-durban"
+                ))
+            }
         };
         Ok(NamedLaw {
             name: self.name.clone(),
@@ -230,9 +217,7 @@ impl LawLibrary {
         if let Some(t) = target {
             let prefix = format!("{}-", name.to_ascii_lowercase());
             if let Some(l) = self.laws.iter().find(|l| {
-                l.target
-                    .as_deref()
-                    .is_some_and(|lt| lt.eq_ignore_ascii_case(t))
+                l.target.as_deref().is_some_and(|lt| lt.eq_ignore_ascii_case(t))
                     && l.name.to_ascii_lowercase().starts_with(&prefix)
             }) {
                 return Ok(l.clone());
@@ -240,15 +225,8 @@ impl LawLibrary {
         }
         Err(LawError::Unknown {
             name: name.into(),
-            hint: target
-                .map(|t| format!(" for target '{t}'"))
-                .unwrap_or_default(),
-            known: self
-                .laws
-                .iter()
-                .map(|l| l.name.as_str())
-                .collect::<Vec<_>>()
-                .join(", "),
+            hint: target.map(|t| format!(" for target '{t}'")).unwrap_or_default(),
+            known: self.laws.iter().map(|l| l.name.as_str()).collect::<Vec<_>>().join(", "),
         })
     }
 
@@ -270,10 +248,7 @@ mod tests {
         assert_eq!(q.name, "quartic-0.8gpa");
         let c = lib.resolve("1.041", None).unwrap();
         assert_eq!(c.law, B0Law::Constant(Constant::new(1.041).unwrap()));
-        let e = lib
-            .resolve("cubic", Some("aluminium-1"))
-            .unwrap_err()
-            .to_string();
+        let e = lib.resolve("cubic", Some("aluminium-1")).unwrap_err().to_string();
         assert!(e.contains("quartic-0.4gpa"), "{e}");
     }
 
@@ -281,9 +256,6 @@ mod tests {
     fn bad_law_names_the_key() {
         let text = "[[law]]\nname = \"x\"\nform = \"bounded\"\namplitude = 1.0\n";
         let e = LawLibrary::parse(text, "l.toml").unwrap_err().to_string();
-        assert!(
-            e.contains("l.toml: law 'x'") && e.contains("speed_scale"),
-            "{e}"
-        );
+        assert!(e.contains("l.toml: law 'x'") && e.contains("speed_scale"), "{e}");
     }
 }

@@ -32,8 +32,7 @@ impl MasriDurban {
         let nu = target.poisson_ratio();
         let ratio = target.yield_stress() / target.youngs_modulus();
         let pc1 = 1.5
-            - (1.0f64 / 3.0).powf(5.0 / 3.0) * (1.0 - 2.0 * nu) * (13.0 - 5.0 * nu)
-                / (1.0 - nu).powf(5.0 / 3.0)
+            - (1.0f64 / 3.0).powf(5.0 / 3.0) * (1.0 - 2.0 * nu) * (13.0 - 5.0 * nu) / (1.0 - nu).powf(5.0 / 3.0)
                 * ratio.cbrt();
         let pc2 = -(2.0 / 9.0) * ((1.0 - 2.0 * nu) * ((1.0 + nu) / (1.0 - nu)).powi(5)).sqrt();
         (pc1, pc2)

@@ -82,12 +82,7 @@ impl B0Law {
     /// # Errors
     /// [`PhysicsError::BadB0`] if b0 is negative or not finite at v0, or (for an
     /// instantaneous law) anywhere in [0, v0].
-    pub fn at_shot(
-        &self,
-        name: &str,
-        v0: f64,
-        target: &Target,
-    ) -> Result<(B0AtShot, Vec<Warning>), PhysicsError> {
+    pub fn at_shot(&self, name: &str, v0: f64, target: &Target) -> Result<(B0AtShot, Vec<Warning>), PhysicsError> {
         let mut warnings = Vec::new();
         let value = match self {
             B0Law::Constant(c) => B0AtShot::Impact(c.value()),

@@ -31,17 +31,9 @@ impl Polynomial {
     /// let p = penfit::b0::Polynomial::new(vec![1.2854, -0.1971], 1000.0, Some((500.0, 2500.0))).unwrap();
     /// assert!((p.eval(1000.0) - 1.0883).abs() < 1e-12);
     /// ```
-    pub fn new(
-        coefficients: Vec<f64>,
-        scale: f64,
-        range: Option<(f64, f64)>,
-    ) -> Result<Self, ParamError> {
+    pub fn new(coefficients: Vec<f64>, scale: f64, range: Option<(f64, f64)>) -> Result<Self, ParamError> {
         if coefficients.is_empty() {
-            return Err(ParamError::new(
-                "number of polynomial coefficients",
-                0.0,
-                "at least 1",
-            ));
+            return Err(ParamError::new("number of polynomial coefficients", 0.0, "at least 1"));
         }
         if let Some(c) = coefficients.iter().find(|c| !c.is_finite()) {
             return Err(ParamError::new("polynomial coefficient", *c, "finite"));
@@ -66,10 +58,7 @@ impl Polynomial {
     /// b0 at impact speed v0 (m/s).
     pub fn eval(&self, v0: f64) -> f64 {
         let u = v0 / self.scale;
-        self.coefficients
-            .iter()
-            .rev()
-            .fold(0.0, |acc, c| acc * u + c)
+        self.coefficients.iter().rev().fold(0.0, |acc, c| acc * u + c)
     }
 
     /// Degree (number of coefficients - 1).

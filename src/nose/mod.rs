@@ -102,11 +102,7 @@ impl Nose {
             Nose::Hemisphere(_) => "hemisphere".into(),
             Nose::Cone(c) => format!("cone {} deg", c.half_angle().to_degrees()),
             Nose::Ogive(o) => format!("ogive CRH {}", o.crh()),
-            Nose::Profile(p) => format!(
-                "profile of {} points ({})",
-                p.points().len(),
-                p.interpolation().label()
-            ),
+            Nose::Profile(p) => format!("profile of {} points ({})", p.points().len(), p.interpolation().label()),
         }
     }
 
@@ -119,9 +115,7 @@ impl Nose {
     pub fn parse(text: &str, diameter: f64) -> Result<Nose, String> {
         let t = text.trim();
         let (kind, arg) = t.split_once(':').map_or((t, None), |(k, a)| (k, Some(a)));
-        let need = |what: &str| {
-            arg.ok_or_else(|| format!("nose '{t}' needs {what}, e.g. '{kind}:{}'", example(kind)))
-        };
+        let need = |what: &str| arg.ok_or_else(|| format!("nose '{t}' needs {what}, e.g. '{kind}:{}'", example(kind)));
         let param = |e: ParamError| e.to_string();
         match kind.to_ascii_lowercase().as_str() {
             "flat" => Ok(Nose::Flat(Flat)),

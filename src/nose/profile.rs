@@ -118,9 +118,7 @@ impl Profile {
         let slopes = (0..2)
             .map(|k| pchip_slopes(&chord, &points.iter().map(|p| p[k]).collect::<Vec<_>>()))
             .collect::<Vec<_>>();
-        let slopes = (0..points.len())
-            .map(|i| [slopes[0][i], slopes[1][i]])
-            .collect();
+        let slopes = (0..points.len()).map(|i| [slopes[0][i], slopes[1][i]]).collect();
         Ok(Profile {
             points,
             interpolation,
@@ -140,10 +138,7 @@ impl Profile {
             .trim(csv::Trim::All)
             .from_path(path)
             .map_err(|e| format!("{file}: {e}"))?;
-        let headers = reader
-            .headers()
-            .map_err(|e| format!("{file}: {e}"))?
-            .clone();
+        let headers = reader.headers().map_err(|e| format!("{file}: {e}"))?.clone();
         let column = |base: &str| -> Result<(usize, f64), String> {
             headers
                 .iter()
@@ -152,7 +147,9 @@ impl Profile {
                     (b, Some(u)) if b == base && u.quantity == crate::units::Quantity::Length => Some((i, u.factor())),
                     _ => None,
                 })
-                .ok_or_else(|| format!("{file}: row 1, column '{base}_<unit>': missing; expected a length such as '{base}_mm'"))
+                .ok_or_else(|| {
+                    format!("{file}: row 1, column '{base}_<unit>': missing; expected a length such as '{base}_mm'")
+                })
         };
         let (cx, fx) = column("x")?;
         let (cr, fr) = column("r")?;
@@ -162,9 +159,12 @@ impl Profile {
             let rec = rec.map_err(|e| format!("{file}: row {row}: {e}"))?;
             let get = |c: usize, f: f64| -> Result<f64, String> {
                 let cell = rec.get(c).unwrap_or("");
-                cell.parse::<f64>()
-                    .map(|v| v * f)
-                    .map_err(|_| format!("{file}: row {row}, column '{}': '{cell}' is not a number (expected a length)", &headers[c]))
+                cell.parse::<f64>().map(|v| v * f).map_err(|_| {
+                    format!(
+                        "{file}: row {row}, column '{}': '{cell}' is not a number (expected a length)",
+                        &headers[c]
+                    )
+                })
             };
             points.push([get(cx, fx)?, get(cr, fr)?]);
         }
@@ -220,12 +220,7 @@ impl NoseCurve for Profile {
         let i = self.chord.partition_point(|&c| c <= s).clamp(1, n - 1) - 1;
         let h = self.chord[i + 1] - self.chord[i];
         let t = ((s - self.chord[i]) / h).clamp(0.0, 1.0);
-        let (p0, p1, m0, m1) = (
-            self.points[i],
-            self.points[i + 1],
-            self.slopes[i],
-            self.slopes[i + 1],
-        );
+        let (p0, p1, m0, m1) = (self.points[i], self.points[i + 1], self.slopes[i], self.slopes[i + 1]);
         let (t2, t3) = (t * t, t * t * t);
         let (h00, h10, h01, h11) = (
             2.0 * t3 - 3.0 * t2 + 1.0,
@@ -284,16 +279,9 @@ mod tests {
     fn flat_and_cone_facets_are_exact() {
         let flat = Profile::new(vec![[0.0, 0.0], [0.0, 3.2]], Interpolation::Linear).unwrap();
         let f = flat.factors(0.3).unwrap();
-        assert!(
-            (f.ka - 1.0).abs() < 1e-15 && (f.kb - 1.0).abs() < 1e-15,
-            "{f:?}"
-        );
+        assert!((f.ka - 1.0).abs() < 1e-15 && (f.kb - 1.0).abs() < 1e-15, "{f:?}");
         let phi = 18.352f64.to_radians();
-        let cone = Profile::new(
-            vec![[0.0, 0.0], [1.0 / phi.tan(), 1.0]],
-            Interpolation::Linear,
-        )
-        .unwrap();
+        let cone = Profile::new(vec![[0.0, 0.0], [1.0 / phi.tan(), 1.0]], Interpolation::Linear).unwrap();
         let exact = super::super::Cone::new(phi).unwrap().factors(0.1);
         let f = cone.factors(0.1).unwrap();
         assert!((f.ka / exact.ka - 1.0).abs() < 1e-14 && (f.kb / exact.kb - 1.0).abs() < 1e-14);
@@ -303,11 +291,7 @@ mod tests {
     fn bad_profiles_are_refused() {
         assert!(Profile::new(vec![[0.0, 0.0]], Interpolation::Linear).is_err());
         assert!(Profile::new(vec![[0.0, 0.1], [1.0, 1.0]], Interpolation::Linear).is_err());
-        assert!(Profile::new(
-            vec![[0.0, 0.0], [1.0, 1.0], [0.5, 1.2]],
-            Interpolation::Linear
-        )
-        .is_err());
+        assert!(Profile::new(vec![[0.0, 0.0], [1.0, 1.0], [0.5, 1.2]], Interpolation::Linear).is_err());
         assert!(Profile::new(vec![[0.0, 0.0], [1.0, f64::NAN]], Interpolation::Linear).is_err());
         assert!(Profile::new(vec![[0.0, 0.0], [1.0, 0.0]], Interpolation::Linear).is_err());
     }

@@ -77,9 +77,7 @@ pub enum Dopri5Error {
     #[error("the ODE right-hand side is not finite at t = {t}")]
     NonFinite { t: f64 },
     /// The step budget ran out before the end time or the event.
-    #[error(
-        "the ODE integrator used its budget of {steps} steps before reaching the end (t = {t})"
-    )]
+    #[error("the ODE integrator used its budget of {steps} steps before reaching the end (t = {t})")]
     TooManySteps { steps: usize, t: f64 },
     /// The step became too small to make progress.
     #[error("the ODE step size underflowed at t = {t}")]
@@ -102,9 +100,7 @@ impl<const N: usize> Dopri5Segment<N> {
         let theta = (t - self.t0) / self.h;
         let theta1 = 1.0 - theta;
         let r = &self.rcont;
-        std::array::from_fn(|i| {
-            r[0][i] + theta * (r[1][i] + theta1 * (r[2][i] + theta * (r[3][i] + theta1 * r[4][i])))
-        })
+        std::array::from_fn(|i| r[0][i] + theta * (r[1][i] + theta1 * (r[2][i] + theta * (r[3][i] + theta1 * r[4][i]))))
     }
 }
 
@@ -135,10 +131,7 @@ impl<const N: usize> Dopri5Solution<N> {
         if t >= self.t_end {
             return self.y_end;
         }
-        let i = self
-            .segments
-            .partition_point(|s| s.t0 <= t)
-            .saturating_sub(1);
+        let i = self.segments.partition_point(|s| s.t0 <= t).saturating_sub(1);
         self.segments[i].eval(t)
     }
 }
@@ -178,9 +171,7 @@ impl Dopri5 {
         G: Fn(&[f64; N]) -> f64,
     {
         let o = &self.options;
-        let scale = |a: &[f64; N], b: &[f64; N], i: usize| {
-            o.abs_tol + o.rel_tol * a[i].abs().max(b[i].abs())
-        };
+        let scale = |a: &[f64; N], b: &[f64; N], i: usize| o.abs_tol + o.rel_tol * a[i].abs().max(b[i].abs());
         let mut evaluations = 0usize;
         let mut rhs = |t: f64, y: &[f64; N]| -> Result<[f64; N], Dopri5Error> {
             evaluations += 1;
@@ -199,14 +190,8 @@ impl Dopri5 {
             Some(h) => h,
             None => {
                 // Hairer's first guess: h = 0.01 * |y| / |y'| in the scaled norm.
-                let d0 = (0..N)
-                    .map(|i| (y[i] / scale(&y, &y, i)).powi(2))
-                    .sum::<f64>()
-                    .sqrt();
-                let d1 = (0..N)
-                    .map(|i| (k1[i] / scale(&y, &y, i)).powi(2))
-                    .sum::<f64>()
-                    .sqrt();
+                let d0 = (0..N).map(|i| (y[i] / scale(&y, &y, i)).powi(2)).sum::<f64>().sqrt();
+                let d1 = (0..N).map(|i| (k1[i] / scale(&y, &y, i)).powi(2)).sum::<f64>().sqrt();
                 if d0 < 1e-5 || d1 < 1e-5 {
                     1e-6 * span
                 } else {
@@ -221,10 +206,7 @@ impl Dopri5 {
         let mut g_old = event(&y);
         loop {
             if accepted + rejected >= o.max_steps {
-                return Err(Dopri5Error::TooManySteps {
-                    steps: o.max_steps,
-                    t,
-                });
+                return Err(Dopri5Error::TooManySteps { steps: o.max_steps, t });
             }
             if h.abs() <= 8.0 * f64::EPSILON * t.abs().max(span.abs() * 1e-300) || h == 0.0 {
                 return Err(Dopri5Error::StepUnderflow { t });
@@ -235,36 +217,21 @@ impl Dopri5 {
             }
             let k2 = rhs(t + C2 * h, &axpy(&y, h, &[(A21, &k1)]))?;
             let k3 = rhs(t + C3 * h, &axpy(&y, h, &[(A31, &k1), (A32, &k2)]))?;
-            let k4 = rhs(
-                t + C4 * h,
-                &axpy(&y, h, &[(A41, &k1), (A42, &k2), (A43, &k3)]),
-            )?;
+            let k4 = rhs(t + C4 * h, &axpy(&y, h, &[(A41, &k1), (A42, &k2), (A43, &k3)]))?;
             let k5 = rhs(
                 t + C5 * h,
                 &axpy(&y, h, &[(A51, &k1), (A52, &k2), (A53, &k3), (A54, &k4)]),
             )?;
             let k6 = rhs(
                 t + h,
-                &axpy(
-                    &y,
-                    h,
-                    &[(A61, &k1), (A62, &k2), (A63, &k3), (A64, &k4), (A65, &k5)],
-                ),
+                &axpy(&y, h, &[(A61, &k1), (A62, &k2), (A63, &k3), (A64, &k4), (A65, &k5)]),
             )?;
-            let y_new = axpy(
-                &y,
-                h,
-                &[(A71, &k1), (A73, &k3), (A74, &k4), (A75, &k5), (A76, &k6)],
-            );
+            let y_new = axpy(&y, h, &[(A71, &k1), (A73, &k3), (A74, &k4), (A75, &k5), (A76, &k6)]);
             let k7 = rhs(t + h, &y_new)?;
             let err_vec: [f64; N] = std::array::from_fn(|i| {
                 h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i])
             });
-            let err = ((0..N)
-                .map(|i| (err_vec[i] / scale(&y, &y_new, i)).powi(2))
-                .sum::<f64>()
-                / N as f64)
-                .sqrt();
+            let err = ((0..N).map(|i| (err_vec[i] / scale(&y, &y_new, i)).powi(2)).sum::<f64>() / N as f64).sqrt();
             let factor = if err == 0.0 {
                 10.0
             } else {

@@ -43,22 +43,13 @@ pub(super) fn final_state(motion: &Motion) -> Final {
 #[inline]
 pub(super) fn stop(m: f64, v0: f64, f0: f64, k: f64) -> Stop {
     if v0 == 0.0 {
-        return Stop::At {
-            depth: 0.0,
-            time: 0.0,
-        };
+        return Stop::At { depth: 0.0, time: 0.0 };
     }
     if f0 == 0.0 {
         return Stop::Never;
     }
-    let x = k * v0 * v0 / f0;
-    let depth = if x < 1e15 {
-        m * v0 * v0 / (2.0 * f0) * ln1p_over_x(x)
-    } else {
-        // v0 >> alpha: Lf = m/(2k) ln(1 + x), with ln x taken in pieces so a tiny
-        // F0 cannot overflow x.
-        m / (2.0 * k) * (k.ln() + 2.0 * v0.ln() - f0.ln() + (f0 / (k * v0 * v0)).ln_1p())
-    };
+    // For v0 >> alpha, ln(1 + x) is taken in pieces so a tiny F0 cannot overflow x.
+    let depth = closed_form_depth(m, v0, f0, k).unwrap_or(f64::INFINITY);
     let y = v0 * (k.sqrt() / f0.sqrt());
     let time = if y < 1e15 {
         m * v0 / f0 * atan_over_x(y)
@@ -66,6 +57,23 @@ pub(super) fn stop(m: f64, v0: f64, f0: f64, k: f64) -> Stop {
         m * y.atan() / (f0.sqrt() * k.sqrt())
     };
     Stop::At { depth, time }
+}
+
+/// Lf alone (m) for mass m (kg), impact speed v0 (m/s), strength force F0 (N) and
+/// constant inertia k (kg/m): the hot path of Monte Carlo and fitting. `None`
+/// if the projectile never stops (F0 = 0). Inputs are not checked: callers pass
+/// finite, non-negative values.
+#[inline]
+pub fn closed_form_depth(m: f64, v0: f64, f0: f64, k: f64) -> Option<f64> {
+    if f0 == 0.0 {
+        return (v0 == 0.0).then_some(0.0);
+    }
+    let x = k * v0 * v0 / f0;
+    Some(if x < 1e15 {
+        m * v0 * v0 / (2.0 * f0) * ln1p_over_x(x)
+    } else {
+        m / (2.0 * k) * (k.ln() + 2.0 * v0.ln() - f0.ln() + (f0 / (k * v0 * v0)).ln_1p())
+    })
 }
 
 /// Depth (m) and velocity (m/s) at time t, 0 <= t <= tf.
@@ -87,11 +95,7 @@ pub(super) fn state_at(m: f64, v0: f64, f0: f64, k: f64, t: f64) -> (f64, f64) {
 }
 
 /// A history in closed form.
-pub(super) fn history(
-    motion: &Motion,
-    samples: usize,
-    t_end: Option<f64>,
-) -> Result<History, PhysicsError> {
+pub(super) fn history(motion: &Motion, samples: usize, t_end: Option<f64>) -> Result<History, PhysicsError> {
     let (m, v0, f0, k) = (
         motion.mass(),
         motion.impact_velocity(),

@@ -13,6 +13,7 @@ mod motion;
 mod ode;
 mod quadrature;
 
+pub use closed_form::closed_form_depth;
 pub use motion::{Inertia, Motion};
 
 use std::fmt;
@@ -66,9 +67,7 @@ impl FromStr for SolverChoice {
             "closed-form" | "closed" | "closed_form" => Ok(SolverChoice::Force(Solver::ClosedForm)),
             "quadrature" | "quad" => Ok(SolverChoice::Force(Solver::Quadrature)),
             "ode" => Ok(SolverChoice::Force(Solver::Ode)),
-            _ => Err(format!(
-                "solver '{s}' is not one of auto, closed-form, quadrature, ode"
-            )),
+            _ => Err(format!("solver '{s}' is not one of auto, closed-form, quadrature, ode")),
         }
     }
 }
@@ -145,9 +144,7 @@ impl Motion {
         match (choice, self.inertia()) {
             (SolverChoice::Auto, Inertia::Constant(_)) => Ok(Solver::ClosedForm),
             (SolverChoice::Auto, Inertia::Linear { .. }) => Ok(Solver::Quadrature),
-            (SolverChoice::Force(Solver::ClosedForm), Inertia::Linear { .. }) => {
-                Err(unsuitable_closed_form())
-            }
+            (SolverChoice::Force(Solver::ClosedForm), Inertia::Linear { .. }) => Err(unsuitable_closed_form()),
             (SolverChoice::Force(s), _) => Ok(s),
         }
     }
@@ -186,13 +183,10 @@ impl Motion {
         match (choice, self.inertia()) {
             (SolverChoice::Auto, Inertia::Constant(_)) => Ok(Solver::ClosedForm),
             (SolverChoice::Auto, Inertia::Linear { .. }) => Ok(Solver::Ode),
-            (SolverChoice::Force(Solver::ClosedForm), Inertia::Linear { .. }) => {
-                Err(unsuitable_closed_form())
-            }
+            (SolverChoice::Force(Solver::ClosedForm), Inertia::Linear { .. }) => Err(unsuitable_closed_form()),
             (SolverChoice::Force(Solver::Quadrature), _) => Err(PhysicsError::SolverUnsuitable {
                 solver: "quadrature",
-                reason: "it gives Lf and tf, not a time history; use the ode or closed-form solver"
-                    .into(),
+                reason: "it gives Lf and tf, not a time history; use the ode or closed-form solver".into(),
             }),
             (SolverChoice::Force(s), _) => Ok(s),
         }
@@ -212,12 +206,9 @@ impl Motion {
         rel_tol: f64,
     ) -> Result<History, PhysicsError> {
         if samples < 2 {
-            return Err(crate::error::ParamError::new(
-                "number of history samples",
-                samples as f64,
-                "at least 2",
-            )
-            .into());
+            return Err(
+                crate::error::ParamError::new("number of history samples", samples as f64, "at least 2").into(),
+            );
         }
         if let Some(t) = t_end {
             crate::error::positive("history end time (s)", t)?;
@@ -232,20 +223,15 @@ impl Motion {
 fn unsuitable_closed_form() -> PhysicsError {
     PhysicsError::SolverUnsuitable {
         solver: "closed-form",
-        reason: "b0 changes with the instantaneous velocity in this law (Masri-Durban), so the motion has no closed form; \
+        reason:
+            "b0 changes with the instantaneous velocity in this law (Masri-Durban), so the motion has no closed form; \
                  use quadrature for Lf and tf or ode for histories"
-            .into(),
+                .into(),
     }
 }
 
 /// Equally spaced sample times over [0, t_last].
 fn sample_times(samples: usize, t_last: f64) -> impl Iterator<Item = f64> {
     let n = samples - 1;
-    (0..=n).map(move |i| {
-        if i == n {
-            t_last
-        } else {
-            t_last * i as f64 / n as f64
-        }
-    })
+    (0..=n).map(move |i| if i == n { t_last } else { t_last * i as f64 / n as f64 })
 }

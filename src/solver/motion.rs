@@ -43,12 +43,7 @@ impl Motion {
     /// # Errors
     /// [`PhysicsError`] if m is not positive, v0 or F0 is negative or not finite,
     /// or k(v) is negative anywhere on [0, v0].
-    pub fn new(
-        mass: f64,
-        impact_velocity: f64,
-        strength_force: f64,
-        inertia: Inertia,
-    ) -> Result<Self, PhysicsError> {
+    pub fn new(mass: f64, impact_velocity: f64, strength_force: f64, inertia: Inertia) -> Result<Self, PhysicsError> {
         positive("projectile mass m (kg)", mass)?;
         non_negative("impact velocity v0 (m/s)", impact_velocity)?;
         non_negative("strength force F0 (N)", strength_force)?;

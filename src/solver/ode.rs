@@ -49,14 +49,7 @@ pub(super) fn final_state(motion: &Motion, rel_tol: f64) -> Result<Final, Physic
         evaluations,
     };
     if motion.impact_velocity() == 0.0 {
-        return Ok(done(
-            Stop::At {
-                depth: 0.0,
-                time: 0.0,
-            },
-            0.0,
-            0,
-        ));
+        return Ok(done(Stop::At { depth: 0.0, time: 0.0 }, 0.0, 0));
     }
     if motion.strength_force() == 0.0 {
         return Ok(done(Stop::Never, 0.0, 0));

@@ -18,27 +18,13 @@ pub(super) fn final_state(motion: &Motion, rel_tol: f64) -> Result<Final, Physic
         evaluations,
     };
     if v0 == 0.0 {
-        return Ok(done(
-            Stop::At {
-                depth: 0.0,
-                time: 0.0,
-            },
-            0.0,
-            0,
-        ));
+        return Ok(done(Stop::At { depth: 0.0, time: 0.0 }, 0.0, 0));
     }
     if motion.strength_force() == 0.0 {
         // Integral of dv / (k v^2) diverges at v = 0: it never stops.
         return Ok(done(Stop::Never, 0.0, 0));
     }
-    let depth = integrate(
-        |v| v / motion.force(v),
-        0.0,
-        v0,
-        0.0,
-        rel_tol,
-        QUADRATURE_MAX_INTERVALS,
-    )?;
+    let depth = integrate(|v| v / motion.force(v), 0.0, v0, 0.0, rel_tol, QUADRATURE_MAX_INTERVALS)?;
     let time = integrate(
         |v| 1.0 / motion.force(v),
         0.0,

@@ -27,14 +27,7 @@ pub fn csv_rows(path: &str) -> Vec<std::collections::HashMap<String, String>> {
 }
 
 /// A prepared scene for a shipped target and law.
-pub fn scene(
-    target: &str,
-    law: &str,
-    mass: f64,
-    diameter: f64,
-    nose: Nose,
-    mu: f64,
-) -> PreparedScene {
+pub fn scene(target: &str, law: &str, mass: f64, diameter: f64, nose: Nose, mu: f64) -> PreparedScene {
     let t = TargetLibrary::shipped().get(target).unwrap().clone();
     let law = LawLibrary::shipped().resolve(law, Some(target)).unwrap();
     let p = Projectile::new(mass, diameter, nose, mu).unwrap();

@@ -1,5 +1,6 @@
 //! The `penfit` command: argument parsing and printing only; the library does the work.
 
+mod data;
 mod predict;
 
 use std::process::ExitCode;
@@ -17,16 +18,21 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Final depth Lf and stop time tf (and optionally a time history) for a scene.
+    #[command(args_override_self = true)]
     Predict(predict::Args),
+    /// Check, summarise, import and generate penetration data.
+    #[command(subcommand)]
+    Data(data::Command),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Predict(args) => predict::run(args),
+        Command::Predict(args) => predict::run(args).map(|()| 0),
+        Command::Data(command) => data::run(command),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => ExitCode::from(code),
         Err(e) => {
             eprintln!("error: {e}");
             for cause in e.chain().skip(1) {

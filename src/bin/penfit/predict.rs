@@ -100,8 +100,7 @@ pub fn run(args: Args) -> Result<()> {
     }
     let mut laws = LawLibrary::shipped();
     if let Some(p) = &args.laws {
-        let text =
-            std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?;
+        let text = std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?;
         for law in LawLibrary::parse(&text, &p.display().to_string())?.iter() {
             laws.push(law.clone());
         }
@@ -200,24 +199,15 @@ pub fn run(args: Args) -> Result<()> {
             f.kb,
             f.method.label()
         );
-        let a0 = scene
-            .a0()
-            .map_or("none (Y0 = 0)".into(), |a| format!("{a:.4}"));
-        println!(
-            "A0 {} = {a0}; b0 law {} ({})",
-            s.a0.label(),
-            s.b0.name,
-            s.b0.law.form()
-        );
+        let a0 = scene.a0().map_or("none (Y0 = 0)".into(), |a| format!("{a:.4}"));
+        println!("A0 {} = {a0}; b0 law {} ({})", s.a0.label(), s.b0.name, s.b0.law.form());
         println!(
             "{:>10} {:>10} {:>10} {:>10}  {:<12} {:>10}",
             "v0 (km/s)", "b0", "Lf (mm)", "tf (us)", "solver", "rel. error"
         );
         for p in &predictions {
             let (lf, tf) = match p.result.stop {
-                Stop::At { depth, time } => {
-                    (format!("{:.2}", depth * 1e3), format!("{:.2}", time * 1e6))
-                }
+                Stop::At { depth, time } => (format!("{:.2}", depth * 1e3), format!("{:.2}", time * 1e6)),
                 Stop::Never => ("never stops".into(), "-".into()),
             };
             let b0 = match p.b0 {
@@ -248,8 +238,14 @@ pub fn run(args: Args) -> Result<()> {
     }
     if let (Some(path), Some(csv)) = (&args.history, history_csv) {
         penfit::io::atomic_write(path, csv.as_bytes(), args.force).map_err(anyhow::Error::msg)?;
+        let solver = scene
+            .scene()
+            .speeds
+            .first()
+            .map(|&v| scene.motion(v).and_then(|(m, _, _)| m.history_solver(s.solver)));
+        let solver = solver.and_then(Result::ok).map_or("-", |x| x.label());
         eprintln!(
-            "wrote {} ({} samples per speed)",
+            "wrote {} ({} samples per speed, {solver} solver)",
             path.display(),
             args.samples
         );
@@ -273,7 +269,7 @@ fn b0_json(b0: &B0AtShot) -> serde_json::Value {
 }
 
 fn history_csv(scene: &PreparedScene, samples: usize, t_end: Option<f64>) -> Result<String> {
-    let mut out = String::from("shot_id,t_us,depth_mm,velocity_m_s,deceleration_m_s2,solver\n");
+    let mut out = String::from("shot_id,t_us,depth_mm,velocity_m_s,deceleration_m_s2\n");
     for &v0 in &scene.scene().speeds {
         let h = scene
             .history(v0, samples, t_end)
@@ -281,12 +277,11 @@ fn history_csv(scene: &PreparedScene, samples: usize, t_end: Option<f64>) -> Res
         let id = format!("v{:.0}", v0);
         for i in 0..h.time.len() {
             out.push_str(&format!(
-                "{id},{:.9e},{:.9e},{:.9e},{:.9e},{}\n",
+                "{id},{:.9e},{:.9e},{:.9e},{:.9e}\n",
                 h.time[i] * 1e6,
                 h.depth[i] * 1e3,
                 h.velocity[i],
                 h.deceleration[i],
-                h.solver.label()
             ));
         }
     }

@@ -1,0 +1,534 @@
+//! The loader: reads shots and history tables, checks everything, groups by shot.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use sha2::{Digest, Sha256};
+
+use super::columns::TableKind;
+use super::problem::{Collector, Problem, Severity};
+use super::shot::{Dataset, FileInfo, Observation, Shot, ShotHistory, Source, Uncertainty};
+use super::table::{read_table, RawTable};
+use crate::nose::Nose;
+use crate::projectile::Projectile;
+use crate::target::{Target, TargetLibrary};
+
+/// What the loader needs besides the files.
+#[derive(Debug, Clone)]
+pub struct LoadOptions {
+    /// Target presets that a shots table may name.
+    pub targets: TargetLibrary,
+    /// Relative difference between v0 and the history's initial slope above
+    /// which a warning is given.
+    pub slope_warning: f64,
+}
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        LoadOptions {
+            targets: TargetLibrary::shipped(),
+            slope_warning: 0.1,
+        }
+    }
+}
+
+/// Everything a check found, and the data if there were no errors.
+#[derive(Debug, Clone)]
+pub struct CheckReport {
+    /// The shots (None if any error was found).
+    pub dataset: Option<Dataset>,
+    /// Errors and warnings, in file order.
+    pub problems: Vec<Problem>,
+}
+
+impl CheckReport {
+    /// Number of errors.
+    pub fn errors(&self) -> usize {
+        self.problems.iter().filter(|p| p.severity == Severity::Error).count()
+    }
+    /// Number of warnings.
+    pub fn warnings(&self) -> usize {
+        self.problems.iter().filter(|p| p.severity == Severity::Warning).count()
+    }
+}
+
+/// Loads and checks files, returning the shots or every error found.
+///
+/// # Errors
+/// All problems (errors and warnings) when any error is found.
+pub fn load<P: AsRef<Path>>(paths: &[P], options: &LoadOptions) -> Result<(Dataset, Vec<Problem>), Vec<Problem>> {
+    let report = check(paths, options);
+    match report.dataset {
+        Some(d) => Ok((d, report.problems)),
+        None => Err(report.problems),
+    }
+}
+
+/// Reads and checks files; reports every problem at once.
+pub fn check<P: AsRef<Path>>(paths: &[P], options: &LoadOptions) -> CheckReport {
+    let mut out = Collector::default();
+    let mut tables = Vec::new();
+    let mut files = Vec::new();
+    for p in paths {
+        if let Some((table, bytes)) = read_table(p.as_ref(), &mut out) {
+            files.push(FileInfo {
+                path: table.file.clone(),
+                sha256: hex(&Sha256::digest(&bytes)),
+                kind: table.kind,
+                rows: table.rows,
+            });
+            tables.push(table);
+        }
+    }
+    let mut shots: Vec<Shot> = Vec::new();
+    let mut seen: HashMap<String, (String, usize)> = HashMap::new();
+    for t in tables.iter().filter(|t| t.kind == TableKind::Shots) {
+        read_shots(t, options, &mut seen, &mut shots, &mut out);
+    }
+    let have_shots_table = tables.iter().any(|t| t.kind == TableKind::Shots);
+    if !have_shots_table && tables.iter().any(|t| t.kind == TableKind::History) {
+        let file = tables
+            .iter()
+            .find(|t| t.kind == TableKind::History)
+            .map_or(String::new(), |t| t.file.clone());
+        out.push(
+            "no shots",
+            Problem::error(
+                &file,
+                None,
+                None,
+                "a history table needs a shots table (v0, projectile, target) beside it",
+            ),
+        );
+    }
+    for t in tables.iter().filter(|t| t.kind == TableKind::History) {
+        read_histories(t, &mut shots, have_shots_table, &mut out);
+    }
+    for shot in &shots {
+        check_history(shot, options, &mut out);
+    }
+    let problems = out.finish();
+    let ok = !problems.iter().any(|p| p.severity == Severity::Error);
+    CheckReport {
+        dataset: ok.then_some(Dataset { shots, files }),
+        problems,
+    }
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+fn read_shots(
+    t: &RawTable,
+    options: &LoadOptions,
+    seen: &mut HashMap<String, (String, usize)>,
+    shots: &mut Vec<Shot>,
+    out: &mut Collector,
+) {
+    let file = t.file.as_str();
+    let name = |base: &str| t.columns.get(base).map_or(base.to_string(), |c| c.0.clone());
+    for i in 0..t.rows {
+        let row = t.row(i);
+        // This row's problems: (kind, column, message).
+        let mut errs: Vec<(&'static str, String, String)> = Vec::new();
+        let text = |base: &str| t.text(base).and_then(|(_, v)| v[i].clone());
+        let value = |base: &str| t.number(base).and_then(|(_, v)| v[i]);
+        let reported = |base: &'static str| t.bad.contains(&(i, base));
+        let number =
+            |base: &'static str, what: &str, required: bool, positive: bool, errs: &mut Vec<_>| -> Option<f64> {
+                match value(base) {
+                    Some(v) if (positive && v > 0.0) || (!positive && v >= 0.0) => Some(v),
+                    Some(v) => {
+                        let shown = t
+                            .number(base)
+                            .map_or(String::new(), |_| format!(" (got {v:e} in SI units)"));
+                        errs.push((
+                            "range",
+                            name(base),
+                            format!("{what} must be {}{shown}", if positive { "> 0" } else { ">= 0" }),
+                        ));
+                        None
+                    }
+                    None => {
+                        if required && t.columns.contains_key(base) && !reported(base) {
+                            errs.push(("missing", name(base), format!("missing {what}")));
+                        }
+                        None
+                    }
+                }
+            };
+        let id = text("shot_id");
+        if id.is_none() && t.columns.contains_key("shot_id") {
+            errs.push(("missing", name("shot_id"), "missing: every shot needs an id".into()));
+        }
+        if let Some(id) = &id {
+            if let Some((f, r)) = seen.get(id) {
+                errs.push((
+                    "duplicate id",
+                    name("shot_id"),
+                    format!("duplicate shot id '{id}' (first at {f} row {r})"),
+                ));
+            } else {
+                seen.insert(id.clone(), (file.to_string(), row));
+            }
+        }
+        let source = match text("source") {
+            Some(s) => Source::parse(&s).or_else(|| {
+                errs.push((
+                    "source",
+                    name("source"),
+                    format!("'{s}' is not sph, experiment or synthetic"),
+                ));
+                None
+            }),
+            None => {
+                if t.columns.contains_key("source") {
+                    errs.push((
+                        "missing",
+                        name("source"),
+                        "missing: expected sph, experiment or synthetic".into(),
+                    ));
+                }
+                None
+            }
+        };
+        let mass = number("mass", "the mass", true, true, &mut errs);
+        let diameter = number("diameter", "the diameter", true, true, &mut errs);
+        let v0 = number("impact_velocity", "the impact velocity", true, false, &mut errs);
+        let density = number("density", "the density", false, true, &mut errs);
+        let modulus = number("youngs_modulus", "Young's modulus", false, true, &mut errs);
+        let yield_stress = number("yield_stress", "the yield stress", false, false, &mut errs);
+        let friction = number("friction", "the friction coefficient", false, false, &mut errs).unwrap_or(0.0);
+        let final_depth = number("final_depth", "the final depth", false, false, &mut errs);
+        let final_sd = number(
+            "final_depth_sd",
+            "the final depth's standard deviation",
+            false,
+            true,
+            &mut errs,
+        );
+        let final_res = number(
+            "final_depth_resolution",
+            "the final depth's resolution",
+            false,
+            true,
+            &mut errs,
+        );
+        let stop_time = number("stop_time", "the stop time", false, false, &mut errs);
+        let stop_sd = number(
+            "stop_time_sd",
+            "the stop time's standard deviation",
+            false,
+            true,
+            &mut errs,
+        );
+        let stop_res = number(
+            "stop_time_resolution",
+            "the stop time's resolution",
+            false,
+            true,
+            &mut errs,
+        );
+        let depth_noise = number("depth_noise", "the depth noise", false, true, &mut errs);
+        let nu = value("poisson_ratio");
+        let target = match text("target") {
+            Some(preset_name) => match options.targets.get(&preset_name) {
+                Ok(preset) => preset
+                    .with_values(
+                        density.unwrap_or(preset.density()),
+                        modulus.unwrap_or(preset.youngs_modulus()),
+                        nu.unwrap_or(preset.poisson_ratio()),
+                        yield_stress.unwrap_or(preset.yield_stress()),
+                    )
+                    .map_err(|e| errs.push(("target", name("target"), e.to_string())))
+                    .ok(),
+                Err(e) => {
+                    errs.push(("target", name("target"), e.to_string()));
+                    None
+                }
+            },
+            None => match (density, modulus, nu, yield_stress) {
+                (Some(d), Some(e), Some(n), Some(y)) => {
+                    Target::new(format!("{}-target", id.clone().unwrap_or_default()), d, e, n, y)
+                        .map_err(|e| errs.push(("target", name("poisson_ratio"), e.to_string())))
+                        .ok()
+                }
+                _ => {
+                    errs.push((
+                        "target",
+                        "target".into(),
+                        "missing: name a target preset, or give density_<unit>, youngs_modulus_<unit>, poisson_ratio and yield_stress_<unit>".into(),
+                    ));
+                    None
+                }
+            },
+        };
+        let nose = match (text("nose"), diameter) {
+            (Some(n), Some(d)) => Nose::parse(&n, d)
+                .map_err(|e| errs.push(("nose", name("nose"), e)))
+                .ok(),
+            (None, _) if t.columns.contains_key("nose") => {
+                errs.push((
+                    "missing",
+                    name("nose"),
+                    "missing: expected flat, hemisphere, cone:<angle>deg, ogive:<CRH> or ogive-radius:<s>mm".into(),
+                ));
+                None
+            }
+            _ => None,
+        };
+        let obs = |value: Option<f64>, sd: Option<f64>, res: Option<f64>| {
+            value.map(|v| Observation {
+                value: v,
+                uncertainty: match (sd, res) {
+                    (Some(s), _) => Uncertainty::StandardDeviation(s),
+                    (None, Some(r)) => Uncertainty::Resolution(r),
+                    _ => Uncertainty::Unknown,
+                },
+            })
+        };
+        let clean = errs.is_empty() && !t.bad.iter().any(|&(k, _)| k == i);
+        for (kind, column, message) in errs {
+            out.push(kind, Problem::error(file, Some(row), Some(&column), message));
+        }
+        if let (true, Some(id), Some(source), Some(target), Some(mass), Some(diameter), Some(nose), Some(v0)) =
+            (clean, id, source, target, mass, diameter, nose, v0)
+        {
+            match Projectile::new(mass, diameter, nose, friction) {
+                Ok(projectile) => shots.push(Shot {
+                    id,
+                    source,
+                    target,
+                    projectile,
+                    impact_velocity: v0,
+                    history: None,
+                    final_depth: obs(final_depth, final_sd, final_res),
+                    stop_time: obs(stop_time, stop_sd, stop_res),
+                    depth_noise,
+                    file: file.to_string(),
+                }),
+                Err(e) => out.push("projectile", Problem::error(file, Some(row), None, e.to_string())),
+            }
+        }
+    }
+}
+
+fn read_histories(t: &RawTable, shots: &mut [Shot], have_shots_table: bool, out: &mut Collector) {
+    let file = t.file.as_str();
+    let (Some((id_col, ids)), Some((t_col, time)), Some((d_col, depth))) =
+        (t.text("shot_id"), t.number("t"), t.number("depth"))
+    else {
+        return; // missing columns were reported from the header
+    };
+    let velocity = t.number("velocity");
+    let decel = t.number("deceleration");
+    let mut index: HashMap<&str, usize> = HashMap::new();
+    for (k, s) in shots.iter().enumerate() {
+        index.insert(s.id.as_str(), k);
+    }
+    let mut unknown: HashMap<String, usize> = HashMap::new();
+    let mut grouped: HashMap<usize, (ShotHistory, usize)> = HashMap::new();
+    for i in 0..t.rows {
+        let row = t.row(i);
+        let Some(id) = ids[i].as_deref() else {
+            out.push(
+                "missing",
+                Problem::error(file, Some(row), Some(id_col), "missing shot id"),
+            );
+            continue;
+        };
+        let Some(&k) = index.get(id) else {
+            unknown.entry(id.to_string()).or_insert(row);
+            continue;
+        };
+        let (Some(ti), Some(di)) = (time[i], depth[i]) else {
+            if time[i].is_none() && !t.bad.contains(&(i, "t")) {
+                out.push("missing", Problem::error(file, Some(row), Some(t_col), "missing time"));
+            }
+            if depth[i].is_none() && !t.bad.contains(&(i, "depth")) {
+                out.push("missing", Problem::error(file, Some(row), Some(d_col), "missing depth"));
+            }
+            continue;
+        };
+        let (h, last_row) = grouped.entry(k).or_insert_with(|| {
+            (
+                ShotHistory {
+                    velocity: velocity.map(|_| Vec::new()),
+                    deceleration: decel.map(|_| Vec::new()),
+                    ..Default::default()
+                },
+                row,
+            )
+        });
+        if let Some(&prev) = h.time.last() {
+            if ti <= prev {
+                out.push(
+                    "time order",
+                    Problem::error(
+                        file,
+                        Some(row),
+                        Some(t_col),
+                        format!("time does not increase within shot '{id}' (previous row {last_row})"),
+                    ),
+                );
+            }
+        }
+        *last_row = row;
+        h.time.push(ti);
+        h.depth.push(di);
+        if let (Some(vs), Some((_, v))) = (h.velocity.as_mut(), velocity) {
+            vs.push(v[i].unwrap_or(f64::NAN));
+        }
+        if let (Some(ds), Some((_, d))) = (h.deceleration.as_mut(), decel) {
+            ds.push(d[i].unwrap_or(f64::NAN));
+        }
+    }
+    if have_shots_table {
+        let mut unknown: Vec<_> = unknown.into_iter().collect();
+        unknown.sort_by_key(|(_, r)| *r);
+        for (id, row) in unknown {
+            out.push(
+                "unknown shot",
+                Problem::error(
+                    file,
+                    Some(row),
+                    Some(id_col),
+                    format!("history of shot '{id}', which is not in the shots table"),
+                ),
+            );
+        }
+    }
+    for (k, (h, _)) in grouped {
+        for (name, series) in [("velocity", &h.velocity), ("deceleration", &h.deceleration)] {
+            if series.as_ref().is_some_and(|v| v.iter().any(|x| x.is_nan())) {
+                out.push(
+                    "missing",
+                    Problem::error(
+                        file,
+                        None,
+                        Some(name),
+                        format!("shot '{}' has samples without a {name}", shots[k].id),
+                    ),
+                );
+            }
+        }
+        if shots[k].history.is_some() {
+            out.push(
+                "duplicate history",
+                Problem::error(
+                    file,
+                    None,
+                    Some(id_col),
+                    format!("shot '{}' has a history in two files", shots[k].id),
+                ),
+            );
+        }
+        shots[k].history = Some(h);
+    }
+}
+
+/// Depth must not fall by more than the stated noise can explain, and the initial
+/// slope should match v0.
+///
+/// With N samples of Gaussian noise sigma, the spread between the highest and the
+/// lowest noise value is about 2 sqrt(2 ln N) sigma, so a fall below the running
+/// maximum larger than (2 sqrt(2 ln N) + 2) sigma is not noise (8.5 sigma for 200
+/// samples, 12.5 sigma for a million). With no noise stated, only round-off
+/// (1e-9 of the largest depth) is allowed.
+fn check_history(shot: &Shot, options: &LoadOptions, out: &mut Collector) {
+    let Some(h) = &shot.history else { return };
+    let file = &shot.file;
+    let max_depth = h.depth.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
+    let n = h.len().max(2) as f64;
+    let allowed = shot
+        .depth_noise
+        .map_or(1e-9 * max_depth, |s| (2.0 * (2.0 * n.ln()).sqrt() + 2.0) * s);
+    let mut peak = f64::NEG_INFINITY;
+    for (i, &d) in h.depth.iter().enumerate() {
+        if d < peak - allowed {
+            out.push(
+                "depth decreases",
+                Problem::error(
+                    file,
+                    None,
+                    Some("depth"),
+                    format!(
+                        "shot '{}': depth falls from {:.4} mm to {:.4} mm at sample {} (t = {:.4} us), more than {}",
+                        shot.id,
+                        peak * 1e3,
+                        d * 1e3,
+                        i + 1,
+                        h.time[i] * 1e6,
+                        match shot.depth_noise {
+                            Some(s) => format!(
+                                "the stated noise ({:.4} mm) explains ({:.4} mm)",
+                                s * 1e3,
+                                allowed * 1e3
+                            ),
+                            None =>
+                                "round-off allows; state depth_noise_<unit> in the shots table if the depths are noisy"
+                                    .into(),
+                        }
+                    ),
+                ),
+            );
+            break;
+        }
+        peak = peak.max(d);
+    }
+    if let Some((slope, se)) = initial_slope(h, shot.depth_noise) {
+        let v0 = shot.impact_velocity;
+        if v0 > 0.0 && (slope - v0).abs() > options.slope_warning * v0 + 3.0 * se {
+            out.push(
+                "initial slope",
+                Problem::warning(
+                    file,
+                    None,
+                    Some("impact_velocity"),
+                    format!(
+                        "shot '{}': impact velocity {:.1} m/s disagrees with the history's initial slope {:.1} +- {:.1} m/s ({:+.0}%)",
+                        shot.id,
+                        v0,
+                        slope,
+                        se,
+                        100.0 * (slope - v0) / v0
+                    ),
+                ),
+            );
+        }
+    }
+}
+
+/// Slope at the first sample, and its standard error, from a quadratic fitted to
+/// the first 10% of the samples (at least 6): d = c0 + c1 t' + c2 t'^2, t' = t - t0,
+/// by QR. The noise is the stated sigma, else the fit's residual.
+fn initial_slope(h: &ShotHistory, noise: Option<f64>) -> Option<(f64, f64)> {
+    let n = (h.len() / 10).max(6).min(h.len());
+    if n < 2 {
+        return None;
+    }
+    let t0 = h.time[0];
+    let span = h.time[n - 1] - t0;
+    if !(span > 0.0) {
+        return None;
+    }
+    if n < 4 {
+        let slope = (h.depth[n - 1] - h.depth[0]) / span;
+        return slope.is_finite().then_some((slope, 0.0));
+    }
+    // Scaled time u = t'/span in [0, 1] keeps the design matrix well conditioned.
+    let x = nalgebra::DMatrix::from_fn(n, 3, |i, j| ((h.time[i] - t0) / span).powi(j as i32));
+    let y = nalgebra::DVector::from_iterator(n, h.depth[..n].iter().copied());
+    // Least squares through the thin QR: c = R^-1 Q^T y.
+    let qr = x.clone().qr();
+    let r = qr.r();
+    let r_inv = r.try_inverse()?;
+    let c = &r_inv * (qr.q().transpose() * &y);
+    let residual = (&x * &c - &y).norm_squared() / (n - 3) as f64;
+    let sigma2 = noise.map_or(residual, |s| s * s);
+    let cov = &r_inv * r_inv.transpose() * sigma2;
+    let slope = c[1] / span;
+    let se = cov[(1, 1)].max(0.0).sqrt() / span;
+    (slope.is_finite() && se.is_finite()).then_some((slope, se))
+}

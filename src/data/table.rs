@@ -1,0 +1,403 @@
+//! Reading one CSV or Parquet table with polars into checked columns.
+//!
+//! A CSV file is first read with its numeric columns typed as Float64 (fast);
+//! if polars refuses a cell, it is read again as text so that every bad cell can
+//! be reported with its row and column.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use polars::prelude::*;
+
+use super::columns::{match_column, Matched, TableKind};
+use super::problem::{Collector, Problem};
+
+/// File format, from the extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// Comma-separated text with a header row.
+    Csv,
+    /// Apache Parquet.
+    Parquet,
+}
+
+impl Format {
+    /// `.parquet` / `.pq` are Parquet; anything else is read as CSV.
+    pub fn from_path(path: &Path) -> Format {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
+            Some("parquet" | "pq") => Format::Parquet,
+            _ => Format::Csv,
+        }
+    }
+}
+
+/// A column's values.
+#[derive(Debug, Clone)]
+pub(crate) enum Values {
+    /// SI numbers (None where the cell is empty or was bad and reported).
+    Number(Vec<Option<f64>>),
+    /// Text (None where empty).
+    Text(Vec<Option<String>>),
+}
+
+/// A table that has been read and its header matched.
+#[derive(Debug, Clone)]
+pub(crate) struct RawTable {
+    pub file: String,
+    pub kind: TableKind,
+    pub format: Format,
+    pub rows: usize,
+    pub columns: HashMap<&'static str, (String, Values)>,
+    /// (data index, column base) of cells already reported as bad.
+    pub bad: std::collections::HashSet<(usize, &'static str)>,
+}
+
+impl RawTable {
+    /// Row number as shown to the user for data index i.
+    pub fn row(&self, i: usize) -> usize {
+        match self.format {
+            Format::Csv => i + 2,
+            Format::Parquet => i + 1,
+        }
+    }
+    pub fn number(&self, base: &str) -> Option<(&str, &[Option<f64>])> {
+        match self.columns.get(base) {
+            Some((name, Values::Number(v))) => Some((name.as_str(), v.as_slice())),
+            _ => None,
+        }
+    }
+    pub fn text(&self, base: &str) -> Option<(&str, &[Option<String>])> {
+        match self.columns.get(base) {
+            Some((name, Values::Text(v))) => Some((name.as_str(), v.as_slice())),
+            _ => None,
+        }
+    }
+}
+
+fn header_problems(file: &str, header: &[String], kind: TableKind, out: &mut Collector) -> Vec<Matched> {
+    let mut matched: Vec<Matched> = Vec::new();
+    for (index, name) in header.iter().enumerate() {
+        match match_column(kind, name) {
+            Ok((spec, factor)) => {
+                if let Some(prev) = matched.iter().find(|m| m.spec.base == spec.base) {
+                    out.push(
+                        "duplicate column",
+                        Problem::error(
+                            file,
+                            Some(1),
+                            Some(name),
+                            format!("duplicates column '{}'", header[prev.index]),
+                        ),
+                    );
+                } else {
+                    matched.push(Matched { spec, factor, index });
+                }
+            }
+            Err(message) => out.push("column", Problem::error(file, Some(1), Some(name), message)),
+        }
+    }
+    for spec in kind.columns().iter().filter(|s| s.required) {
+        if !matched.iter().any(|m| m.spec.base == spec.base) {
+            let expected = match spec.quantity {
+                Some(q) => format!("{}_<unit> with one of: {}", spec.base, q.accepted_suffixes().join(", ")),
+                None => spec.base.to_string(),
+            };
+            out.push(
+                "missing column",
+                Problem::error(
+                    file,
+                    Some(1),
+                    Some(spec.base),
+                    format!("missing required column: expected {expected}"),
+                ),
+            );
+        }
+    }
+    matched
+}
+
+/// Checks the first line of a CSV file: empty, headerless or wrongly delimited.
+fn csv_header(file: &str, bytes: &[u8], out: &mut Collector) -> Option<Vec<String>> {
+    let text = String::from_utf8_lossy(&bytes[..bytes.len().min(65536)]);
+    let first = text.lines().next().unwrap_or("").trim_end_matches('\r');
+    if bytes.iter().all(|b| b.is_ascii_whitespace()) {
+        out.push(
+            "empty",
+            Problem::error(
+                file,
+                None,
+                None,
+                "the file is empty; expected a header row of column names",
+            ),
+        );
+        return None;
+    }
+    let cells: Vec<String> = first
+        .split(',')
+        .map(|c| c.trim().trim_matches('"').to_string())
+        .collect();
+    if cells.len() == 1 {
+        for (sep, name) in [(';', "semicolons"), ('\t', "tabs"), ('|', "bars")] {
+            if first.contains(sep) {
+                out.push(
+                    "delimiter",
+                    Problem::error(
+                        file,
+                        Some(1),
+                        None,
+                        format!("the header is separated by {name}; expected commas (CSV)"),
+                    ),
+                );
+                return None;
+            }
+        }
+        if first.split_whitespace().count() > 1 {
+            out.push(
+                "delimiter",
+                Problem::error(
+                    file,
+                    Some(1),
+                    None,
+                    "the header is separated by spaces; expected commas (CSV). For a two-column hydrocode export use `penfit data import`",
+                ),
+            );
+            return None;
+        }
+    }
+    if cells.iter().any(|c| !c.is_empty() && c.parse::<f64>().is_ok()) {
+        out.push(
+            "no header",
+            Problem::error(
+                file,
+                Some(1),
+                None,
+                format!("the first row '{first}' looks like data; expected a header of column names such as shot_id,t_us,depth_mm"),
+            ),
+        );
+        return None;
+    }
+    Some(cells)
+}
+
+/// Reads a table, reporting header and cell problems into `out`. Returns None
+/// when the file cannot be read at all.
+pub(crate) fn read_table(path: &Path, out: &mut Collector) -> Option<(RawTable, Vec<u8>)> {
+    let file = path.display().to_string();
+    let bytes = match std::fs::read(path) {
+        Ok(b) => b,
+        Err(e) => {
+            out.push(
+                "io",
+                Problem::error(&file, None, None, format!("cannot read the file: {e}")),
+            );
+            return None;
+        }
+    };
+    let format = Format::from_path(path);
+    let (header, df) = match format {
+        Format::Csv => {
+            let header = csv_header(&file, &bytes, out)?;
+            (header, None)
+        }
+        Format::Parquet => {
+            let df = match ParquetReader::new(std::io::Cursor::new(bytes.as_slice())).finish() {
+                Ok(df) => df,
+                Err(e) => {
+                    out.push(
+                        "parquet",
+                        Problem::error(&file, None, None, format!("not a readable Parquet file: {e}")),
+                    );
+                    return None;
+                }
+            };
+            let header = df.get_column_names().iter().map(|s| s.to_string()).collect();
+            (header, Some(df))
+        }
+    };
+    let Some(kind) = TableKind::from_header(&header) else {
+        out.push(
+            "kind",
+            Problem::error(
+                &file,
+                Some(1),
+                None,
+                "cannot tell the table's kind: a shots table needs impact_velocity_<unit>, a history table t_<unit> and depth_<unit>",
+            ),
+        );
+        return None;
+    };
+    let matched = header_problems(&file, &header, kind, out);
+    if out.has_errors() && matched.len() < header.len() {
+        // Unknown columns: the rest would only repeat the header's problems.
+        return None;
+    }
+    let df = match df {
+        Some(df) => df,
+        None => read_csv(&bytes, &header, &matched, &file, out)?,
+    };
+    let rows = df.height();
+    let mut columns = HashMap::new();
+    let mut bad = std::collections::HashSet::new();
+    for m in &matched {
+        let name = &header[m.index];
+        let Ok(col) = df.column(name) else { continue };
+        let values = if m.spec.text {
+            Values::Text(text_values(col))
+        } else {
+            let before = out.problems.len();
+            let v = number_values(col, m.factor, &file, name, format, out);
+            if out.problems.len() > before || v.iter().any(Option::is_none) {
+                for (i, x) in v.iter().enumerate() {
+                    if x.is_none()
+                        && col
+                            .get(i)
+                            .is_ok_and(|c| !c.is_null() && c.get_str().is_none_or(|s| !s.trim().is_empty()))
+                    {
+                        bad.insert((i, m.spec.base));
+                    }
+                }
+            }
+            Values::Number(v)
+        };
+        columns.insert(m.spec.base, (name.clone(), values));
+    }
+    Some((
+        RawTable {
+            file,
+            kind,
+            format,
+            rows,
+            columns,
+            bad,
+        },
+        bytes,
+    ))
+}
+
+fn read_csv(
+    bytes: &[u8],
+    header: &[String],
+    matched: &[Matched],
+    file: &str,
+    out: &mut Collector,
+) -> Option<DataFrame> {
+    let schema: Schema = header
+        .iter()
+        .enumerate()
+        .map(|(i, name)| {
+            let numeric = matched.iter().any(|m| m.index == i && !m.spec.text);
+            (
+                name.as_str().into(),
+                if numeric { DataType::Float64 } else { DataType::String },
+            )
+        })
+        .collect();
+    let typed = CsvReadOptions::default()
+        .with_has_header(true)
+        .with_schema(Some(Arc::new(schema)))
+        .into_reader_with_file_handle(std::io::Cursor::new(bytes))
+        .finish();
+    match typed {
+        Ok(df) => Some(df),
+        Err(_) => {
+            // Find every bad cell: read everything as text, then parse ourselves.
+            let all_text: Schema = header.iter().map(|n| (n.as_str().into(), DataType::String)).collect();
+            match CsvReadOptions::default()
+                .with_has_header(true)
+                .with_schema(Some(Arc::new(all_text)))
+                .into_reader_with_file_handle(std::io::Cursor::new(bytes))
+                .finish()
+            {
+                Ok(df) => Some(df),
+                Err(e) => {
+                    out.push(
+                        "csv",
+                        Problem::error(file, None, None, format!("not readable as CSV: {e}")),
+                    );
+                    None
+                }
+            }
+        }
+    }
+}
+
+fn text_values(col: &Column) -> Vec<Option<String>> {
+    match col.cast(&DataType::String) {
+        Ok(c) => match c.str() {
+            Ok(s) => s
+                .iter()
+                .map(|v| v.map(|x| x.trim().to_string()).filter(|x| !x.is_empty()))
+                .collect(),
+            Err(_) => vec![None; col.len()],
+        },
+        Err(_) => vec![None; col.len()],
+    }
+}
+
+fn number_values(
+    col: &Column,
+    factor: f64,
+    file: &str,
+    name: &str,
+    format: Format,
+    out: &mut Collector,
+) -> Vec<Option<f64>> {
+    let row = |i: usize| match format {
+        Format::Csv => i + 2,
+        Format::Parquet => i + 1,
+    };
+    let check = |i: usize, v: f64, out: &mut Collector| -> Option<f64> {
+        if v.is_finite() {
+            Some(v * factor)
+        } else {
+            out.push(
+                "non-finite",
+                Problem::error(file, Some(row(i)), Some(name), format!("{v} is not a finite number")),
+            );
+            None
+        }
+    };
+    if let DataType::String = col.dtype() {
+        let Ok(s) = col.str() else { return vec![None; col.len()] };
+        s.iter()
+            .enumerate()
+            .map(|(i, cell)| {
+                let cell = cell.map(str::trim).filter(|c| !c.is_empty())?;
+                match cell.parse::<f64>() {
+                    Ok(v) => check(i, v, out),
+                    Err(_) => {
+                        out.push(
+                            "non-numeric",
+                            Problem::error(file, Some(row(i)), Some(name), format!("'{cell}' is not a number")),
+                        );
+                        None
+                    }
+                }
+            })
+            .collect()
+    } else {
+        let Ok(c) = col.cast(&DataType::Float64) else {
+            out.push(
+                "dtype",
+                Problem::error(
+                    file,
+                    None,
+                    Some(name),
+                    format!("column of type {} is not numeric", col.dtype()),
+                ),
+            );
+            return vec![None; col.len()];
+        };
+        let c = c.rechunk();
+        let Ok(f) = c.f64() else { return vec![None; col.len()] };
+        f.iter()
+            .enumerate()
+            .map(|(i, v)| v.and_then(|v| check(i, v, out)))
+            .collect()
+    }
+}

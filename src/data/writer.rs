@@ -1,0 +1,224 @@
+//! Writing a dataset back out as a shots table and a history table, in CSV or
+//! Parquet, in the units the paper uses (g, mm, km/s, GPa, us).
+
+use std::path::{Path, PathBuf};
+
+use polars::prelude::*;
+
+use super::shot::{Dataset, Uncertainty};
+use super::table::Format;
+use crate::io::atomic_write;
+use crate::nose::Nose;
+
+/// An SI value in a display unit, to 12 significant digits: drops the binary
+/// noise of the conversion (1e-7 s * 1e6 = 0.09999999999999999 us) and nothing else.
+fn tidy(x: f64) -> f64 {
+    format!("{x:.11e}").parse().unwrap_or(x)
+}
+
+fn nose_text(nose: &Nose) -> String {
+    match nose {
+        Nose::Flat(_) => "flat".into(),
+        Nose::Hemisphere(_) => "hemisphere".into(),
+        Nose::Cone(c) => format!("cone:{}deg", c.half_angle().to_degrees()),
+        Nose::Ogive(o) => format!("ogive:{}", o.crh()),
+        Nose::Profile(_) => "profile".into(),
+    }
+}
+
+/// Writes `<stem>_shots.<ext>` and, if any shot has a history,
+/// `<stem>_histories.<ext>` into `dir`. Both files are written atomically and
+/// existing files are replaced only with `overwrite`.
+///
+/// # Errors
+/// A message naming the file that could not be written (nothing is left half
+/// written), or a shot with a profile nose (profiles live in their own files).
+pub fn write_dataset(
+    data: &Dataset,
+    dir: &Path,
+    stem: &str,
+    format: Format,
+    overwrite: bool,
+) -> Result<Vec<PathBuf>, String> {
+    let ext = match format {
+        Format::Csv => "csv",
+        Format::Parquet => "parquet",
+    };
+    let shots_path = dir.join(format!("{stem}_shots.{ext}"));
+    let hist_path = dir.join(format!("{stem}_histories.{ext}"));
+    let has_history = data.shots.iter().any(|s| s.history.is_some());
+    for p in [Some(&shots_path), has_history.then_some(&hist_path)]
+        .into_iter()
+        .flatten()
+    {
+        if !overwrite && p.exists() {
+            return Err(format!("{} exists; pass --force to replace it", p.display()));
+        }
+    }
+    if let Some(s) = data
+        .shots
+        .iter()
+        .find(|s| matches!(s.projectile.nose(), Nose::Profile(_)))
+    {
+        return Err(format!(
+            "shot '{}' has a profile nose, which a shots table cannot hold",
+            s.id
+        ));
+    }
+    let n = data.shots.len();
+    let opt = |f: &dyn Fn(usize) -> Option<f64>| -> Vec<Option<f64>> { (0..n).map(f).collect() };
+    let sd = |u: Uncertainty| {
+        if let Uncertainty::StandardDeviation(s) = u {
+            Some(s)
+        } else {
+            None
+        }
+    };
+    let res = |u: Uncertainty| {
+        if let Uncertainty::Resolution(r) = u {
+            Some(r)
+        } else {
+            None
+        }
+    };
+    let s = &data.shots;
+    let mut shots = DataFrame::new(
+        n,
+        vec![
+            Column::new("shot_id".into(), s.iter().map(|x| x.id.clone()).collect::<Vec<_>>()),
+            Column::new(
+                "source".into(),
+                s.iter().map(|x| x.source.label().to_string()).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "target".into(),
+                s.iter().map(|x| x.target.name().to_string()).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "density_kg_m3".into(),
+                s.iter().map(|x| x.target.density()).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "youngs_modulus_gpa".into(),
+                s.iter()
+                    .map(|x| tidy(x.target.youngs_modulus() / 1e9))
+                    .collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "poisson_ratio".into(),
+                s.iter().map(|x| x.target.poisson_ratio()).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "yield_stress_gpa".into(),
+                s.iter()
+                    .map(|x| tidy(x.target.yield_stress() / 1e9))
+                    .collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "mass_g".into(),
+                s.iter().map(|x| tidy(x.projectile.mass() * 1e3)).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "diameter_mm".into(),
+                s.iter()
+                    .map(|x| tidy(x.projectile.diameter() * 1e3))
+                    .collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "nose".into(),
+                s.iter().map(|x| nose_text(x.projectile.nose())).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "friction".into(),
+                s.iter().map(|x| x.projectile.friction()).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "impact_velocity_m_s".into(),
+                s.iter().map(|x| x.impact_velocity).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "final_depth_mm".into(),
+                opt(&|i| s[i].final_depth.map(|o| tidy(o.value * 1e3))),
+            ),
+            Column::new(
+                "final_depth_sd_mm".into(),
+                opt(&|i| s[i].final_depth.and_then(|o| sd(o.uncertainty)).map(|v| tidy(v * 1e3))),
+            ),
+            Column::new(
+                "final_depth_resolution_mm".into(),
+                opt(&|i| s[i].final_depth.and_then(|o| res(o.uncertainty)).map(|v| tidy(v * 1e3))),
+            ),
+            Column::new(
+                "stop_time_us".into(),
+                opt(&|i| s[i].stop_time.map(|o| tidy(o.value * 1e6))),
+            ),
+            Column::new(
+                "stop_time_sd_us".into(),
+                opt(&|i| s[i].stop_time.and_then(|o| sd(o.uncertainty)).map(|v| tidy(v * 1e6))),
+            ),
+            Column::new(
+                "stop_time_resolution_us".into(),
+                opt(&|i| s[i].stop_time.and_then(|o| res(o.uncertainty)).map(|v| tidy(v * 1e6))),
+            ),
+            Column::new(
+                "depth_noise_mm".into(),
+                opt(&|i| s[i].depth_noise.map(|v| tidy(v * 1e3))),
+            ),
+        ],
+    )
+    .map_err(|e| e.to_string())?;
+    let mut written = Vec::new();
+    let bytes = encode(&mut shots, format)?;
+    let mut history_bytes = None;
+    if has_history {
+        let (mut ids, mut t, mut d) = (Vec::new(), Vec::new(), Vec::new());
+        let with_v = s
+            .iter()
+            .filter_map(|x| x.history.as_ref())
+            .all(|h| h.velocity.is_some());
+        let mut v = Vec::new();
+        for shot in s {
+            if let Some(h) = &shot.history {
+                for i in 0..h.len() {
+                    ids.push(shot.id.clone());
+                    t.push(tidy(h.time[i] * 1e6));
+                    d.push(tidy(h.depth[i] * 1e3));
+                    if with_v {
+                        v.push(h.velocity.as_ref().map_or(f64::NAN, |vs| vs[i]));
+                    }
+                }
+            }
+        }
+        let mut cols = vec![
+            Column::new("shot_id".into(), ids),
+            Column::new("t_us".into(), t),
+            Column::new("depth_mm".into(), d),
+        ];
+        if with_v {
+            cols.push(Column::new("velocity_m_s".into(), v));
+        }
+        let height = cols[0].len();
+        let mut df = DataFrame::new(height, cols).map_err(|e| e.to_string())?;
+        history_bytes = Some(encode(&mut df, format)?);
+    }
+    atomic_write(&shots_path, &bytes, overwrite)?;
+    written.push(shots_path);
+    if let Some(b) = history_bytes {
+        atomic_write(&hist_path, &b, overwrite)?;
+        written.push(hist_path);
+    }
+    Ok(written)
+}
+
+fn encode(df: &mut DataFrame, format: Format) -> Result<Vec<u8>, String> {
+    let mut buf = Vec::new();
+    match format {
+        Format::Csv => CsvWriter::new(&mut buf)
+            .include_header(true)
+            .with_float_scientific(None)
+            .finish(df),
+        Format::Parquet => ParquetWriter::new(&mut buf).finish(df).map(|_| ()),
+    }
+    .map_err(|e| e.to_string())?;
+    Ok(buf)
+}
