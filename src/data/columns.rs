@@ -140,7 +140,11 @@ pub(crate) fn match_column(kind: TableKind, name: &str) -> Result<(ColumnSpec, f
                 s.base,
                 q.accepted_suffixes().join(", ")
             )),
-            None => unreachable!("split_column returns the whole name when there is no unit"),
+            None => Err(format!(
+                "has no unit; expected {}_<unit> with one of: {}",
+                s.base,
+                q.accepted_suffixes().join(", ")
+            )),
         };
     }
     // A known quantity column without a unit, or with a unit penfit does not know.

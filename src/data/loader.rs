@@ -140,14 +140,10 @@ fn read_shots(
                 match value(base) {
                     Some(v) if (positive && v > 0.0) || (!positive && v >= 0.0) => Some(v),
                     Some(v) => {
-                        let shown = t
-                            .number(base)
-                            .map_or(String::new(), |_| format!(" (got {v:e} in SI units)"));
-                        errs.push((
-                            "range",
-                            name(base),
-                            format!("{what} must be {}{shown}", if positive { "> 0" } else { ">= 0" }),
-                        ));
+                        let shown = v / t.factors.get(base).copied().unwrap_or(1.0);
+                        let shown = format!("{shown:.10e}").parse::<f64>().unwrap_or(shown);
+                        let sign = if positive { "> 0" } else { ">= 0" };
+                        errs.push(("range", name(base), format!("{what} must be {sign}, got {shown}")));
                         None
                     }
                     None => {
@@ -248,6 +244,13 @@ fn read_shots(
                     None
                 }
             },
+            None if ["density", "youngs_modulus", "yield_stress"]
+                .iter()
+                .any(|b| value(b).is_some())
+                && !errs.is_empty() =>
+            {
+                None
+            }
             None => match (density, modulus, nu, yield_stress) {
                 (Some(d), Some(e), Some(n), Some(y)) => {
                     Target::new(format!("{}-target", id.clone().unwrap_or_default()), d, e, n, y)
@@ -328,7 +331,8 @@ fn read_histories(t: &RawTable, shots: &mut [Shot], have_shots_table: bool, out:
         index.insert(s.id.as_str(), k);
     }
     let mut unknown: HashMap<String, usize> = HashMap::new();
-    let mut grouped: HashMap<usize, (ShotHistory, usize)> = HashMap::new();
+    // Per shot: its history and the file row of each sample.
+    let mut grouped: HashMap<usize, (ShotHistory, Vec<usize>)> = HashMap::new();
     for i in 0..t.rows {
         let row = t.row(i);
         let Some(id) = ids[i].as_deref() else {
@@ -351,17 +355,17 @@ fn read_histories(t: &RawTable, shots: &mut [Shot], have_shots_table: bool, out:
             }
             continue;
         };
-        let (h, last_row) = grouped.entry(k).or_insert_with(|| {
+        let (h, rows) = grouped.entry(k).or_insert_with(|| {
             (
                 ShotHistory {
                     velocity: velocity.map(|_| Vec::new()),
                     deceleration: decel.map(|_| Vec::new()),
                     ..Default::default()
                 },
-                row,
+                Vec::new(),
             )
         });
-        if let Some(&prev) = h.time.last() {
+        if let (Some(&prev), Some(&prev_row)) = (h.time.last(), rows.last()) {
             if ti <= prev {
                 out.push(
                     "time order",
@@ -369,12 +373,12 @@ fn read_histories(t: &RawTable, shots: &mut [Shot], have_shots_table: bool, out:
                         file,
                         Some(row),
                         Some(t_col),
-                        format!("time does not increase within shot '{id}' (previous row {last_row})"),
+                        format!("time does not increase within shot '{id}' (previous sample at row {prev_row})"),
                     ),
                 );
             }
         }
-        *last_row = row;
+        rows.push(row);
         h.time.push(ti);
         h.depth.push(di);
         if let (Some(vs), Some((_, v))) = (h.velocity.as_mut(), velocity) {
@@ -399,7 +403,10 @@ fn read_histories(t: &RawTable, shots: &mut [Shot], have_shots_table: bool, out:
             );
         }
     }
-    for (k, (h, _)) in grouped {
+    let mut grouped: Vec<_> = grouped.into_iter().collect();
+    grouped.sort_by_key(|(_, (_, rows))| rows.first().copied());
+    for (k, (h, rows)) in grouped {
+        check_depths(&shots[k], &h, &rows, file, d_col, out);
         for (name, series) in [("velocity", &h.velocity), ("deceleration", &h.deceleration)] {
             if series.as_ref().is_some_and(|v| v.iter().any(|x| x.is_nan())) {
                 out.push(
@@ -428,55 +435,57 @@ fn read_histories(t: &RawTable, shots: &mut [Shot], have_shots_table: bool, out:
     }
 }
 
-/// Depth must not fall by more than the stated noise can explain, and the initial
-/// slope should match v0.
+/// Depth must not fall by more than the stated noise can explain.
 ///
 /// With N samples of Gaussian noise sigma, the spread between the highest and the
 /// lowest noise value is about 2 sqrt(2 ln N) sigma, so a fall below the running
 /// maximum larger than (2 sqrt(2 ln N) + 2) sigma is not noise (8.5 sigma for 200
 /// samples, 12.5 sigma for a million). With no noise stated, only round-off
 /// (1e-9 of the largest depth) is allowed.
-fn check_history(shot: &Shot, options: &LoadOptions, out: &mut Collector) {
-    let Some(h) = &shot.history else { return };
-    let file = &shot.file;
+fn check_depths(shot: &Shot, h: &ShotHistory, rows: &[usize], file: &str, column: &str, out: &mut Collector) {
     let max_depth = h.depth.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
     let n = h.len().max(2) as f64;
     let allowed = shot
         .depth_noise
         .map_or(1e-9 * max_depth, |s| (2.0 * (2.0 * n.ln()).sqrt() + 2.0) * s);
-    let mut peak = f64::NEG_INFINITY;
+    let mut peak = (f64::NEG_INFINITY, 0usize);
     for (i, &d) in h.depth.iter().enumerate() {
-        if d < peak - allowed {
+        if d < peak.0 - allowed {
+            let why = match shot.depth_noise {
+                Some(s) => format!(
+                    "the stated noise ({:.4} mm) explains ({:.4} mm)",
+                    s * 1e3,
+                    allowed * 1e3
+                ),
+                None => "round-off allows; state depth_noise_<unit> in the shots table if the depths are noisy".into(),
+            };
             out.push(
                 "depth decreases",
                 Problem::error(
                     file,
-                    None,
-                    Some("depth"),
+                    Some(rows[i]),
+                    Some(column),
                     format!(
-                        "shot '{}': depth falls from {:.4} mm to {:.4} mm at sample {} (t = {:.4} us), more than {}",
+                        "depth of shot '{}' falls to {:.4} mm from {:.4} mm (row {}), more than {why}",
                         shot.id,
-                        peak * 1e3,
                         d * 1e3,
-                        i + 1,
-                        h.time[i] * 1e6,
-                        match shot.depth_noise {
-                            Some(s) => format!(
-                                "the stated noise ({:.4} mm) explains ({:.4} mm)",
-                                s * 1e3,
-                                allowed * 1e3
-                            ),
-                            None =>
-                                "round-off allows; state depth_noise_<unit> in the shots table if the depths are noisy"
-                                    .into(),
-                        }
+                        peak.0 * 1e3,
+                        rows[peak.1]
                     ),
                 ),
             );
-            break;
+            return;
         }
-        peak = peak.max(d);
+        if d > peak.0 {
+            peak = (d, i);
+        }
     }
+}
+
+/// The initial slope of a history should match v0 (a warning otherwise).
+fn check_history(shot: &Shot, options: &LoadOptions, out: &mut Collector) {
+    let Some(h) = &shot.history else { return };
+    let file = &shot.file;
     if let Some((slope, se)) = initial_slope(h, shot.depth_noise) {
         let v0 = shot.impact_velocity;
         if v0 > 0.0 && (slope - v0).abs() > options.slope_warning * v0 + 3.0 * se {

@@ -55,6 +55,8 @@ pub(crate) struct RawTable {
     pub columns: HashMap<&'static str, (String, Values)>,
     /// (data index, column base) of cells already reported as bad.
     pub bad: std::collections::HashSet<(usize, &'static str)>,
+    /// SI factor of each numeric column's unit.
+    pub factors: HashMap<&'static str, f64>,
 }
 
 impl RawTable {
@@ -102,7 +104,10 @@ fn header_problems(file: &str, header: &[String], kind: TableKind, out: &mut Col
         }
     }
     for spec in kind.columns().iter().filter(|s| s.required) {
-        if !matched.iter().any(|m| m.spec.base == spec.base) {
+        let misnamed = header
+            .iter()
+            .any(|h| h.to_ascii_lowercase().starts_with(spec.base) && match_column(kind, h).is_err());
+        if !misnamed && !matched.iter().any(|m| m.spec.base == spec.base) {
             let expected = match spec.quantity {
                 Some(q) => format!("{}_<unit> with one of: {}", spec.base, q.accepted_suffixes().join(", ")),
                 None => spec.base.to_string(),
@@ -205,7 +210,8 @@ pub(crate) fn read_table(path: &Path, out: &mut Collector) -> Option<(RawTable, 
             (header, None)
         }
         Format::Parquet => {
-            let df = match ParquetReader::new(std::io::Cursor::new(bytes.as_slice())).finish() {
+            let read = guarded(|| ParquetReader::new(std::io::Cursor::new(bytes.as_slice())).finish());
+            let df = match read {
                 Ok(df) => df,
                 Err(e) => {
                     out.push(
@@ -243,6 +249,7 @@ pub(crate) fn read_table(path: &Path, out: &mut Collector) -> Option<(RawTable, 
     let rows = df.height();
     let mut columns = HashMap::new();
     let mut bad = std::collections::HashSet::new();
+    let factors = matched.iter().map(|m| (m.spec.base, m.factor)).collect();
     for m in &matched {
         let name = &header[m.index];
         let Ok(col) = df.column(name) else { continue };
@@ -274,6 +281,7 @@ pub(crate) fn read_table(path: &Path, out: &mut Collector) -> Option<(RawTable, 
             rows,
             columns,
             bad,
+            factors,
         },
         bytes,
     ))
@@ -297,22 +305,26 @@ fn read_csv(
             )
         })
         .collect();
-    let typed = CsvReadOptions::default()
-        .with_has_header(true)
-        .with_schema(Some(Arc::new(schema)))
-        .into_reader_with_file_handle(std::io::Cursor::new(bytes))
-        .finish();
+    let typed = guarded(|| {
+        CsvReadOptions::default()
+            .with_has_header(true)
+            .with_schema(Some(Arc::new(schema)))
+            .into_reader_with_file_handle(std::io::Cursor::new(bytes))
+            .finish()
+    });
     match typed {
         Ok(df) => Some(df),
         Err(_) => {
             // Find every bad cell: read everything as text, then parse ourselves.
             let all_text: Schema = header.iter().map(|n| (n.as_str().into(), DataType::String)).collect();
-            match CsvReadOptions::default()
-                .with_has_header(true)
-                .with_schema(Some(Arc::new(all_text)))
-                .into_reader_with_file_handle(std::io::Cursor::new(bytes))
-                .finish()
-            {
+            let text = guarded(|| {
+                CsvReadOptions::default()
+                    .with_has_header(true)
+                    .with_schema(Some(Arc::new(all_text)))
+                    .into_reader_with_file_handle(std::io::Cursor::new(bytes))
+                    .finish()
+            });
+            match text {
                 Ok(df) => Some(df),
                 Err(e) => {
                     out.push(
@@ -323,6 +335,20 @@ fn read_csv(
                 }
             }
         }
+    }
+}
+
+/// Runs a polars reader, turning a panic inside it (malformed input it does not
+/// expect) into an error, so penfit reports the file instead of aborting.
+fn guarded<F: FnOnce() -> PolarsResult<DataFrame>>(read: F) -> Result<DataFrame, String> {
+    let hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(read));
+    std::panic::set_hook(hook);
+    match result {
+        Ok(Ok(df)) => Ok(df),
+        Ok(Err(e)) => Err(e.to_string()),
+        Err(_) => Err("the reader failed on malformed input".into()),
     }
 }
 
