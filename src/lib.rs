@@ -23,6 +23,7 @@ pub mod b0;
 pub mod cavity;
 pub mod data;
 pub mod error;
+pub mod fit;
 pub mod io;
 pub mod nose;
 pub mod numerics;

@@ -110,6 +110,10 @@ impl PreparedScene {
     pub fn a0(&self) -> Option<f64> {
         self.a0
     }
+    /// k per unit b0: (pi D0^2/4) kB rho_t (kg/m).
+    pub fn inertia_per_b0(&self) -> f64 {
+        self.inertia_per_b0
+    }
     /// F0 = (pi D0^2/4) kA A0 Y0 (N).
     pub fn strength_force(&self) -> f64 {
         self.strength_force

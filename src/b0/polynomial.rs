@@ -1,8 +1,10 @@
 //! b0 as a polynomial in the impact velocity, with the range it was fitted on.
 //!
-//! The coefficients are for the scaled speed u = v0 / scale (scale in m/s, 1000 for
-//! the paper's laws in km/s), ascending powers: b0 = sum c_i u^i, evaluated by
-//! Horner's rule. Keeping the scale makes the coefficients O(1) while v0 stays SI.
+//! The coefficients are for the scaled speed u = (v0 - center) / scale (m/s; the
+//! paper's laws in km/s have center 0 and scale 1000, a fitted law is centred on
+//! its data), ascending powers: b0 = sum c_i u^i, evaluated by Horner's rule.
+//! Keeping the basis scaled makes the coefficients O(1) and well conditioned
+//! while v0 stays SI.
 //!
 //! Shaw (2012) eq. 19 (0.4 GPa): b0 = 0.0019 v^4 - 0.0373 v^3 + 0.2860 v^2 - 1.0059 v + 1.8603,
 //! v in km/s, fitted on 0.5-2.5 km/s. Outside that range a quartic does not tend to
@@ -14,6 +16,7 @@ use crate::error::{positive, ParamError};
 #[derive(Debug, Clone, PartialEq)]
 pub struct Polynomial {
     coefficients: Vec<f64>,
+    center: f64,
     scale: f64,
     range: Option<(f64, f64)>,
 }
@@ -50,14 +53,39 @@ impl Polynomial {
         }
         Ok(Polynomial {
             coefficients,
+            center: 0.0,
             scale,
             range,
         })
     }
 
+    /// As [`Polynomial::new`] in the basis u = (v0 - center)/scale.
+    ///
+    /// # Errors
+    /// As [`Polynomial::new`], or a center that is not finite.
+    pub fn centered(
+        coefficients: Vec<f64>,
+        center: f64,
+        scale: f64,
+        range: Option<(f64, f64)>,
+    ) -> Result<Self, ParamError> {
+        if !center.is_finite() {
+            return Err(ParamError::new("polynomial center (m/s)", center, "finite"));
+        }
+        Ok(Polynomial {
+            center,
+            ..Polynomial::new(coefficients, scale, range)?
+        })
+    }
+
+    /// Center of the basis (m/s).
+    pub fn center(&self) -> f64 {
+        self.center
+    }
+
     /// b0 at impact speed v0 (m/s).
     pub fn eval(&self, v0: f64) -> f64 {
-        let u = v0 / self.scale;
+        let u = (v0 - self.center) / self.scale;
         self.coefficients.iter().rev().fold(0.0, |acc, c| acc * u + c)
     }
 

@@ -32,7 +32,7 @@ pub(super) fn final_state(motion: &Motion) -> Final {
         constant_k(motion),
     );
     Final {
-        stop: stop(m, v0, f0, k),
+        stop: closed_form_stop(m, v0, f0, k),
         solver: Solver::ClosedForm,
         rel_error: CLOSED_FORM_REL,
         evaluations: 0,
@@ -41,7 +41,7 @@ pub(super) fn final_state(motion: &Motion) -> Final {
 
 /// Lf and tf for mass m, impact speed v0, strength force F0 and inertia k.
 #[inline]
-pub(super) fn stop(m: f64, v0: f64, f0: f64, k: f64) -> Stop {
+pub fn closed_form_stop(m: f64, v0: f64, f0: f64, k: f64) -> Stop {
     if v0 == 0.0 {
         return Stop::At { depth: 0.0, time: 0.0 };
     }
@@ -76,6 +76,18 @@ pub fn closed_form_depth(m: f64, v0: f64, f0: f64, k: f64) -> Option<f64> {
     })
 }
 
+/// Depth (m) and velocity (m/s) at time t for constant F0 (N) and k (kg/m);
+/// after the stop (t >= tf) the projectile rests at Lf. Inputs are not checked.
+#[inline]
+pub fn closed_form_state(m: f64, v0: f64, f0: f64, k: f64, t: f64) -> (f64, f64) {
+    if let Stop::At { depth, time } = closed_form_stop(m, v0, f0, k) {
+        if t >= time {
+            return (depth, 0.0);
+        }
+    }
+    state_at(m, v0, f0, k, t.max(0.0))
+}
+
 /// Depth (m) and velocity (m/s) at time t, 0 <= t <= tf.
 #[inline]
 pub(super) fn state_at(m: f64, v0: f64, f0: f64, k: f64, t: f64) -> (f64, f64) {
@@ -102,7 +114,7 @@ pub(super) fn history(motion: &Motion, samples: usize, t_end: Option<f64>) -> Re
         motion.strength_force(),
         constant_k(motion),
     );
-    let stopped = stop(m, v0, f0, k);
+    let stopped = closed_form_stop(m, v0, f0, k);
     let t_last = match (stopped, t_end) {
         (Stop::At { time, .. }, Some(t)) => time.min(t),
         (Stop::At { time, .. }, None) => time,

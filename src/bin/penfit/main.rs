@@ -1,6 +1,7 @@
 //! The `penfit` command: argument parsing and printing only; the library does the work.
 
 mod data;
+mod fit;
 mod predict;
 
 use std::process::ExitCode;
@@ -23,6 +24,11 @@ enum Command {
     /// Check, summarise, import and generate penetration data.
     #[command(subcommand)]
     Data(data::Command),
+    /// Fit b0 per shot, or b0(v0) across shots.
+    #[command(subcommand)]
+    Fit(fit::Command),
+    /// The whole chain for one target: per-shot fits, law comparison, artifact, report.
+    Refit(fit::RefitArgs),
 }
 
 fn main() -> ExitCode {
@@ -30,6 +36,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Predict(args) => predict::run(args).map(|()| 0),
         Command::Data(command) => data::run(command),
+        Command::Fit(command) => fit::run(command).map(|()| 0),
+        Command::Refit(args) => fit::run_refit(args).map(|()| 0),
     };
     match result {
         Ok(code) => ExitCode::from(code),

@@ -1,0 +1,295 @@
+//! Fit artifacts: a fitted b0 law saved as human-readable TOML under fits/, with
+//! its form, parameters, covariance, units, valid range, the points it came
+//! from, the model comparison, the data's provenance (paths and SHA-256 of the
+//! files) and the penfit version. Written atomically; an existing artifact is
+//! replaced only when asked (`--force`).
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::law::{B0Point, LawFit, LawForm};
+use super::select::Comparison;
+use crate::b0::{B0Law, Bounded, Constant, NamedLaw, Polynomial};
+use crate::data::FileInfo;
+use crate::target::Target;
+
+/// The target an artifact belongs to.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ArtifactTarget {
+    /// Preset name.
+    pub name: String,
+    /// rho_t (kg/m^3).
+    pub density_kg_m3: f64,
+    /// E (GPa).
+    pub youngs_modulus_gpa: f64,
+    /// nu.
+    pub poisson_ratio: f64,
+    /// Y0 (GPa).
+    pub yield_stress_gpa: f64,
+}
+
+/// One per-shot b0 the law was fitted to.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ArtifactPoint {
+    /// Shot id.
+    pub shot_id: String,
+    /// Impact speed (m/s).
+    pub v0_m_s: f64,
+    /// b0.
+    pub b0: f64,
+    /// Its standard error.
+    pub se: Option<f64>,
+}
+
+/// One form of the comparison.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ArtifactScore {
+    /// Form.
+    pub form: String,
+    /// AIC (absent if the form could not be fitted).
+    pub aic: Option<f64>,
+    /// AICc (absent if infinite).
+    pub aicc: Option<f64>,
+    /// BIC.
+    pub bic: Option<f64>,
+    /// Leave-one-out CV score.
+    pub loo: Option<f64>,
+    /// Why it could not be fitted.
+    pub error: Option<String>,
+}
+
+/// A data file the fit used.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ArtifactFile {
+    /// Path as given.
+    pub path: String,
+    /// SHA-256 of its bytes.
+    pub sha256: String,
+}
+
+/// A saved fit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Artifact {
+    /// penfit version that wrote it.
+    pub penfit_version: String,
+    /// The artifact's name (its file stem).
+    pub name: String,
+    /// Always "b0-law".
+    pub kind: String,
+    /// constant, linear, polyN or bounded.
+    pub form: String,
+    /// Unit of every velocity here.
+    pub velocity_unit: String,
+    /// Polynomial basis u = (v0 - center)/scale.
+    pub center_m_s: f64,
+    /// See `center_m_s`.
+    pub scale_m_s: f64,
+    /// Names of the parameters.
+    pub parameter_names: Vec<String>,
+    /// Values.
+    pub parameters: Vec<f64>,
+    /// Covariance, row by row.
+    pub covariance: Vec<Vec<f64>>,
+    /// Confidence level of `intervals`.
+    pub level: f64,
+    /// Student-t intervals of the parameters.
+    pub intervals: Vec<[f64; 2]>,
+    /// Points and degrees of freedom.
+    pub n: usize,
+    /// n - p.
+    pub dof: usize,
+    /// Weighted residual sum of squares.
+    pub chi2: f64,
+    /// Speeds the law was fitted on (m/s): it is valid there.
+    pub valid_range_m_s: [f64; 2],
+    /// The A0 law the per-shot fits used.
+    pub a0_law: String,
+    /// The target.
+    pub target: ArtifactTarget,
+    /// Why this form.
+    pub recommended_reason: String,
+    /// The per-shot b0 values.
+    pub points: Vec<ArtifactPoint>,
+    /// The model comparison.
+    pub selection: Vec<ArtifactScore>,
+    /// The data files.
+    pub provenance: Vec<ArtifactFile>,
+}
+
+fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+impl Artifact {
+    /// An artifact for `fit`, chosen in `comparison`, of `points` on `target`.
+    pub fn new(
+        name: &str,
+        fit: &LawFit,
+        comparison: &Comparison,
+        points: &[B0Point],
+        target: &Target,
+        a0_law: &str,
+        files: &[FileInfo],
+    ) -> Self {
+        Artifact {
+            penfit_version: env!("CARGO_PKG_VERSION").into(),
+            name: name.into(),
+            kind: "b0-law".into(),
+            form: fit.form.label(),
+            velocity_unit: "m/s".into(),
+            center_m_s: fit.center,
+            scale_m_s: fit.scale,
+            parameter_names: fit.names.clone(),
+            parameters: fit.parameters.clone(),
+            covariance: (0..fit.p())
+                .map(|i| (0..fit.p()).map(|j| fit.covariance[(i, j)]).collect())
+                .collect(),
+            level: fit.level,
+            intervals: fit.intervals.iter().map(|&(a, b)| [a, b]).collect(),
+            n: fit.n,
+            dof: fit.dof,
+            chi2: fit.chi2,
+            valid_range_m_s: [fit.range.0, fit.range.1],
+            a0_law: a0_law.into(),
+            target: ArtifactTarget {
+                name: target.name().into(),
+                density_kg_m3: target.density(),
+                youngs_modulus_gpa: target.youngs_modulus() / 1e9,
+                poisson_ratio: target.poisson_ratio(),
+                yield_stress_gpa: target.yield_stress() / 1e9,
+            },
+            recommended_reason: comparison.reason.clone(),
+            points: points
+                .iter()
+                .map(|p| ArtifactPoint {
+                    shot_id: p.shot_id.clone(),
+                    v0_m_s: p.v0,
+                    b0: p.b0,
+                    se: p.se,
+                })
+                .collect(),
+            selection: comparison
+                .scores
+                .iter()
+                .map(|s| match &s.fit {
+                    Ok(f) => ArtifactScore {
+                        form: s.form.label(),
+                        aic: finite(f.aic()),
+                        aicc: finite(f.aicc()),
+                        bic: finite(f.bic()),
+                        loo: finite(f.loo),
+                        error: None,
+                    },
+                    Err(e) => ArtifactScore {
+                        form: s.form.label(),
+                        aic: None,
+                        aicc: None,
+                        bic: None,
+                        loo: None,
+                        error: Some(e.clone()),
+                    },
+                })
+                .collect(),
+            provenance: files
+                .iter()
+                .map(|f| ArtifactFile {
+                    path: f.path.clone(),
+                    sha256: f.sha256.clone(),
+                })
+                .collect(),
+        }
+    }
+
+    /// Writes the artifact to `dir/<name>.toml`, atomically; refuses to replace an
+    /// existing file unless `overwrite`.
+    ///
+    /// # Errors
+    /// A message naming the file.
+    pub fn save(&self, dir: &Path, overwrite: bool) -> Result<PathBuf, String> {
+        std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+        let path = dir.join(format!("{}.toml", self.name));
+        let text = toml::to_string(self).map_err(|e| e.to_string())?;
+        let header = format!(
+            "# penfit fit artifact: b0 law '{}' for target '{}'. Velocities in m/s.\n",
+            self.name, self.target.name
+        );
+        crate::io::atomic_write(&path, format!("{header}{text}").as_bytes(), overwrite)?;
+        Ok(path)
+    }
+
+    /// Reads an artifact.
+    ///
+    /// # Errors
+    /// A message naming the file and what is wrong.
+    pub fn load(path: &Path) -> Result<Artifact, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let a: Artifact = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        let p = a.parameters.len();
+        if a.kind != "b0-law" || a.covariance.len() != p || a.covariance.iter().any(|r| r.len() != p) {
+            return Err(format!(
+                "{}: not a b0-law artifact with a {p}x{p} covariance",
+                path.display()
+            ));
+        }
+        a.law().map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok(a)
+    }
+
+    /// The form.
+    ///
+    /// # Errors
+    /// A message if the form is unknown.
+    pub fn law_form(&self) -> Result<LawForm, String> {
+        LawForm::parse(&self.form)
+    }
+
+    /// The law with the given parameters (the fitted ones, or a Monte Carlo draw).
+    ///
+    /// # Errors
+    /// A message if the parameters do not make a valid law.
+    pub fn law_with(&self, parameters: &[f64]) -> Result<B0Law, String> {
+        let range = Some((self.valid_range_m_s[0], self.valid_range_m_s[1]));
+        Ok(match self.law_form()? {
+            LawForm::Constant => B0Law::Constant(Constant::new(parameters[0]).map_err(|e| e.to_string())?),
+            LawForm::Polynomial(_) => B0Law::Polynomial(
+                Polynomial::centered(parameters.to_vec(), self.center_m_s, self.scale_m_s, range)
+                    .map_err(|e| e.to_string())?,
+            ),
+            LawForm::Bounded => {
+                B0Law::Bounded(Bounded::new(0.5, parameters[0], parameters[1]).map_err(|e| e.to_string())?)
+            }
+        })
+    }
+
+    /// The fitted law.
+    ///
+    /// # Errors
+    /// As [`Artifact::law_with`].
+    pub fn law(&self) -> Result<B0Law, String> {
+        self.law_with(&self.parameters)
+    }
+
+    /// The fitted law with its name, for `predict`.
+    ///
+    /// # Errors
+    /// As [`Artifact::law_with`].
+    pub fn named_law(&self) -> Result<NamedLaw, String> {
+        Ok(NamedLaw {
+            name: self.name.clone(),
+            source: format!("penfit {} fit ({}) of {} shots", self.penfit_version, self.form, self.n),
+            target: Some(self.target.name.clone()),
+            law: self.law()?,
+        })
+    }
+}
+
+/// Resolves `fit:NAME` (fits/NAME.toml) or a path ending in `.toml` to an
+/// artifact path; None for other law names.
+pub fn artifact_path(name: &str, fits_dir: &Path) -> Option<PathBuf> {
+    if let Some(n) = name.strip_prefix("fit:") {
+        return Some(fits_dir.join(format!("{n}.toml")));
+    }
+    name.ends_with(".toml").then(|| PathBuf::from(name))
+}

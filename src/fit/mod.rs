@@ -1,0 +1,29 @@
+//! Fitting b0 (and A0) to penetration data, with honest uncertainties.
+//!
+//! - [`fit_shot`]: one shot, from its depth-time (and velocity-time) history or
+//!   from its final depth and stop time. Brent (argmin `BrentOpt`) for one
+//!   parameter, Gauss-Newton with a line search (argmin `GaussNewtonLS`, nalgebra)
+//!   for b0 and A0 together; parameters are fitted as logarithms so they stay
+//!   positive. Standard errors from sigma^2 (J^T J)^-1, Wald and
+//!   profile-likelihood intervals.
+//! - [`fit_law`]: b0(v0) across shots as a constant, linear, polynomial or bounded
+//!   law, weighted by each shot's b0 uncertainty, with covariance and Student-t
+//!   intervals; [`compare_laws`] ranks the forms by AIC, AICc, BIC and
+//!   leave-one-out cross-validation.
+//! - [`artifact`]: fits saved under fits/ as TOML, atomically, never overwritten
+//!   without being asked.
+
+pub mod artifact;
+mod chain;
+mod error;
+mod law;
+mod select;
+mod shot;
+mod stats;
+
+pub use chain::{check_against, refit, BandCheck, Refit, DEFAULT_FORMS};
+pub use error::FitError;
+pub use law::{fit_law, B0Point, LawFit, LawForm};
+pub use select::{compare_laws, Comparison, FormScore};
+pub use shot::{fit_shot, Estimate, FitData, ShotFit, ShotFitOptions};
+pub use stats::student_t_quantile;

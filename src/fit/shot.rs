@@ -1,0 +1,707 @@
+//! One shot's b0 (and optionally A0) from its history or its final observations.
+//!
+//! Model: the closed-form motion with b0 constant during the shot (Shaw 2012),
+//! L(t; b0, A0) and v(t; b0, A0), or Lf and tf. Residuals are scaled by each
+//! block's noise sigma (stated, or estimated from the fit). Parameters are
+//! theta = ln b0 (and ln A0), so both stay positive without bounds.
+//!
+//! Uncertainty: cov(theta) = s^2 (J^T J)^-1 with J the Jacobian of the scaled
+//! residuals (s^2 = 1 when sigma is known, else SSE/(n-p)); intervals
+//! exp(theta +- q se) with q the normal (known sigma) or Student-t (estimated)
+//! quantile. Where the cost is visibly not quadratic over that interval, the
+//! profile-likelihood interval is computed as well.
+
+use argmin::core::{CostFunction, Executor, Jacobian, Operator, State};
+use argmin::solver::brent::{BrentOpt, BrentRoot};
+use argmin::solver::gaussnewton::GaussNewtonLS;
+use argmin::solver::linesearch::{condition::ArmijoCondition, BacktrackingLineSearch};
+use nalgebra::{DMatrix, DVector};
+
+use super::error::FitError;
+use super::stats::student_t_quantile;
+use crate::b0::{B0Law, Constant, NamedLaw};
+use crate::cavity::A0Law;
+use crate::data::{Shot, Uncertainty};
+use crate::scene::{PreparedScene, Scene};
+use crate::solver::{closed_form_state, closed_form_stop, Stop};
+
+/// Which observations to fit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FitData {
+    /// The history if the shot has one, else the final observations.
+    #[default]
+    Auto,
+    /// Depth (and velocity, if recorded) against time.
+    History,
+    /// Final depth and stop time.
+    Final,
+}
+
+/// Options of a per-shot fit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShotFitOptions {
+    /// A0 law (the starting value when A0 is fitted).
+    pub a0: A0Law,
+    /// Fit A0 too (only from a history).
+    pub fit_a0: bool,
+    /// Confidence level of the intervals.
+    pub level: f64,
+    /// What to fit.
+    pub data: FitData,
+    /// Compute profile intervals where the problem is visibly nonlinear.
+    pub profile: bool,
+}
+
+impl Default for ShotFitOptions {
+    fn default() -> Self {
+        ShotFitOptions {
+            a0: A0Law::Bishop,
+            fit_a0: false,
+            level: 0.95,
+            data: FitData::Auto,
+            profile: true,
+        }
+    }
+}
+
+/// A fitted parameter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate {
+    /// Best value.
+    pub value: f64,
+    /// Standard error (delta method: value * se of its logarithm).
+    pub se: f64,
+    /// Interval from the Jacobian: exp(theta +- q se_theta).
+    pub interval: (f64, f64),
+    /// Profile-likelihood interval, where computed.
+    pub profile: Option<(f64, f64)>,
+}
+
+impl Estimate {
+    /// The interval to report: the profile one where it was computed.
+    pub fn best_interval(&self) -> (f64, f64) {
+        self.profile.unwrap_or(self.interval)
+    }
+}
+
+/// The result of one shot's fit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShotFit {
+    /// Shot id.
+    pub shot_id: String,
+    /// Impact speed (m/s).
+    pub v0: f64,
+    /// "history" or "final observations".
+    pub data: &'static str,
+    /// b0.
+    pub b0: Estimate,
+    /// A0, if fitted.
+    pub a0: Option<Estimate>,
+    /// Number of observations.
+    pub n: usize,
+    /// Degrees of freedom n - p.
+    pub dof: usize,
+    /// RMS of the unscaled depth (or first block's) residuals, in SI.
+    pub residual_rms: f64,
+    /// Whether the noise was stated (normal quantiles) or estimated (Student t).
+    pub sigma_known: bool,
+    /// Condition number of the scaled Jacobian.
+    pub condition: f64,
+    /// Correlation of ln b0 and ln A0, if both were fitted.
+    pub correlation: Option<f64>,
+    /// Residual evaluations used.
+    pub evaluations: usize,
+    /// Plain-language cautions.
+    pub warnings: Vec<String>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Kind {
+    Depth,
+    Velocity,
+    FinalDepth,
+    StopTime,
+}
+
+#[derive(Debug, Clone)]
+struct Block {
+    kind: Kind,
+    t: Vec<f64>,
+    y: Vec<f64>,
+    sigma: Option<f64>,
+}
+
+#[derive(Debug, Clone)]
+struct Model {
+    m: f64,
+    v0: f64,
+    f0_per_a0: f64,
+    k_per_b0: f64,
+    blocks: Vec<Block>,
+    /// Sigma used for each block (stated or estimated).
+    scale: Vec<f64>,
+    /// ln A0 when A0 is held fixed.
+    fixed_ln_a0: f64,
+}
+
+impl Model {
+    fn n(&self) -> usize {
+        self.blocks.iter().map(|b| b.y.len()).sum()
+    }
+
+    /// Scaled residuals (model - data)/sigma at ln b0, ln A0.
+    fn residuals_into(&self, ln_b0: f64, ln_a0: f64, out: &mut Vec<f64>) {
+        out.clear();
+        let (f0, k) = (self.f0_per_a0 * ln_a0.exp(), self.k_per_b0 * ln_b0.exp());
+        for (b, &s) in self.blocks.iter().zip(&self.scale) {
+            match b.kind {
+                Kind::Depth => out.extend(
+                    b.t.iter()
+                        .zip(&b.y)
+                        .map(|(&t, &y)| (closed_form_state(self.m, self.v0, f0, k, t).0 - y) / s),
+                ),
+                Kind::Velocity => out.extend(
+                    b.t.iter()
+                        .zip(&b.y)
+                        .map(|(&t, &y)| (closed_form_state(self.m, self.v0, f0, k, t).1 - y) / s),
+                ),
+                Kind::FinalDepth | Kind::StopTime => {
+                    let stop = closed_form_stop(self.m, self.v0, f0, k);
+                    let v = match (stop, b.kind) {
+                        (Stop::At { depth, .. }, Kind::FinalDepth) => depth,
+                        (Stop::At { time, .. }, _) => time,
+                        (Stop::Never, _) => f64::MAX.sqrt(),
+                    };
+                    out.push((v - b.y[0]) / s);
+                }
+            }
+        }
+    }
+
+    fn residuals(&self, ln_b0: f64, ln_a0: f64) -> Vec<f64> {
+        let mut r = Vec::with_capacity(self.n());
+        self.residuals_into(ln_b0, ln_a0, &mut r);
+        r
+    }
+
+    fn half_ssq(&self, ln_b0: f64, ln_a0: f64) -> f64 {
+        0.5 * self.residuals(ln_b0, ln_a0).iter().map(|r| r * r).sum::<f64>()
+    }
+
+    /// Jacobian of the scaled residuals by central differences (columns: ln b0[, ln A0]).
+    fn jacobian(&self, ln_b0: f64, ln_a0: f64, fit_a0: bool) -> DMatrix<f64> {
+        let h = 1e-5;
+        let p = if fit_a0 { 2 } else { 1 };
+        let mut j = DMatrix::zeros(self.n(), p);
+        let col = |plus: Vec<f64>, minus: Vec<f64>| {
+            plus.iter()
+                .zip(&minus)
+                .map(|(a, b)| (a - b) / (2.0 * h))
+                .collect::<Vec<_>>()
+        };
+        let c0 = col(self.residuals(ln_b0 + h, ln_a0), self.residuals(ln_b0 - h, ln_a0));
+        j.set_column(0, &DVector::from_vec(c0));
+        if fit_a0 {
+            let c1 = col(self.residuals(ln_b0, ln_a0 + h), self.residuals(ln_b0, ln_a0 - h));
+            j.set_column(1, &DVector::from_vec(c1));
+        }
+        j
+    }
+}
+
+struct OneParam<'a> {
+    model: &'a Model,
+    ln_a0: Option<f64>,
+    offset: f64,
+}
+
+impl CostFunction for OneParam<'_> {
+    type Param = f64;
+    type Output = f64;
+    fn cost(&self, theta: &f64) -> Result<f64, argmin::core::Error> {
+        let c = match self.ln_a0 {
+            Some(a) => self.model.half_ssq(*theta, a),
+            None => best_a0_for(self.model, *theta).1,
+        };
+        Ok(c - self.offset)
+    }
+}
+
+/// For a fixed ln b0, the ln A0 that minimises the cost, and that cost.
+fn best_a0_for(model: &Model, ln_b0: f64) -> (f64, f64) {
+    struct A0Cost<'a>(&'a Model, f64);
+    impl CostFunction for A0Cost<'_> {
+        type Param = f64;
+        type Output = f64;
+        fn cost(&self, a: &f64) -> Result<f64, argmin::core::Error> {
+            Ok(self.0.half_ssq(self.1, *a))
+        }
+    }
+    let a0 = model.fixed_ln_a0;
+    let solver = BrentOpt::new(a0 - 3.0, a0 + 3.0).set_tolerance(1e-10, 1e-12);
+    match Executor::new(A0Cost(model, ln_b0), solver)
+        .configure(|s| s.max_iters(200))
+        .run()
+    {
+        Ok(r) => (r.state.get_best_param().copied().unwrap_or(a0), r.state.get_best_cost()),
+        Err(_) => (a0, model.half_ssq(ln_b0, a0)),
+    }
+}
+
+struct TwoParam<'a>(&'a Model);
+
+impl Operator for TwoParam<'_> {
+    type Param = DVector<f64>;
+    type Output = DVector<f64>;
+    fn apply(&self, p: &DVector<f64>) -> Result<DVector<f64>, argmin::core::Error> {
+        Ok(DVector::from_vec(self.0.residuals(p[0], p[1])))
+    }
+}
+
+impl Jacobian for TwoParam<'_> {
+    type Param = DVector<f64>;
+    type Jacobian = DMatrix<f64>;
+    fn jacobian(&self, p: &DVector<f64>) -> Result<DMatrix<f64>, argmin::core::Error> {
+        Ok(self.0.jacobian(p[0], p[1], true))
+    }
+}
+
+/// Search range of ln b0: b0 in [1e-3, 50].
+const LN_B0_RANGE: (f64, f64) = (-6.907_755_278_982_137, 3.912_023_005_428_146);
+
+fn build_model(shot: &Shot, options: &ShotFitOptions) -> Result<(Model, &'static str), FitError> {
+    let fail = |message: String| FitError::Shot {
+        shot: shot.id.clone(),
+        message,
+    };
+    let law = NamedLaw {
+        name: "fit".into(),
+        source: String::new(),
+        target: None,
+        law: B0Law::Constant(Constant::new(1.0).map_err(|e| fail(e.to_string()))?),
+    };
+    let scene = PreparedScene::new(Scene::new(
+        shot.target.clone(),
+        shot.projectile.clone(),
+        vec![shot.impact_velocity],
+        law,
+        options.a0,
+    ))?;
+    let a0 = scene
+        .a0()
+        .ok_or_else(|| fail("the target has no strength (Y0 = 0), so A0 cannot be used or fitted".into()))?;
+    if a0 <= 0.0 {
+        return Err(fail(
+            "A0 is 0: the projectile never stops and b0 cannot be fitted from its stop".into(),
+        ));
+    }
+    let use_history = match options.data {
+        FitData::History => true,
+        FitData::Final => false,
+        FitData::Auto => shot.history.is_some(),
+    };
+    let mut blocks = Vec::new();
+    let data;
+    if use_history {
+        let h = shot
+            .history
+            .as_ref()
+            .ok_or_else(|| fail("has no history to fit".into()))?;
+        blocks.push(Block {
+            kind: Kind::Depth,
+            t: h.time.clone(),
+            y: h.depth.clone(),
+            sigma: shot.depth_noise,
+        });
+        if let Some(v) = &h.velocity {
+            blocks.push(Block {
+                kind: Kind::Velocity,
+                t: h.time.clone(),
+                y: v.clone(),
+                sigma: None,
+            });
+        }
+        data = "history";
+    } else {
+        if options.fit_a0 {
+            return Err(fail(
+                "A0 and b0 together need a history; final observations fix only one combination".into(),
+            ));
+        }
+        let sd = |u: Uncertainty, what: &str| {
+            u.standard_deviation().ok_or_else(|| {
+                fail(format!(
+                    "the {what} has no stated uncertainty; give its _sd_<unit> or _resolution_<unit> column"
+                ))
+            })
+        };
+        let lf = shot
+            .final_depth
+            .ok_or_else(|| fail("has neither a history nor a final depth".into()))?;
+        blocks.push(Block {
+            kind: Kind::FinalDepth,
+            t: vec![],
+            y: vec![lf.value],
+            sigma: Some(sd(lf.uncertainty, "final depth")?),
+        });
+        if let Some(tf) = shot.stop_time {
+            blocks.push(Block {
+                kind: Kind::StopTime,
+                t: vec![],
+                y: vec![tf.value],
+                sigma: Some(sd(tf.uncertainty, "stop time")?),
+            });
+        }
+        data = "final observations";
+    }
+    let p = if options.fit_a0 { 2 } else { 1 };
+    let n: usize = blocks.iter().map(|b| b.y.len()).sum();
+    if n < p {
+        return Err(FitError::TooLittleData {
+            what: format!("shot '{}': observations for {p} parameter(s)", shot.id),
+            needed: p,
+            got: n,
+        });
+    }
+    let unknown = blocks.iter().any(|b| b.sigma.is_none());
+    if unknown && n <= p {
+        return Err(FitError::TooLittleData {
+            what: format!(
+                "shot '{}': observations to estimate the noise as well as {p} parameter(s)",
+                shot.id
+            ),
+            needed: p + 1,
+            got: n,
+        });
+    }
+    let scale = blocks.iter().map(|b| b.sigma.unwrap_or(1.0)).collect();
+    let model = Model {
+        m: shot.projectile.mass(),
+        v0: shot.impact_velocity,
+        f0_per_a0: scene.strength_force() / a0,
+        k_per_b0: scene.inertia_per_b0(),
+        blocks,
+        scale,
+        fixed_ln_a0: a0.ln(),
+    };
+    Ok((model, data))
+}
+
+/// Minimises over ln b0 at fixed ln A0: a coarse scan on a subsample, then Brent.
+fn brent_b0(model: &Model, ln_a0: f64, evaluations: &mut usize) -> Result<f64, FitError> {
+    let n = model.n();
+    let stride = (n / 64).max(1);
+    let coarse = Model {
+        blocks: model
+            .blocks
+            .iter()
+            .map(|b| {
+                if b.t.is_empty() {
+                    b.clone()
+                } else {
+                    Block {
+                        t: b.t.iter().step_by(stride).copied().collect(),
+                        y: b.y.iter().step_by(stride).copied().collect(),
+                        ..b.clone()
+                    }
+                }
+            })
+            .collect(),
+        ..model.clone()
+    };
+    let steps = 22;
+    let (lo, hi) = LN_B0_RANGE;
+    let grid: Vec<f64> = (0..=steps).map(|i| lo + (hi - lo) * i as f64 / steps as f64).collect();
+    let costs: Vec<f64> = grid.iter().map(|&g| coarse.half_ssq(g, ln_a0)).collect();
+    *evaluations += steps + 1;
+    let best = costs
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(b.1))
+        .map_or(0, |(i, _)| i);
+    let step = (hi - lo) / steps as f64;
+    let solver = BrentOpt::new(grid[best] - step, grid[best] + step).set_tolerance(1e-10, 1e-12);
+    let result = Executor::new(
+        OneParam {
+            model,
+            ln_a0: Some(ln_a0),
+            offset: 0.0,
+        },
+        solver,
+    )
+    .configure(|s| s.max_iters(200))
+    .run()
+    .map_err(|e| FitError::Optimiser(e.to_string()))?;
+    *evaluations += result.state.get_iter() as usize + 1;
+    result
+        .state
+        .get_best_param()
+        .copied()
+        .ok_or_else(|| FitError::Optimiser("Brent returned no parameter".into()))
+}
+
+/// Where cost(theta) - cost_min reaches `delta`, on one side of the minimum.
+fn profile_edge(
+    model: &Model,
+    ln_a0: Option<f64>,
+    theta: f64,
+    cmin: f64,
+    delta: f64,
+    step: f64,
+    evaluations: &mut usize,
+) -> Option<f64> {
+    let f = OneParam {
+        model,
+        ln_a0,
+        offset: cmin + delta,
+    };
+    let mut far = theta + step;
+    for _ in 0..40 {
+        *evaluations += 1;
+        if f.cost(&far).ok()? > 0.0 {
+            let (a, b) = if far > theta { (theta, far) } else { (far, theta) };
+            let r = Executor::new(
+                OneParam {
+                    model,
+                    ln_a0,
+                    offset: cmin + delta,
+                },
+                BrentRoot::new(a, b, 1e-10),
+            )
+            .configure(|s| s.max_iters(200))
+            .run()
+            .ok()?;
+            *evaluations += r.state.get_iter() as usize;
+            return r.state.get_best_param().copied();
+        }
+        far = theta + (far - theta) * 2.0;
+        if !(LN_B0_RANGE.0 - 5.0..=LN_B0_RANGE.1 + 5.0).contains(&far) {
+            return None;
+        }
+    }
+    None
+}
+
+/// Fits one shot.
+///
+/// # Errors
+/// [`FitError`] when the shot lacks the data (no history, no stated
+/// uncertainty on a final observation), there are too few observations for the
+/// parameters and the noise, the fit is degenerate, or the optimiser fails.
+pub fn fit_shot(shot: &Shot, options: &ShotFitOptions) -> Result<ShotFit, FitError> {
+    let (mut model, data) = build_model(shot, options)?;
+    let p = if options.fit_a0 { 2 } else { 1 };
+    let n = model.n();
+    let mut evaluations = 0usize;
+    let mut warnings = Vec::new();
+    // Several blocks of unknown noise: estimate each block's sigma from a fit of
+    // that block alone, then fit jointly with those sigmas.
+    let unknown_blocks = model.blocks.iter().filter(|b| b.sigma.is_none()).count();
+    if unknown_blocks > 1 || (unknown_blocks == 1 && model.blocks.len() > 1) {
+        for i in 0..model.blocks.len() {
+            if model.blocks[i].sigma.is_some() {
+                continue;
+            }
+            let alone = Model {
+                blocks: vec![model.blocks[i].clone()],
+                scale: vec![1.0],
+                ..model.clone()
+            };
+            let th = brent_b0(&alone, alone.fixed_ln_a0, &mut evaluations)?;
+            let dof = alone.n().saturating_sub(p).max(1);
+            model.scale[i] = (2.0 * alone.half_ssq(th, alone.fixed_ln_a0) / dof as f64)
+                .sqrt()
+                .max(f64::MIN_POSITIVE);
+        }
+    }
+    let sigma_known = unknown_blocks == 0 || model.blocks.len() > 1;
+    let ln_a0_fixed = model.fixed_ln_a0;
+    let mut theta_b = brent_b0(&model, ln_a0_fixed, &mut evaluations)?;
+    let mut theta_a = ln_a0_fixed;
+    if options.fit_a0 {
+        let solver = GaussNewtonLS::new(BacktrackingLineSearch::new(
+            ArmijoCondition::new(1e-4).map_err(|e| FitError::Optimiser(e.to_string()))?,
+        ))
+        .with_tolerance(1e-12)
+        .map_err(|e| FitError::Optimiser(e.to_string()))?;
+        let start = DVector::from_vec(vec![theta_b, theta_a]);
+        let result = Executor::new(TwoParam(&model), solver)
+            .configure(|s| s.param(start).max_iters(100))
+            .run()
+            .map_err(|e| FitError::Optimiser(e.to_string()))?;
+        let best = result
+            .state
+            .get_best_param()
+            .cloned()
+            .ok_or_else(|| FitError::Optimiser("Gauss-Newton returned no parameter".into()))?;
+        evaluations += result.problem.counts.values().sum::<u64>() as usize;
+        if best.iter().all(|x| x.is_finite()) && model.half_ssq(best[0], best[1]) <= model.half_ssq(theta_b, theta_a) {
+            theta_b = best[0];
+            theta_a = best[1];
+        }
+    }
+    let cost = model.half_ssq(theta_b, theta_a);
+    evaluations += 1;
+    let dof = n - p;
+    let s2 = if sigma_known {
+        1.0
+    } else {
+        if dof == 0 {
+            return Err(FitError::TooLittleData {
+                what: format!("shot '{}': degrees of freedom to estimate the noise", shot.id),
+                needed: p + 1,
+                got: n,
+            });
+        }
+        2.0 * cost / dof as f64
+    };
+    if !(s2 > 0.0) {
+        return Err(FitError::Degenerate(format!(
+            "shot '{}': the model fits the data exactly, so no honest interval exists",
+            shot.id
+        )));
+    }
+    let j = model.jacobian(theta_b, theta_a, options.fit_a0);
+    evaluations += 2 * p;
+    let jtj = j.transpose() * &j;
+    let svd = j.clone().svd(false, false);
+    let condition = svd.singular_values.max() / svd.singular_values.min();
+    let cov = jtj
+        .try_inverse()
+        .filter(|c| c.iter().all(|x| x.is_finite()))
+        .ok_or_else(|| {
+            FitError::Degenerate(format!(
+                "shot '{}': the data do not constrain b0{} (singular Jacobian)",
+                shot.id,
+                if options.fit_a0 { " and A0" } else { "" }
+            ))
+        })?
+        * s2;
+    let q = student_t_quantile(options.level, if sigma_known { f64::INFINITY } else { dof as f64 });
+    let se_b = cov[(0, 0)].max(0.0).sqrt();
+    // Visible nonlinearity: the cost at theta +- q se differs from the quadratic prediction.
+    let delta = if sigma_known {
+        0.5 * q * q
+    } else {
+        cost * q * q / dof as f64
+    };
+    let nonlinear = |model: &Model, ln_a0: Option<f64>, theta: f64, se: f64, evaluations: &mut usize| -> bool {
+        let f = OneParam {
+            model,
+            ln_a0,
+            offset: cost,
+        };
+        *evaluations += 2;
+        [theta - q * se, theta + q * se]
+            .iter()
+            .any(|t| f.cost(t).map_or(true, |c| ((c / delta) - 1.0).abs() > 0.1))
+    };
+    let ln_a0_for_profile = if options.fit_a0 { None } else { Some(theta_a) };
+    let profile_b = if options.profile && nonlinear(&model, ln_a0_for_profile, theta_b, se_b, &mut evaluations) {
+        let lo = profile_edge(
+            &model,
+            ln_a0_for_profile,
+            theta_b,
+            cost,
+            delta,
+            -q * se_b,
+            &mut evaluations,
+        );
+        let hi = profile_edge(
+            &model,
+            ln_a0_for_profile,
+            theta_b,
+            cost,
+            delta,
+            q * se_b,
+            &mut evaluations,
+        );
+        let interval = (lo.map_or(0.0, f64::exp), hi.map_or(f64::INFINITY, f64::exp));
+        warnings.push(format!(
+            "the fit is visibly nonlinear in b0: the profile-likelihood interval [{:.4}, {:.4}] is reported{}",
+            interval.0,
+            interval.1,
+            if lo.is_none() || hi.is_none() {
+                " (open: the data do not bound b0 on one side)"
+            } else {
+                ""
+            }
+        ));
+        Some(interval)
+    } else {
+        None
+    };
+    let b0 = Estimate {
+        value: theta_b.exp(),
+        se: theta_b.exp() * se_b,
+        interval: ((theta_b - q * se_b).exp(), (theta_b + q * se_b).exp()),
+        profile: profile_b,
+    };
+    if theta_b <= LN_B0_RANGE.0 + 0.05 || theta_b >= LN_B0_RANGE.1 - 0.05 {
+        warnings.push(format!(
+            "b0 = {:.4} is at the edge of the search range [0.001, 50]: the data do not constrain it",
+            b0.value
+        ));
+    }
+    let (a0, correlation) = if options.fit_a0 {
+        let se_a = cov[(1, 1)].max(0.0).sqrt();
+        let corr = cov[(0, 1)] / (se_a * se_b);
+        if corr.abs() > 0.995 {
+            warnings.push(format!(
+                "ln b0 and ln A0 are almost perfectly correlated (r = {corr:.4}): this history cannot separate them"
+            ));
+        }
+        // The history must reach the slow part, where the strength term dominates.
+        if let Some(t_last) = model
+            .blocks
+            .iter()
+            .filter(|b| !b.t.is_empty())
+            .filter_map(|b| b.t.last().copied())
+            .reduce(f64::max)
+        {
+            let (_, v_last) = closed_form_state(
+                model.m,
+                model.v0,
+                model.f0_per_a0 * theta_a.exp(),
+                model.k_per_b0 * theta_b.exp(),
+                t_last,
+            );
+            if v_last > 0.5 * model.v0 {
+                warnings.push(format!(
+                    "A0 is not identifiable from this history: it ends before the projectile slows down (v = {:.0}% of v0 at the last sample)",
+                    100.0 * v_last / model.v0
+                ));
+            }
+        }
+        (
+            Some(Estimate {
+                value: theta_a.exp(),
+                se: theta_a.exp() * se_a,
+                interval: ((theta_a - q * se_a).exp(), (theta_a + q * se_a).exp()),
+                profile: None,
+            }),
+            Some(corr),
+        )
+    } else {
+        (None, None)
+    };
+    let first = &model.blocks[0];
+    let r = model.residuals(theta_b, theta_a);
+    let k = first.y.len();
+    let residual_rms = (r[..k].iter().map(|x| (x * model.scale[0]).powi(2)).sum::<f64>() / k as f64).sqrt();
+    Ok(ShotFit {
+        shot_id: shot.id.clone(),
+        v0: shot.impact_velocity,
+        data,
+        b0,
+        a0,
+        n,
+        dof,
+        residual_rms,
+        sigma_known,
+        condition,
+        correlation,
+        evaluations,
+        warnings,
+    })
+}
