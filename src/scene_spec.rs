@@ -317,9 +317,15 @@ impl SceneSpec {
                 "missing the b0 law (--b0 quartic, --b0 1.041, --b0 masri-durban)",
             )
         })?;
-        let b0 = laws
-            .resolve(&law_name, Some(target.name()))
-            .map_err(|e| err("b0", e.to_string()))?;
+        // `fit:NAME` or a path ending in .toml is a saved fit (fits/NAME.toml).
+        let b0 = match crate::fit::artifact::artifact_path(&law_name, Path::new("fits")) {
+            Some(path) => crate::fit::artifact::Artifact::load(&path)
+                .and_then(|a| a.named_law())
+                .map_err(|e| err("b0 fit artifact", e))?,
+            None => laws
+                .resolve(&law_name, Some(target.name()))
+                .map_err(|e| err("b0", e.to_string()))?,
+        };
         let a0 = A0Law::parse(self.a0.as_deref().unwrap_or("bishop")).map_err(|e| err("a0", e))?;
         let solver: SolverChoice = self
             .solver

@@ -69,8 +69,11 @@ pub fn closed_form_depth(m: f64, v0: f64, f0: f64, k: f64) -> Option<f64> {
         return (v0 == 0.0).then_some(0.0);
     }
     let x = k * v0 * v0 / f0;
-    Some(if x < 1e15 {
+    Some(if x < 0.5 {
         m * v0 * v0 / (2.0 * f0) * ln1p_over_x(x)
+    } else if x < 1e15 {
+        // 1 + x is exact to an ulp here and ln is much cheaper than ln_1p.
+        m * (1.0 + x).ln() / (2.0 * k)
     } else {
         m / (2.0 * k) * (k.ln() + 2.0 * v0.ln() - f0.ln() + (f0 / (k * v0 * v0)).ln_1p())
     })
