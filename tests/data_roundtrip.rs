@@ -62,7 +62,7 @@ fn try_load(name: &str, bytes: &[u8]) {
     std::fs::write(&p, bytes).unwrap();
     let shots = repo("tests/data/good/shots.csv");
     // Alone and beside a valid shots table: any result is fine, a panic is not.
-    let _ = penfit::data::check(&[p.clone()], &LoadOptions::default());
+    let _ = penfit::data::check(std::slice::from_ref(&p), &LoadOptions::default());
     let _ = penfit::data::check(&[shots, p.clone()], &LoadOptions::default());
     let opts = penfit::data::TwoColumnOptions {
         time_unit: penfit::units::lookup("us").unwrap(),

@@ -519,7 +519,7 @@ fn initial_slope(h: &ShotHistory, noise: Option<f64>) -> Option<(f64, f64)> {
     }
     let t0 = h.time[0];
     let span = h.time[n - 1] - t0;
-    if !(span > 0.0) {
+    if span.is_nan() || span <= 0.0 {
         return None;
     }
     if n < 4 {

@@ -294,7 +294,7 @@ pub fn fit_law(points: &[B0Point], form: LawForm, level: f64) -> Result<LawFit, 
         LawForm::Bounded => fit_bounded(&v, &y, &w)?,
     };
     let dof = n - p;
-    if !(chi2 > 1e-28 * y.norm_squared().max(f64::MIN_POSITIVE)) {
+    if chi2.is_nan() || chi2 <= 1e-28 * y.norm_squared().max(f64::MIN_POSITIVE) {
         return Err(FitError::Degenerate(format!(
             "the {} law fits the {n} points exactly (identical or too few shots), so no honest interval exists",
             form.label()

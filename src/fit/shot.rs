@@ -23,7 +23,7 @@ use crate::b0::{B0Law, Constant, NamedLaw};
 use crate::cavity::A0Law;
 use crate::data::{Shot, Uncertainty};
 use crate::scene::{PreparedScene, Scene};
-use crate::solver::{closed_form_state, closed_form_stop, Stop};
+use crate::solver::{closed_form_state, ClosedFormMotion, Stop};
 
 /// Which observations to fit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -153,21 +153,13 @@ impl Model {
     fn residuals_into(&self, ln_b0: f64, ln_a0: f64, out: &mut Vec<f64>) {
         out.clear();
         let (f0, k) = (self.f0_per_a0 * ln_a0.exp(), self.k_per_b0 * ln_b0.exp());
+        let motion = ClosedFormMotion::new(self.m, self.v0, f0, k);
         for (b, &s) in self.blocks.iter().zip(&self.scale) {
             match b.kind {
-                Kind::Depth => out.extend(
-                    b.t.iter()
-                        .zip(&b.y)
-                        .map(|(&t, &y)| (closed_form_state(self.m, self.v0, f0, k, t).0 - y) / s),
-                ),
-                Kind::Velocity => out.extend(
-                    b.t.iter()
-                        .zip(&b.y)
-                        .map(|(&t, &y)| (closed_form_state(self.m, self.v0, f0, k, t).1 - y) / s),
-                ),
+                Kind::Depth => out.extend(b.t.iter().zip(&b.y).map(|(&t, &y)| (motion.state(t).0 - y) / s)),
+                Kind::Velocity => out.extend(b.t.iter().zip(&b.y).map(|(&t, &y)| (motion.state(t).1 - y) / s)),
                 Kind::FinalDepth | Kind::StopTime => {
-                    let stop = closed_form_stop(self.m, self.v0, f0, k);
-                    let v = match (stop, b.kind) {
+                    let v = match (motion.stop(), b.kind) {
                         (Stop::At { depth, .. }, Kind::FinalDepth) => depth,
                         (Stop::At { time, .. }, _) => time,
                         (Stop::Never, _) => f64::MAX.sqrt(),
@@ -238,7 +230,7 @@ fn best_a0_for(model: &Model, ln_b0: f64) -> (f64, f64) {
         }
     }
     let a0 = model.fixed_ln_a0;
-    let solver = BrentOpt::new(a0 - 3.0, a0 + 3.0).set_tolerance(1e-10, 1e-12);
+    let solver = BrentOpt::new(a0 - 3.0, a0 + 3.0).set_tolerance(1e-8, 1e-9);
     match Executor::new(A0Cost(model, ln_b0), solver)
         .configure(|s| s.max_iters(200))
         .run()
@@ -301,8 +293,7 @@ fn build_model(shot: &Shot, options: &ShotFitOptions) -> Result<(Model, &'static
         FitData::Auto => shot.history.is_some(),
     };
     let mut blocks = Vec::new();
-    let data;
-    if use_history {
+    let data = if use_history {
         let h = shot
             .history
             .as_ref()
@@ -321,7 +312,7 @@ fn build_model(shot: &Shot, options: &ShotFitOptions) -> Result<(Model, &'static
                 sigma: None,
             });
         }
-        data = "history";
+        "history"
     } else {
         if options.fit_a0 {
             return Err(fail(
@@ -352,8 +343,8 @@ fn build_model(shot: &Shot, options: &ShotFitOptions) -> Result<(Model, &'static
                 sigma: Some(sd(tf.uncertainty, "stop time")?),
             });
         }
-        data = "final observations";
-    }
+        "final observations"
+    };
     let p = if options.fit_a0 { 2 } else { 1 };
     let n: usize = blocks.iter().map(|b| b.y.len()).sum();
     if n < p {
@@ -420,7 +411,8 @@ fn brent_b0(model: &Model, ln_a0: f64, evaluations: &mut usize) -> Result<f64, F
         .min_by(|a, b| a.1.total_cmp(b.1))
         .map_or(0, |(i, _)| i);
     let step = (hi - lo) / steps as f64;
-    let solver = BrentOpt::new(grid[best] - step, grid[best] + step).set_tolerance(1e-10, 1e-12);
+    // ln b0 to 1e-8 (relative) is far below any standard error, in about a dozen evaluations.
+    let solver = BrentOpt::new(grid[best] - step, grid[best] + step).set_tolerance(1e-8, 1e-9);
     let result = Executor::new(
         OneParam {
             model,
@@ -555,7 +547,7 @@ pub fn fit_shot(shot: &Shot, options: &ShotFitOptions) -> Result<ShotFit, FitErr
         }
         2.0 * cost / dof as f64
     };
-    if !(s2 > 0.0) {
+    if s2.is_nan() || s2 <= 0.0 {
         return Err(FitError::Degenerate(format!(
             "shot '{}': the model fits the data exactly, so no honest interval exists",
             shot.id

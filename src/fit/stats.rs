@@ -27,7 +27,7 @@ pub(crate) fn weighted_least_squares(
     let yw = y.component_mul(&sw);
     let svd = xw.clone().svd(true, true);
     let (smax, smin) = (svd.singular_values.max(), svd.singular_values.min());
-    if !(smin > smax * 1e-12) {
+    if smin.is_nan() || smin <= smax * 1e-12 {
         return None;
     }
     let qr = xw.clone().qr();

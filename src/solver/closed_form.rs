@@ -79,22 +79,66 @@ pub fn closed_form_depth(m: f64, v0: f64, f0: f64, k: f64) -> Option<f64> {
     })
 }
 
+/// The closed-form motion prepared for many time evaluations: the stop and
+/// omega = sqrt(F0 k)/m are computed once, so each state costs one tan and one
+/// ln_1p (the inner loop of the history fits).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClosedFormMotion {
+    m: f64,
+    v0: f64,
+    f0: f64,
+    k: f64,
+    omega: f64,
+    stop: Stop,
+}
+
+impl ClosedFormMotion {
+    /// Mass m (kg), impact speed v0 (m/s), F0 (N), k (kg/m). Inputs are not checked.
+    #[inline]
+    pub fn new(m: f64, v0: f64, f0: f64, k: f64) -> Self {
+        ClosedFormMotion {
+            m,
+            v0,
+            f0,
+            k,
+            omega: f0.sqrt() * k.sqrt() / m,
+            stop: closed_form_stop(m, v0, f0, k),
+        }
+    }
+
+    /// Lf and tf.
+    pub fn stop(&self) -> Stop {
+        self.stop
+    }
+
+    /// Depth (m) and velocity (m/s) at t; after the stop the projectile rests at Lf.
+    #[inline]
+    pub fn state(&self, t: f64) -> (f64, f64) {
+        if let Stop::At { depth, time } = self.stop {
+            if t >= time {
+                return (depth, 0.0);
+            }
+        }
+        state_with_omega(self.m, self.v0, self.f0, self.k, self.omega, t.max(0.0))
+    }
+}
+
 /// Depth (m) and velocity (m/s) at time t for constant F0 (N) and k (kg/m);
 /// after the stop (t >= tf) the projectile rests at Lf. Inputs are not checked.
 #[inline]
 pub fn closed_form_state(m: f64, v0: f64, f0: f64, k: f64, t: f64) -> (f64, f64) {
-    if let Stop::At { depth, time } = closed_form_stop(m, v0, f0, k) {
-        if t >= time {
-            return (depth, 0.0);
-        }
-    }
-    state_at(m, v0, f0, k, t.max(0.0))
+    ClosedFormMotion::new(m, v0, f0, k).state(t)
 }
 
 /// Depth (m) and velocity (m/s) at time t, 0 <= t <= tf.
 #[inline]
 pub(super) fn state_at(m: f64, v0: f64, f0: f64, k: f64, t: f64) -> (f64, f64) {
-    let omega_t = (f0.sqrt() * k.sqrt() / m) * t;
+    state_with_omega(m, v0, f0, k, f0.sqrt() * k.sqrt() / m, t)
+}
+
+#[inline]
+fn state_with_omega(m: f64, v0: f64, f0: f64, k: f64, omega: f64, t: f64) -> (f64, f64) {
+    let omega_t = omega * t;
     let tau = tan_over_x(omega_t);
     let a = f0 / m * t * tau;
     let b = v0 * (k / m) * t * tau;

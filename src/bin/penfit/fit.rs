@@ -123,7 +123,7 @@ fn shot_table(out: &mut String, fits: &[penfit::fit::ShotFit], level: f64) {
     let pct = level * 100.0;
     let _ = writeln!(
         out,
-        "{:<26} {:>9} {:>9} {:>9} {:>21} {:>10} {:>5} {:>10}  {}",
+        "{:<26} {:>9} {:>9} {:>9} {:>21} {:>10} {:>5} {:>10}  data",
         "shot",
         "v0 (km/s)",
         "b0",
@@ -132,7 +132,6 @@ fn shot_table(out: &mut String, fits: &[penfit::fit::ShotFit], level: f64) {
         "A0",
         "n",
         "rms",
-        "data"
     );
     for f in fits {
         let (lo, hi) = f.b0.best_interval();
