@@ -128,12 +128,15 @@ pub fn generate(spec: &SynthSpec) -> Result<(Dataset, Truth), PhysicsError> {
             let h = scene.history(v0, spec.samples, None)?;
             let depth = h.depth.iter().map(|d| d + depth_noise.sample(&mut rng)).collect();
             let id = format!("syn-{}-v{:04.0}", target.name(), v0);
+            // 12 significant digits, like the tables: the truth is not changed by
+            // last-bit differences in how the physics is evaluated.
+            let tidy = |x: f64| format!("{x:.11e}").parse::<f64>().unwrap_or(x);
             tt.shots.push(TruthShot {
                 id: id.clone(),
                 impact_velocity_m_s: v0,
-                b0: p.b0.at(v0),
-                final_depth_mm: lf * 1e3,
-                stop_time_us: tf * 1e6,
+                b0: tidy(p.b0.at(v0)),
+                final_depth_mm: tidy(lf * 1e3),
+                stop_time_us: tidy(tf * 1e6),
             });
             shots.push(Shot {
                 id,
