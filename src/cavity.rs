@@ -52,7 +52,15 @@ impl A0Law {
     /// [`PhysicsError`] if A0 would be negative (Y0/E so large the logarithm is
     /// below -1) or a given value is not finite and >= 0.
     pub fn a0(&self, target: &Target) -> Result<Option<f64>, PhysicsError> {
-        let (e, nu, y) = (target.youngs_modulus(), target.poisson_ratio(), target.yield_stress());
+        self.a0_from(target.youngs_modulus(), target.poisson_ratio(), target.yield_stress())
+    }
+
+    /// A0 from E (Pa), nu and Y0 (Pa) directly, without building a [`Target`]
+    /// (the Monte Carlo inner loop). Same rules as [`A0Law::a0`].
+    ///
+    /// # Errors
+    /// As [`A0Law::a0`].
+    pub fn a0_from(&self, e: f64, nu: f64, y: f64) -> Result<Option<f64>, PhysicsError> {
         let a0 = match self {
             A0Law::Given(v) => {
                 return crate::error::non_negative("A0 (dimensionless)", *v)

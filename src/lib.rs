@@ -25,6 +25,7 @@ pub mod data;
 pub mod error;
 pub mod fit;
 pub mod io;
+pub mod mc;
 pub mod nose;
 pub mod numerics;
 pub mod projectile;

@@ -1,0 +1,280 @@
+//! Input distributions, parsed from text with units: `3.6g` (fixed),
+//! `normal(3.6g, 0.02g)`, `lognormal(0.4GPa, 0.05)` (median and sigma of ln),
+//! `uniform(0.1, 0.15)`, `truncnormal(3.6g, 0.05g, 3.5g, 3.7g)`,
+//! `triangular(0.9km/s, 1km/s, 1.1km/s)` (low, mode, high).
+
+use rand::Rng;
+use rand_distr::{Distribution, StandardNormal};
+use statrs::distribution::{ContinuousCDF, Normal};
+
+use crate::units::{parse_quantity, Quantity};
+
+/// A distribution of one input (SI).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Dist {
+    /// Always this value.
+    Fixed(f64),
+    /// Normal(mean, sd).
+    Normal {
+        /// Mean.
+        mean: f64,
+        /// Standard deviation.
+        sd: f64,
+    },
+    /// exp(Normal(ln median, sigma)).
+    LogNormal {
+        /// Median.
+        median: f64,
+        /// Standard deviation of ln x.
+        sigma: f64,
+    },
+    /// Uniform on [low, high].
+    Uniform {
+        /// Low end.
+        low: f64,
+        /// High end.
+        high: f64,
+    },
+    /// Normal(mean, sd) restricted to [low, high].
+    TruncatedNormal {
+        /// Mean of the parent normal.
+        mean: f64,
+        /// Its sd.
+        sd: f64,
+        /// Low end.
+        low: f64,
+        /// High end.
+        high: f64,
+    },
+    /// Triangular on [low, high] with its peak at mode.
+    Triangular {
+        /// Low end.
+        low: f64,
+        /// Peak.
+        mode: f64,
+        /// High end.
+        high: f64,
+    },
+}
+
+fn std_normal() -> Normal {
+    // Normal::new(0, 1) cannot fail.
+    Normal::new(0.0, 1.0).unwrap_or_else(|_| unreachable!("standard normal parameters are valid"))
+}
+
+impl Dist {
+    /// Checks the parameters.
+    ///
+    /// # Errors
+    /// A message naming the bad parameter.
+    pub fn validate(self) -> Result<Self, String> {
+        let finite = |xs: &[f64]| xs.iter().all(|x| x.is_finite());
+        let ok = match self {
+            Dist::Fixed(v) => finite(&[v]),
+            Dist::Normal { mean, sd } => finite(&[mean, sd]) && sd > 0.0,
+            Dist::LogNormal { median, sigma } => finite(&[median, sigma]) && median > 0.0 && sigma > 0.0,
+            Dist::Uniform { low, high } => finite(&[low, high]) && high > low,
+            Dist::TruncatedNormal { mean, sd, low, high } => finite(&[mean, sd, low, high]) && sd > 0.0 && high > low,
+            Dist::Triangular { low, mode, high } => {
+                finite(&[low, mode, high]) && low <= mode && mode <= high && high > low
+            }
+        };
+        if ok {
+            Ok(self)
+        } else {
+            Err(format!(
+                "{self:?}: parameters must be finite, spreads > 0 and low < high (low <= mode <= high)"
+            ))
+        }
+    }
+
+    /// Whether it is a fixed value.
+    pub fn is_fixed(&self) -> bool {
+        matches!(self, Dist::Fixed(_))
+    }
+
+    /// One draw.
+    pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
+        match *self {
+            Dist::Fixed(v) => v,
+            Dist::Normal { mean, sd } => mean + sd * Distribution::<f64>::sample(&StandardNormal, rng),
+            Dist::LogNormal { median, sigma } => {
+                median * (sigma * Distribution::<f64>::sample(&StandardNormal, rng)).exp()
+            }
+            Dist::Uniform { low, high } => low + (high - low) * rng.random::<f64>(),
+            Dist::Triangular { .. } | Dist::TruncatedNormal { .. } => self.quantile(rng.random::<f64>()),
+        }
+    }
+
+    /// The quantile function at p in (0, 1) (clamped, so statrs never panics).
+    pub fn quantile(&self, p: f64) -> f64 {
+        let p = p.clamp(1e-15, 1.0 - 1e-15);
+        let z = |p: f64| std_normal().inverse_cdf(p.clamp(1e-15, 1.0 - 1e-15));
+        match *self {
+            Dist::Fixed(v) => v,
+            Dist::Normal { mean, sd } => mean + sd * z(p),
+            Dist::LogNormal { median, sigma } => median * (sigma * z(p)).exp(),
+            Dist::Uniform { low, high } => low + (high - low) * p,
+            Dist::TruncatedNormal { mean, sd, low, high } => {
+                let n = std_normal();
+                let (a, b) = (n.cdf((low - mean) / sd), n.cdf((high - mean) / sd));
+                (mean + sd * z(a + p * (b - a))).clamp(low, high)
+            }
+            Dist::Triangular { low, mode, high } => {
+                let f = (mode - low) / (high - low);
+                if p < f {
+                    low + ((high - low) * (mode - low) * p).sqrt()
+                } else {
+                    high - ((high - low) * (high - mode) * (1.0 - p)).sqrt()
+                }
+            }
+        }
+    }
+
+    /// The mean (the nominal value of the delta method).
+    pub fn mean(&self) -> f64 {
+        match *self {
+            Dist::Fixed(v) => v,
+            Dist::Normal { mean, .. } => mean,
+            Dist::LogNormal { median, sigma } => median * (0.5 * sigma * sigma).exp(),
+            Dist::Uniform { low, high } => 0.5 * (low + high),
+            Dist::Triangular { low, mode, high } => (low + mode + high) / 3.0,
+            Dist::TruncatedNormal { .. } => self.moments().0,
+        }
+    }
+
+    /// The standard deviation.
+    pub fn sd(&self) -> f64 {
+        match *self {
+            Dist::Fixed(_) => 0.0,
+            Dist::Normal { sd, .. } => sd,
+            Dist::LogNormal { median, sigma } => median * ((sigma * sigma).exp_m1() * (sigma * sigma).exp()).sqrt(),
+            Dist::Uniform { low, high } => (high - low) / 12f64.sqrt(),
+            Dist::Triangular { low, mode, high } => {
+                ((low * low + mode * mode + high * high - low * mode - low * high - mode * high) / 18.0).sqrt()
+            }
+            Dist::TruncatedNormal { .. } => self.moments().1,
+        }
+    }
+
+    /// Mean and sd by quadrature of the quantile function (truncated normal).
+    fn moments(&self) -> (f64, f64) {
+        let n = 2000;
+        let xs: Vec<f64> = (0..n).map(|i| self.quantile((i as f64 + 0.5) / n as f64)).collect();
+        let m = xs.iter().sum::<f64>() / n as f64;
+        (m, (xs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / n as f64).sqrt())
+    }
+
+    /// Parses a fixed value or a distribution with units of `quantity`.
+    ///
+    /// # Errors
+    /// A message naming the expected forms and units.
+    pub fn parse(text: &str, quantity: Quantity) -> Result<Dist, String> {
+        let t = text.trim();
+        let value = |s: &str| parse_quantity(s, quantity);
+        let Some((name, rest)) = t.split_once('(') else {
+            return value(t).map(Dist::Fixed);
+        };
+        let inner = rest.strip_suffix(')').ok_or_else(|| format!("'{text}': missing ')'"))?;
+        let args: Vec<&str> = inner.split(',').map(str::trim).collect();
+        let need = |n: usize| {
+            if args.len() == n {
+                Ok(())
+            } else {
+                Err(format!("'{text}': {name} takes {n} values, got {}", args.len()))
+            }
+        };
+        let d = match name.trim().to_ascii_lowercase().as_str() {
+            "normal" => {
+                need(2)?;
+                Dist::Normal {
+                    mean: value(args[0])?,
+                    sd: value(args[1])?,
+                }
+            }
+            "lognormal" => {
+                need(2)?;
+                let sigma: f64 = args[1]
+                    .parse()
+                    .map_err(|_| format!("'{text}': the lognormal sigma is a plain number (sd of ln x)"))?;
+                Dist::LogNormal {
+                    median: value(args[0])?,
+                    sigma,
+                }
+            }
+            "uniform" => {
+                need(2)?;
+                Dist::Uniform {
+                    low: value(args[0])?,
+                    high: value(args[1])?,
+                }
+            }
+            "truncnormal" | "truncated_normal" => {
+                need(4)?;
+                Dist::TruncatedNormal {
+                    mean: value(args[0])?,
+                    sd: value(args[1])?,
+                    low: value(args[2])?,
+                    high: value(args[3])?,
+                }
+            }
+            "triangular" => {
+                need(3)?;
+                Dist::Triangular {
+                    low: value(args[0])?,
+                    mode: value(args[1])?,
+                    high: value(args[2])?,
+                }
+            }
+            other => {
+                return Err(format!(
+                    "'{other}' is not normal, lognormal, uniform, truncnormal or triangular"
+                ))
+            }
+        };
+        d.validate().map_err(|e| format!("'{text}': {e}"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn parse_and_moments() {
+        let d = Dist::parse("normal(3.6g, 0.02g)", Quantity::Mass).unwrap();
+        assert_eq!(d, Dist::Normal { mean: 3.6e-3, sd: 2e-5 });
+        assert_eq!(Dist::parse("3.6g", Quantity::Mass).unwrap(), Dist::Fixed(3.6e-3));
+        assert!(Dist::parse("normal(3.6g)", Quantity::Mass).is_err());
+        assert!(Dist::parse("normal(3.6g, -1g)", Quantity::Mass).is_err());
+        let t = Dist::parse("triangular(0, 1, 4)", Quantity::Dimensionless).unwrap();
+        assert!((t.mean() - 5.0 / 3.0).abs() < 1e-12);
+        let mut rng = rand::rngs::StdRng::seed_from_u64(1);
+        let n = 200_000;
+        for d in [
+            t,
+            Dist::Uniform { low: 1.0, high: 3.0 },
+            Dist::LogNormal {
+                median: 2.0,
+                sigma: 0.3,
+            },
+            Dist::TruncatedNormal {
+                mean: 0.0,
+                sd: 1.0,
+                low: -0.5,
+                high: 2.0,
+            },
+        ] {
+            let xs: Vec<f64> = (0..n).map(|_| d.sample(&mut rng)).collect();
+            let m = xs.iter().sum::<f64>() / n as f64;
+            let s = (xs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / n as f64).sqrt();
+            assert!(
+                (m - d.mean()).abs() < 5.0 * d.sd() / (n as f64).sqrt(),
+                "{d:?}: mean {m} vs {}",
+                d.mean()
+            );
+            assert!((s / d.sd() - 1.0).abs() < 0.02, "{d:?}: sd {s} vs {}", d.sd());
+        }
+    }
+}

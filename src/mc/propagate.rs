@@ -1,0 +1,577 @@
+//! Monte Carlo bands of Lf and tf over a grid of impact speeds.
+//!
+//! Each sample draws the eight inputs (v0 scatter, m, D0, rho_t, E, nu, Y0, mu)
+//! and, for a fitted law, its coefficients jointly from the artifact's covariance
+//! (theta = theta_hat + L z, L the Cholesky factor, z standard normal). The same
+//! draws serve every grid speed (common random numbers), so the bands are smooth
+//! in v0. Each band edge carries its Monte Carlo standard error from the order
+//! statistics: half the distance between the sample quantiles at
+//! n p +- sqrt(n p (1 - p)).
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use nalgebra::{DMatrix, DVector};
+use rand_distr::{Distribution, StandardNormal};
+
+use super::{chunk_rng, Dist, CHUNK};
+use crate::b0::{B0Law, NamedLaw};
+use crate::cavity::A0Law;
+use crate::fit::artifact::Artifact;
+use crate::fit::LawForm;
+use crate::nose::Nose;
+use crate::solver::{closed_form_stop, Inertia, Motion, SolverChoice, Stop};
+
+/// Where b0 comes from.
+#[derive(Debug, Clone)]
+pub enum LawDraw {
+    /// A fixed law (no coefficient uncertainty).
+    Fixed(NamedLaw),
+    /// A fitted law whose coefficients are drawn from its covariance.
+    Artifact(Box<Artifact>),
+}
+
+/// The inputs of a propagation (SI). Distributions of v0 are the scatter added
+/// to each grid speed (Fixed(0) for none).
+#[derive(Debug, Clone)]
+pub struct McInputs {
+    /// Grid of impact speeds (m/s).
+    pub speeds: Vec<f64>,
+    /// Scatter of v0 about each grid speed.
+    pub v0_scatter: Dist,
+    /// m (kg).
+    pub mass: Dist,
+    /// D0 (m).
+    pub diameter: Dist,
+    /// rho_t (kg/m^3).
+    pub density: Dist,
+    /// E (Pa).
+    pub youngs_modulus: Dist,
+    /// nu.
+    pub poisson_ratio: Dist,
+    /// Y0 (Pa).
+    pub yield_stress: Dist,
+    /// mu.
+    pub friction: Dist,
+    /// The nose.
+    pub nose: Nose,
+    /// The A0 law.
+    pub a0: A0Law,
+    /// The b0 law.
+    pub law: LawDraw,
+}
+
+impl McInputs {
+    /// The eight scalar inputs, in draw order, with their names.
+    pub fn dists(&self) -> [(&'static str, Dist); 8] {
+        [
+            ("v0", self.v0_scatter),
+            ("m", self.mass),
+            ("D0", self.diameter),
+            ("rho_t", self.density),
+            ("E", self.youngs_modulus),
+            ("nu", self.poisson_ratio),
+            ("Y0", self.yield_stress),
+            ("mu", self.friction),
+        ]
+    }
+}
+
+/// Options of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct McOptions {
+    /// Samples per grid speed (rounded up to whole chunks of 4096).
+    pub samples: usize,
+    /// Seed.
+    pub seed: u64,
+    /// Worker threads (the numbers do not depend on it).
+    pub threads: usize,
+    /// Percentiles of the bands, in (0, 100).
+    pub percentiles: Vec<f64>,
+    /// Keep doubling the samples until every Lf band edge's MC standard error is
+    /// at most this (m).
+    pub precision: Option<f64>,
+    /// The most samples `precision` may use.
+    pub max_samples: usize,
+}
+
+impl Default for McOptions {
+    fn default() -> Self {
+        McOptions {
+            samples: 20_000,
+            seed: 20120322,
+            threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            percentiles: vec![2.5, 50.0, 97.5],
+            precision: None,
+            max_samples: 5_000_000,
+        }
+    }
+}
+
+/// One band edge.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BandEdge {
+    /// Percentile (0-100).
+    pub percentile: f64,
+    /// Value (SI).
+    pub value: f64,
+    /// Its Monte Carlo standard error (SI).
+    pub mc_se: f64,
+}
+
+/// Bands at one grid speed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Band {
+    /// Grid speed (m/s).
+    pub v0: f64,
+    /// Lf band edges (m).
+    pub depth: Vec<BandEdge>,
+    /// tf band edges (s).
+    pub time: Vec<BandEdge>,
+    /// Mean and sd of Lf (m) over the samples that stop.
+    pub depth_mean: f64,
+    /// See `depth_mean`.
+    pub depth_sd: f64,
+    /// Mean and sd of tf (s).
+    pub time_mean: f64,
+    /// See `time_mean`.
+    pub time_sd: f64,
+    /// Lf at the nominal inputs (m).
+    pub depth_nominal: f64,
+    /// First-order (delta-method) sd of Lf (m).
+    pub delta_sd: f64,
+    /// Whether Monte Carlo and first-order sd agree (within 10% plus MC noise).
+    pub delta_agrees: bool,
+    /// Samples drawn.
+    pub samples: usize,
+    /// Draws outside the model's domain (negative mass, b0 < 0, ...), left out.
+    pub invalid: usize,
+    /// Samples that never stop (no strength), counted as infinitely deep.
+    pub never_stop: usize,
+}
+
+/// The result of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct McResult {
+    /// One band per grid speed.
+    pub bands: Vec<Band>,
+    /// The seed used.
+    pub seed: u64,
+    /// Samples per grid speed.
+    pub samples: usize,
+    /// Plain-language notes (precision reached or not, disagreements).
+    pub notes: Vec<String>,
+}
+
+/// b0 from a law's parameters, without allocating.
+#[derive(Debug, Clone)]
+enum FastLaw {
+    Constant,
+    Polynomial { center: f64, scale: f64 },
+    Bounded { limit: f64 },
+    MasriDurban,
+}
+
+struct Prepared {
+    law: FastLaw,
+    theta: Vec<f64>,
+    chol: Option<DMatrix<f64>>,
+    covariance: Option<DMatrix<f64>>,
+    /// Nose factors when mu is fixed.
+    fixed_factors: Option<(f64, f64)>,
+}
+
+fn prepare(inputs: &McInputs) -> Result<Prepared, String> {
+    let (law, theta, covariance) = match &inputs.law {
+        LawDraw::Fixed(named) => match &named.law {
+            B0Law::Constant(c) => (FastLaw::Constant, vec![c.value()], None),
+            B0Law::Polynomial(p) => (
+                FastLaw::Polynomial {
+                    center: p.center(),
+                    scale: p.scale(),
+                },
+                p.coefficients().to_vec(),
+                None,
+            ),
+            B0Law::Bounded(b) => (
+                FastLaw::Bounded { limit: b.limit() },
+                vec![b.amplitude(), b.speed_scale()],
+                None,
+            ),
+            B0Law::MasriDurban(_) => (FastLaw::MasriDurban, vec![], None),
+        },
+        LawDraw::Artifact(a) => {
+            let p = a.parameters.len();
+            let cov = DMatrix::from_fn(p, p, |i, j| a.covariance[i][j]);
+            let law = match a.law_form()? {
+                LawForm::Constant => FastLaw::Constant,
+                LawForm::Polynomial(_) => FastLaw::Polynomial {
+                    center: a.center_m_s,
+                    scale: a.scale_m_s,
+                },
+                LawForm::Bounded => FastLaw::Bounded { limit: 0.5 },
+            };
+            (law, a.parameters.clone(), Some(cov))
+        }
+    };
+    let chol = match &covariance {
+        Some(c) => Some(
+            nalgebra::Cholesky::new(c.clone())
+                .ok_or("the artifact's covariance is not positive definite, so its coefficients cannot be drawn")?
+                .l(),
+        ),
+        None => None,
+    };
+    let fixed_factors = match inputs.friction {
+        Dist::Fixed(mu) => {
+            let f = inputs.nose.factors(mu).map_err(|e| e.to_string())?;
+            Some((f.ka, f.kb))
+        }
+        _ => None,
+    };
+    Ok(Prepared {
+        law,
+        theta,
+        chol,
+        covariance,
+        fixed_factors,
+    })
+}
+
+fn law_b0(law: &FastLaw, theta: &[f64], v0: f64) -> f64 {
+    match *law {
+        FastLaw::Constant => theta[0],
+        FastLaw::Polynomial { center, scale } => {
+            let u = (v0 - center) / scale;
+            theta.iter().rev().fold(0.0, |acc, c| acc * u + c)
+        }
+        FastLaw::Bounded { limit } => {
+            if theta[1] > 0.0 {
+                limit + theta[0] * (-v0 / theta[1]).exp()
+            } else {
+                f64::NAN
+            }
+        }
+        FastLaw::MasriDurban => f64::NAN,
+    }
+}
+
+/// The model at one set of inputs: Some(stop) or None if outside its domain.
+fn evaluate(inputs: &McInputs, prep: &Prepared, x: &[f64; 8], theta: &[f64]) -> Option<Stop> {
+    let [v0, m, d, rho, e, nu, y0, mu] = *x;
+    let domain =
+        v0 >= 0.0 && m > 0.0 && d > 0.0 && rho > 0.0 && e > 0.0 && nu > -1.0 && nu < 0.5 && y0 >= 0.0 && mu >= 0.0;
+    if !(domain && x.iter().all(|v| v.is_finite())) {
+        return None;
+    }
+    let (ka, kb) = match prep.fixed_factors {
+        Some(f) => f,
+        None => {
+            let f = inputs.nose.factors(mu).ok()?;
+            (f.ka, f.kb)
+        }
+    };
+    let a0 = inputs.a0.a0_from(e, nu, y0).ok()?;
+    let strength = a0.map_or(0.0, |a| a * y0);
+    let area = std::f64::consts::PI * d * d / 4.0;
+    let f0 = area * ka * strength;
+    if let FastLaw::MasriDurban = prep.law {
+        let c = (e / rho).sqrt();
+        let (pc1, pc2) = crate::b0::MasriDurban.pc(&crate::Target::new("mc", rho, e, nu, y0).ok()?);
+        let per = area * kb * rho;
+        let motion = Motion::new(
+            m,
+            v0,
+            f0,
+            Inertia::Linear {
+                k0: per * pc1,
+                k1: per * pc2 / c,
+            },
+        )
+        .ok()?;
+        return motion.solve(SolverChoice::Auto, 1e-8).ok().map(|r| r.stop);
+    }
+    let b0 = law_b0(&prep.law, theta, v0);
+    if !(b0.is_finite() && b0 >= 0.0) {
+        return None;
+    }
+    Some(closed_form_stop(m, v0, f0, area * kb * rho * b0))
+}
+
+/// Draws one sample's inputs and law parameters.
+fn draw<R: rand::Rng>(inputs: &McInputs, prep: &Prepared, rng: &mut R, x: &mut [f64; 8], theta: &mut [f64]) {
+    for (slot, (_, d)) in x.iter_mut().zip(inputs.dists()) {
+        *slot = d.sample(rng);
+    }
+    theta.copy_from_slice(&prep.theta);
+    if let Some(l) = &prep.chol {
+        let z = DVector::from_iterator(
+            theta.len(),
+            (0..theta.len()).map(|_| Distribution::<f64>::sample(&StandardNormal, rng)),
+        );
+        let dz = l * z;
+        for (t, d) in theta.iter_mut().zip(dz.iter()) {
+            *t += d;
+        }
+    }
+}
+
+struct Chunk {
+    depth: Vec<Vec<f64>>,
+    time: Vec<Vec<f64>>,
+    invalid: Vec<usize>,
+    never: Vec<usize>,
+}
+
+fn run_chunk(inputs: &McInputs, prep: &Prepared, seed: u64, chunk: usize, count: usize) -> Chunk {
+    let g = inputs.speeds.len();
+    let mut out = Chunk {
+        depth: vec![Vec::with_capacity(count); g],
+        time: vec![Vec::with_capacity(count); g],
+        invalid: vec![0; g],
+        never: vec![0; g],
+    };
+    let mut rng = chunk_rng(seed, 0, chunk as u64);
+    let mut x = [0.0; 8];
+    let mut theta = vec![0.0; prep.theta.len()];
+    for _ in 0..count {
+        draw(inputs, prep, &mut rng, &mut x, &mut theta);
+        let scatter = x[0];
+        for (k, &v) in inputs.speeds.iter().enumerate() {
+            x[0] = v + scatter;
+            match evaluate(inputs, prep, &x, &theta) {
+                Some(Stop::At { depth, time }) => {
+                    out.depth[k].push(depth);
+                    out.time[k].push(time);
+                }
+                Some(Stop::Never) => {
+                    out.never[k] += 1;
+                    out.depth[k].push(f64::INFINITY);
+                    out.time[k].push(f64::INFINITY);
+                }
+                None => out.invalid[k] += 1,
+            }
+        }
+    }
+    out
+}
+
+/// Sample quantile (linear interpolation, R type 7) of sorted data at p in [0, 1].
+fn quantile(sorted: &[f64], p: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let h = (sorted.len() - 1) as f64 * p.clamp(0.0, 1.0);
+    let (lo, hi) = (h.floor() as usize, h.ceil() as usize);
+    if lo == hi || sorted[hi] == sorted[lo] {
+        sorted[lo]
+    } else {
+        sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
+    }
+}
+
+fn edges(sorted: &[f64], percentiles: &[f64]) -> Vec<BandEdge> {
+    let n = sorted.len() as f64;
+    percentiles
+        .iter()
+        .map(|&pc| {
+            let p = pc / 100.0;
+            let half = (n * p * (1.0 - p)).sqrt();
+            let lo = quantile(sorted, ((n * p - half) / n).max(0.0));
+            let hi = quantile(sorted, ((n * p + half) / n).min(1.0));
+            BandEdge {
+                percentile: pc,
+                value: quantile(sorted, p),
+                mc_se: 0.5 * (hi - lo),
+            }
+        })
+        .collect()
+}
+
+fn mean_sd(x: &[f64]) -> (f64, f64) {
+    let finite: Vec<f64> = x.iter().copied().filter(|v| v.is_finite()).collect();
+    let n = finite.len() as f64;
+    if finite.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let m = finite.iter().sum::<f64>() / n;
+    let var = finite.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+    (m, var.sqrt())
+}
+
+/// First-order propagation of Lf at grid speed v: the nominal value and sd.
+fn delta(inputs: &McInputs, prep: &Prepared, v: f64) -> (f64, f64) {
+    let dists = inputs.dists();
+    let mut x0 = [0.0; 8];
+    for (slot, (_, d)) in x0.iter_mut().zip(dists) {
+        *slot = d.mean();
+    }
+    x0[0] += v;
+    let lf = |x: &[f64; 8], theta: &[f64]| match evaluate(inputs, prep, x, theta) {
+        Some(Stop::At { depth, .. }) => depth,
+        _ => f64::NAN,
+    };
+    let nominal = lf(&x0, &prep.theta);
+    let mut var = 0.0;
+    for (i, (_, d)) in dists.iter().enumerate() {
+        let sd = d.sd();
+        if sd == 0.0 {
+            continue;
+        }
+        let h = 1e-4 * sd;
+        let (mut xp, mut xm) = (x0, x0);
+        xp[i] += h;
+        xm[i] -= h;
+        let g = (lf(&xp, &prep.theta) - lf(&xm, &prep.theta)) / (2.0 * h);
+        var += g * g * sd * sd;
+    }
+    if let Some(cov) = &prep.covariance {
+        let p = prep.theta.len();
+        let mut g = DVector::zeros(p);
+        for j in 0..p {
+            let h = 1e-4 * cov[(j, j)].sqrt().max(1e-12);
+            let (mut tp, mut tm) = (prep.theta.clone(), prep.theta.clone());
+            tp[j] += h;
+            tm[j] -= h;
+            g[j] = (lf(&x0, &tp) - lf(&x0, &tm)) / (2.0 * h);
+        }
+        var += (g.transpose() * cov * &g)[(0, 0)];
+    }
+    (nominal, var.max(0.0).sqrt())
+}
+
+/// Runs the propagation. `progress(done, total)` is called as chunks finish.
+///
+/// # Errors
+/// A message if an input distribution is invalid, the law cannot be prepared,
+/// or no speed or percentile is given.
+pub fn propagate(
+    inputs: &McInputs,
+    options: &McOptions,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<McResult, String> {
+    if inputs.speeds.is_empty() {
+        return Err("no impact speeds to propagate at".into());
+    }
+    if let Some(p) = options.percentiles.iter().find(|p| !(**p > 0.0 && **p < 100.0)) {
+        return Err(format!("percentile {p} must be between 0 and 100"));
+    }
+    for (name, d) in inputs.dists() {
+        d.validate().map_err(|e| format!("{name}: {e}"))?;
+    }
+    let prep = prepare(inputs)?;
+    let mut samples = options.samples.max(CHUNK);
+    let mut notes = Vec::new();
+    loop {
+        let chunks = samples.div_ceil(CHUNK);
+        samples = chunks * CHUNK;
+        let next = AtomicUsize::new(0);
+        let done = AtomicUsize::new(0);
+        let mut results: Vec<Option<Chunk>> = (0..chunks).map(|_| None).collect();
+        let slots: Vec<std::sync::Mutex<Option<Chunk>>> = (0..chunks).map(|_| std::sync::Mutex::new(None)).collect();
+        std::thread::scope(|s| {
+            for _ in 0..options.threads.max(1).min(chunks) {
+                s.spawn(|| loop {
+                    let c = next.fetch_add(1, Ordering::Relaxed);
+                    if c >= chunks {
+                        break;
+                    }
+                    let r = run_chunk(inputs, &prep, options.seed, c, CHUNK);
+                    if let Ok(mut slot) = slots[c].lock() {
+                        *slot = Some(r);
+                    }
+                    progress(done.fetch_add(1, Ordering::Relaxed) + 1, chunks);
+                });
+            }
+        });
+        for (r, slot) in results.iter_mut().zip(slots) {
+            *r = slot.into_inner().ok().flatten();
+        }
+        let g = inputs.speeds.len();
+        let mut bands = Vec::with_capacity(g);
+        for k in 0..g {
+            let mut depth: Vec<f64> = Vec::with_capacity(samples);
+            let mut time: Vec<f64> = Vec::with_capacity(samples);
+            let (mut invalid, mut never) = (0, 0);
+            for c in results.iter().flatten() {
+                depth.extend_from_slice(&c.depth[k]);
+                time.extend_from_slice(&c.time[k]);
+                invalid += c.invalid[k];
+                never += c.never[k];
+            }
+            let (dm, dsd) = mean_sd(&depth);
+            let (tm, tsd) = mean_sd(&time);
+            depth.sort_by(f64::total_cmp);
+            time.sort_by(f64::total_cmp);
+            let (nominal, delta_sd) = delta(inputs, &prep, inputs.speeds[k]);
+            let n = depth.len().max(1) as f64;
+            let agrees = if delta_sd == 0.0 {
+                dsd < 1e-12 * dm.abs().max(1e-300)
+            } else {
+                (dsd / delta_sd - 1.0).abs() <= 0.1 + 3.0 / (2.0 * n).sqrt()
+            };
+            bands.push(Band {
+                v0: inputs.speeds[k],
+                depth: edges(&depth, &options.percentiles),
+                time: edges(&time, &options.percentiles),
+                depth_mean: dm,
+                depth_sd: dsd,
+                time_mean: tm,
+                time_sd: tsd,
+                depth_nominal: nominal,
+                delta_sd,
+                delta_agrees: agrees,
+                samples,
+                invalid,
+                never_stop: never,
+            });
+        }
+        let worst = bands
+            .iter()
+            .flat_map(|b| b.depth.iter().map(|e| e.mc_se))
+            .fold(0.0, f64::max);
+        match options.precision {
+            Some(p) if worst > p && samples * 2 <= options.max_samples => {
+                samples *= 2;
+                continue;
+            }
+            Some(p) if worst > p => notes.push(format!(
+                "the requested precision {:.4} mm was not reached within {} samples (worst band-edge MC error {:.4} mm)",
+                p * 1e3,
+                samples,
+                worst * 1e3
+            )),
+            Some(p) => notes.push(format!("every Lf band edge is known to {:.4} mm or better (asked {:.4} mm) with {samples} samples", worst * 1e3, p * 1e3)),
+            None => {}
+        }
+        for b in &bands {
+            if !b.delta_agrees {
+                notes.push(format!(
+                    "at v0 = {:.3} km/s first-order propagation gives sd {:.3} mm against Monte Carlo {:.3} mm: the model is too nonlinear over the input spread for the delta method",
+                    b.v0 / 1e3,
+                    b.delta_sd * 1e3,
+                    b.depth_sd * 1e3
+                ));
+            }
+            if b.invalid > 0 {
+                notes.push(format!(
+                    "at v0 = {:.3} km/s, {} draws fell outside the model's domain and were left out",
+                    b.v0 / 1e3,
+                    b.invalid
+                ));
+            }
+            if b.never_stop > 0 {
+                notes.push(format!(
+                    "at v0 = {:.3} km/s, {} samples never stop (no strength); they count as infinitely deep",
+                    b.v0 / 1e3,
+                    b.never_stop
+                ));
+            }
+        }
+        return Ok(McResult {
+            bands,
+            seed: options.seed,
+            samples,
+            notes,
+        });
+    }
+}
