@@ -11,7 +11,7 @@ mod propagate;
 mod sobol;
 
 pub use distribution::Dist;
-pub use propagate::{propagate, Band, BandEdge, LawDraw, McInputs, McOptions, McResult};
+pub use propagate::{propagate, sobol_depth, Band, BandEdge, LawDraw, McInputs, McOptions, McResult};
 pub use sobol::{sobol, SobolIndex};
 
 use rand::rngs::StdRng;

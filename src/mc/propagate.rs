@@ -575,3 +575,37 @@ pub fn propagate(
         });
     }
 }
+
+/// Sobol indices of Lf at grid speed `v` for each of the eight inputs (the law's
+/// coefficients held at their fitted values), from `n` base samples.
+///
+/// # Errors
+/// A message if the law cannot be prepared or a draw falls outside the model's
+/// domain (the indices would then be meaningless).
+pub fn sobol_depth(
+    inputs: &McInputs,
+    v: f64,
+    n: usize,
+    seed: u64,
+) -> Result<Vec<(&'static str, super::SobolIndex)>, String> {
+    let prep = prepare(inputs)?;
+    let dists = inputs.dists();
+    let bad = std::sync::atomic::AtomicBool::new(false);
+    let f = |x: &[f64]| {
+        let mut y = [0.0; 8];
+        y.copy_from_slice(x);
+        y[0] += v;
+        match evaluate(inputs, &prep, &y, &prep.theta) {
+            Some(Stop::At { depth, .. }) => depth,
+            _ => {
+                bad.store(true, Ordering::Relaxed);
+                0.0
+            }
+        }
+    };
+    let idx = super::sobol(f, &dists.map(|(_, d)| d), n, seed);
+    if bad.load(Ordering::Relaxed) {
+        return Err(format!("at v0 = {v} m/s some draws fall outside the model's domain (or never stop); narrow the input distributions"));
+    }
+    Ok(dists.iter().map(|(name, _)| *name).zip(idx).collect())
+}

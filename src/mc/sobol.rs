@@ -8,7 +8,10 @@
 //! ST_i = mean((f(A) - f(AB_i))^2) / (2 V)          (Jansen 1999)
 //! ```
 //! Each index's Monte Carlo standard error is that of the mean of its terms,
-//! divided by V. Cost: n (k + 2) model evaluations.
+//! divided by V. Outputs are centred on their pooled mean first: the estimators
+//! are unchanged by a shift of f, but their variance grows with E[f]^2 (a depth
+//! of 20 mm that varies by 0.6 mm would otherwise swamp S_i in noise).
+//! Cost: n (k + 2) model evaluations.
 //!
 //! ## Reference
 //! Saltelli, Annoni, Azzini, Campolongo, Ratto & Tarantola, Comput. Phys. Commun.
@@ -48,11 +51,11 @@ pub fn sobol<F: Fn(&[f64]) -> f64>(f: F, inputs: &[Dist], n: usize, seed: u64) -
     let b: Vec<Vec<f64>> = (0..n)
         .map(|_| inputs.iter().map(|d| d.sample(&mut rng_b)).collect())
         .collect();
-    let fa: Vec<f64> = a.iter().map(|x| f(x)).collect();
-    let fb: Vec<f64> = b.iter().map(|x| f(x)).collect();
-    let all: Vec<f64> = fa.iter().chain(&fb).copied().collect();
-    let m = all.iter().sum::<f64>() / all.len() as f64;
-    let var = all.iter().map(|y| (y - m).powi(2)).sum::<f64>() / (all.len() - 1) as f64;
+    let mut fa: Vec<f64> = a.iter().map(|x| f(x)).collect();
+    let mut fb: Vec<f64> = b.iter().map(|x| f(x)).collect();
+    let m = fa.iter().chain(&fb).sum::<f64>() / (2 * n) as f64;
+    fa.iter_mut().chain(fb.iter_mut()).for_each(|y| *y -= m);
+    let var = fa.iter().chain(&fb).map(|y| y * y).sum::<f64>() / (2 * n - 1) as f64;
     (0..k)
         .map(|i| {
             if inputs[i].is_fixed() || var == 0.0 {
@@ -67,7 +70,7 @@ pub fn sobol<F: Fn(&[f64]) -> f64>(f: F, inputs: &[Dist], n: usize, seed: u64) -
                 .map(|j| {
                     let mut x = a[j].clone();
                     x[i] = b[j][i];
-                    f(&x)
+                    f(&x) - m
                 })
                 .collect();
             let s1: Vec<f64> = (0..n).map(|j| fb[j] * (fab[j] - fa[j])).collect();

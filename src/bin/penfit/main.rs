@@ -2,6 +2,7 @@
 
 mod data;
 mod fit;
+mod mc;
 mod predict;
 
 use std::process::ExitCode;
@@ -29,6 +30,9 @@ enum Command {
     Fit(fit::Command),
     /// The whole chain for one target: per-shot fits, law comparison, artifact, report.
     Refit(fit::RefitArgs),
+    /// Monte Carlo confidence bands of Lf and tf over a grid of speeds.
+    #[command(args_override_self = true)]
+    Mc(mc::Args),
 }
 
 fn main() -> ExitCode {
@@ -38,6 +42,7 @@ fn main() -> ExitCode {
         Command::Data(command) => data::run(command),
         Command::Fit(command) => fit::run(command).map(|()| 0),
         Command::Refit(args) => fit::run_refit(args).map(|()| 0),
+        Command::Mc(args) => mc::run(args).map(|()| 0),
     };
     match result {
         Ok(code) => ExitCode::from(code),

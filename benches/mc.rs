@@ -1,0 +1,45 @@
+//! Monte Carlo throughput (issue 5): closed-form samples per second on all cores.
+//! Run: `cargo bench --bench mc`; samples/s = 1,048,576 / the time shown.
+
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use penfit::b0::LawLibrary;
+use penfit::mc::{propagate, Dist, LawDraw, McInputs, McOptions};
+use penfit::nose::{Flat, Nose};
+use penfit::A0Law;
+
+fn benches(c: &mut Criterion) {
+    let inputs = McInputs {
+        speeds: vec![1500.0],
+        v0_scatter: Dist::Normal { mean: 0.0, sd: 10.0 },
+        mass: Dist::Normal { mean: 3.6e-3, sd: 2e-5 },
+        diameter: Dist::Fixed(6.4e-3),
+        density: Dist::Fixed(2710.0),
+        youngs_modulus: Dist::Fixed(68.9e9),
+        poisson_ratio: Dist::Fixed(0.33),
+        yield_stress: Dist::LogNormal {
+            median: 0.4e9,
+            sigma: 0.05,
+        },
+        friction: Dist::Fixed(0.0),
+        nose: Nose::Flat(Flat),
+        a0: A0Law::Bishop,
+        law: LawDraw::Fixed(LawLibrary::shipped().resolve("quartic-0.4gpa", None).unwrap()),
+    };
+    let samples = 1 << 20;
+    let options = McOptions {
+        samples,
+        ..Default::default()
+    };
+    let mut g = c.benchmark_group("Monte Carlo, closed form, 3 random inputs");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(samples as u64));
+    g.bench_function("1,048,576 samples, all cores", |b| {
+        b.iter(|| black_box(propagate(&inputs, &options, &|_, _| {}).unwrap()))
+    });
+    g.finish();
+}
+
+criterion_group!(mc, benches);
+criterion_main!(mc);
