@@ -29,6 +29,7 @@ pub mod mc;
 pub mod nose;
 pub mod numerics;
 pub mod projectile;
+pub mod report;
 pub mod scene;
 pub mod scene_spec;
 pub mod solver;

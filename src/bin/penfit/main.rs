@@ -4,6 +4,7 @@ mod data;
 mod fit;
 mod mc;
 mod predict;
+mod report;
 
 use std::process::ExitCode;
 
@@ -33,6 +34,8 @@ enum Command {
     /// Monte Carlo confidence bands of Lf and tf over a grid of speeds.
     #[command(args_override_self = true)]
     Mc(mc::Args),
+    /// The main job: refit, choose the law, Monte Carlo, report (HTML and Markdown) on the shipped data.
+    Report(report::Args),
 }
 
 fn main() -> ExitCode {
@@ -43,6 +46,7 @@ fn main() -> ExitCode {
         Command::Fit(command) => fit::run(command).map(|()| 0),
         Command::Refit(args) => fit::run_refit(args).map(|()| 0),
         Command::Mc(args) => mc::run(args).map(|()| 0),
+        Command::Report(args) => report::run(args).map(|()| 0),
     };
     match result {
         Ok(code) => ExitCode::from(code),

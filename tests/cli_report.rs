@@ -1,0 +1,94 @@
+//! `penfit report`: the main job on the shipped data, and the page it writes.
+
+mod common;
+
+use common::{penfit, repo};
+
+fn run_report(dir: &std::path::Path) -> std::process::Output {
+    penfit()
+        .arg("report")
+        .arg("--data")
+        .arg(repo("data"))
+        .arg("--out")
+        .arg(dir)
+        .args(["--samples", "4096"])
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn the_main_job_writes_html_markdown_and_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = run_report(dir.path());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let html = std::fs::read_to_string(dir.path().join("penfit-report.html")).unwrap();
+    let md = std::fs::read_to_string(dir.path().join("penfit-report.md")).unwrap();
+    // Self-contained: no external resource is referenced.
+    assert!(
+        !html.contains("http://")
+            || html.matches("http://").count() == html.matches("xmlns=\"http://www.w3.org/2000/svg\"").count()
+    );
+    assert!(!html.contains("https://") && !html.contains("<script"));
+    // Every plot has axes with units, a legend and data.
+    let svgs: Vec<&str> = html.split("<svg").skip(1).collect();
+    assert_eq!(svgs.len(), 7);
+    for s in &svgs {
+        assert!(
+            s.contains("(km/s)") || s.contains("(us)") || s.contains("relative error"),
+            "an axis with a unit"
+        );
+        assert!(s.contains("<polyline") || s.contains("<circle"), "data");
+        assert!(s.matches("<text").count() >= 6, "ticks, labels and a legend");
+    }
+    for heading in [
+        "b0 refitted for aluminium-1",
+        "Confidence bands on the final depth, aluminium-2",
+        "Depth-time fits and their residuals",
+        "Constant against velocity-dependent models",
+        "Speed against error",
+        "Provenance and notes",
+    ] {
+        assert!(html.contains(heading) && md.contains(heading), "{heading}");
+    }
+    // Provenance: seed, version and the input files' hashes.
+    assert!(md.contains("seed 20120322") && md.contains(env!("CARGO_PKG_VERSION")));
+    let sha: String = {
+        use sha2::Digest;
+        sha2::Sha256::digest(std::fs::read(repo("data/forrestal1988/shots.csv")).unwrap())
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect()
+    };
+    assert!(md.contains(&sha));
+    for f in [
+        "b0-aluminium-1.svg",
+        "lf-aluminium-1.svg",
+        "depth-time-residuals.svg",
+        "speed-error.svg",
+    ] {
+        assert!(dir.path().join("plots").join(f).exists(), "{f}");
+        assert!(md.contains(&format!("plots/{f}")));
+    }
+    // The model table covers every model on every data set.
+    for m in [
+        "constant b0 = 1.041",
+        "linear",
+        "quartic",
+        "bounded (fitted here)",
+        "masri-durban",
+    ] {
+        assert!(md.matches(&format!("| {m} |")).count() >= 5, "{m}");
+    }
+}
+
+#[test]
+fn the_same_seed_gives_the_same_report_numbers() {
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    assert!(run_report(a.path()).status.success() && run_report(b.path()).status.success());
+    let strip = |p: &std::path::Path| {
+        let md = std::fs::read_to_string(p.join("penfit-report.md")).unwrap();
+        // Timings differ from run to run; everything before the speed section must not.
+        md.split("## Speed against error").next().unwrap().to_string()
+    };
+    assert_eq!(strip(a.path()), strip(b.path()));
+}
