@@ -68,8 +68,10 @@ impl A0Law {
                     .map_err(Into::into)
             }
             _ if y == 0.0 => return Ok(None),
-            // Logarithms taken in pieces so a tiny Y0 cannot overflow E/Y0.
+            // One logarithm of the ratio; in pieces only where E/Y0 could overflow.
+            A0Law::Bishop if y > 1e-200 => 2.0 / 3.0 * (1.0 + (e / (3.0 * (1.0 - nu) * y)).ln()),
             A0Law::Bishop => 2.0 / 3.0 * (1.0 + e.ln() - (3.0 * (1.0 - nu)).ln() - y.ln()),
+            A0Law::Tate if y > 1e-200 => 2.0 / 3.0 + (2.0 * e / (3.0 * y)).ln(),
             A0Law::Tate => 2.0 / 3.0 + (2.0 * e / 3.0).ln() - y.ln(),
         };
         if a0 >= 0.0 {

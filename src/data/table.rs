@@ -305,26 +305,12 @@ fn read_csv(
             )
         })
         .collect();
-    let typed = guarded(|| {
-        CsvReadOptions::default()
-            .with_has_header(true)
-            .with_schema(Some(Arc::new(schema)))
-            .into_reader_with_file_handle(std::io::Cursor::new(bytes))
-            .finish()
-    });
-    match typed {
+    match read_csv_with(bytes, schema) {
         Ok(df) => Some(df),
         Err(_) => {
             // Find every bad cell: read everything as text, then parse ourselves.
             let all_text: Schema = header.iter().map(|n| (n.as_str().into(), DataType::String)).collect();
-            let text = guarded(|| {
-                CsvReadOptions::default()
-                    .with_has_header(true)
-                    .with_schema(Some(Arc::new(all_text)))
-                    .into_reader_with_file_handle(std::io::Cursor::new(bytes))
-                    .finish()
-            });
-            match text {
+            match read_csv_with(bytes, all_text) {
                 Ok(df) => Some(df),
                 Err(e) => {
                     out.push(
@@ -336,6 +322,17 @@ fn read_csv(
             }
         }
     }
+}
+
+/// Reads CSV bytes with a header and the given column types.
+fn read_csv_with(bytes: &[u8], schema: Schema) -> Result<DataFrame, String> {
+    guarded(|| {
+        CsvReadOptions::default()
+            .with_has_header(true)
+            .with_schema(Some(Arc::new(schema)))
+            .into_reader_with_file_handle(std::io::Cursor::new(bytes))
+            .finish()
+    })
 }
 
 /// Runs a polars reader, turning a panic inside it (malformed input it does not

@@ -411,8 +411,8 @@ fn brent_b0(model: &Model, ln_a0: f64, evaluations: &mut usize) -> Result<f64, F
         .min_by(|a, b| a.1.total_cmp(b.1))
         .map_or(0, |(i, _)| i);
     let step = (hi - lo) / steps as f64;
-    // ln b0 to 1e-8 (relative) is far below any standard error, in about a dozen evaluations.
-    let solver = BrentOpt::new(grid[best] - step, grid[best] + step).set_tolerance(1e-8, 1e-9);
+    // ln b0 to 1e-7: four orders below the smallest standard errors (about 1e-3).
+    let solver = BrentOpt::new(grid[best] - step, grid[best] + step).set_tolerance(1e-7, 1e-7);
     let result = Executor::new(
         OneParam {
             model,
@@ -532,7 +532,9 @@ pub fn fit_shot(shot: &Shot, options: &ShotFitOptions) -> Result<ShotFit, FitErr
             theta_a = best[1];
         }
     }
-    let cost = model.half_ssq(theta_b, theta_a);
+    // One evaluation at the optimum serves the cost and the residual RMS.
+    let r_best = model.residuals(theta_b, theta_a);
+    let cost = 0.5 * r_best.iter().map(|x| x * x).sum::<f64>();
     evaluations += 1;
     let dof = n - p;
     let s2 = if sigma_known {
@@ -677,10 +679,8 @@ pub fn fit_shot(shot: &Shot, options: &ShotFitOptions) -> Result<ShotFit, FitErr
     } else {
         (None, None)
     };
-    let first = &model.blocks[0];
-    let r = model.residuals(theta_b, theta_a);
-    let k = first.y.len();
-    let residual_rms = (r[..k].iter().map(|x| (x * model.scale[0]).powi(2)).sum::<f64>() / k as f64).sqrt();
+    let k = model.blocks[0].y.len();
+    let residual_rms = (r_best[..k].iter().map(|x| (x * model.scale[0]).powi(2)).sum::<f64>() / k as f64).sqrt();
     Ok(ShotFit {
         shot_id: shot.id.clone(),
         v0: shot.impact_velocity,

@@ -355,46 +355,82 @@ fn run_chunk(inputs: &McInputs, prep: &Prepared, seed: u64, chunk: usize, count:
     out
 }
 
-/// Sample quantile (linear interpolation, R type 7) of sorted data at p in [0, 1].
-fn quantile(sorted: &[f64], p: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let h = (sorted.len() - 1) as f64 * p.clamp(0.0, 1.0);
-    let (lo, hi) = (h.floor() as usize, h.ceil() as usize);
-    if lo == hi || sorted[hi] == sorted[lo] {
-        sorted[lo]
-    } else {
-        sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
-    }
-}
-
-fn edges(sorted: &[f64], percentiles: &[f64]) -> Vec<BandEdge> {
-    let n = sorted.len() as f64;
+/// The positions (h = (n - 1) p, R type 7) a band edge and its MC error need.
+fn positions(n: usize, percentiles: &[f64]) -> Vec<(f64, f64, f64)> {
+    let nf = n as f64;
     percentiles
         .iter()
         .map(|&pc| {
             let p = pc / 100.0;
-            let half = (n * p * (1.0 - p)).sqrt();
-            let lo = quantile(sorted, ((n * p - half) / n).max(0.0));
-            let hi = quantile(sorted, ((n * p + half) / n).min(1.0));
-            BandEdge {
-                percentile: pc,
-                value: quantile(sorted, p),
-                mc_se: 0.5 * (hi - lo),
-            }
+            let half = (nf * p * (1.0 - p)).sqrt();
+            let h = |q: f64| (nf - 1.0).max(0.0) * q.clamp(0.0, 1.0);
+            (h(p), h((nf * p - half) / nf), h((nf * p + half) / nf))
+        })
+        .collect()
+}
+
+/// Puts the order statistics at `ranks` (ascending, unique) in place, in O(n)
+/// overall: each selection works on what lies right of the previous rank.
+fn select_ranks(data: &mut [f64], ranks: &[usize]) {
+    let mut start = 0;
+    for &r in ranks {
+        if r >= data.len() || r < start {
+            continue;
+        }
+        data[start..].select_nth_unstable_by(r - start, f64::total_cmp);
+        start = r + 1;
+    }
+}
+
+/// Band edges from the order statistics (linear interpolation between ranks);
+/// the MC error is half the distance between the quantiles at n p +- sqrt(n p (1-p)).
+fn edges(data: &mut [f64], percentiles: &[f64]) -> Vec<BandEdge> {
+    if data.is_empty() {
+        return percentiles
+            .iter()
+            .map(|&p| BandEdge {
+                percentile: p,
+                value: f64::NAN,
+                mc_se: f64::NAN,
+            })
+            .collect();
+    }
+    let pos = positions(data.len(), percentiles);
+    let mut ranks: Vec<usize> = pos
+        .iter()
+        .flat_map(|&(a, b, c)| [a, b, c])
+        .flat_map(|h| [h.floor() as usize, h.ceil() as usize])
+        .collect();
+    ranks.sort_unstable();
+    ranks.dedup();
+    select_ranks(data, &ranks);
+    let at = |h: f64| {
+        let (lo, hi) = (h.floor() as usize, (h.ceil() as usize).min(data.len() - 1));
+        if lo == hi || data[hi] == data[lo] {
+            data[lo]
+        } else {
+            data[lo] + (h - lo as f64) * (data[hi] - data[lo])
+        }
+    };
+    percentiles
+        .iter()
+        .zip(&pos)
+        .map(|(&pc, &(h, lo, hi))| BandEdge {
+            percentile: pc,
+            value: at(h),
+            mc_se: 0.5 * (at(hi) - at(lo)),
         })
         .collect()
 }
 
 fn mean_sd(x: &[f64]) -> (f64, f64) {
-    let finite: Vec<f64> = x.iter().copied().filter(|v| v.is_finite()).collect();
-    let n = finite.len() as f64;
-    if finite.is_empty() {
+    let finite = || x.iter().copied().filter(|v| v.is_finite());
+    let n = finite().count() as f64;
+    if n == 0.0 {
         return (f64::NAN, f64::NAN);
     }
-    let m = finite.iter().sum::<f64>() / n;
-    let var = finite.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+    let m = finite().sum::<f64>() / n;
+    let var = finite().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
     (m, var.sqrt())
 }
 
@@ -500,8 +536,7 @@ pub fn propagate(
             }
             let (dm, dsd) = mean_sd(&depth);
             let (tm, tsd) = mean_sd(&time);
-            depth.sort_by(f64::total_cmp);
-            time.sort_by(f64::total_cmp);
+
             let (nominal, delta_sd) = delta(inputs, &prep, inputs.speeds[k]);
             let n = depth.len().max(1) as f64;
             let agrees = if delta_sd == 0.0 {
@@ -511,8 +546,8 @@ pub fn propagate(
             };
             bands.push(Band {
                 v0: inputs.speeds[k],
-                depth: edges(&depth, &options.percentiles),
-                time: edges(&time, &options.percentiles),
+                depth: edges(&mut depth, &options.percentiles),
+                time: edges(&mut time, &options.percentiles),
                 depth_mean: dm,
                 depth_sd: dsd,
                 time_mean: tm,

@@ -7,10 +7,13 @@ use crate::cavity::A0Law;
 use crate::data::Dataset;
 use crate::scene::{PreparedScene, Scene};
 
+/// The law a model uses for a shot on the named target (None: not applicable).
+pub(crate) type LawFor<'a> = Box<dyn Fn(&str) -> Option<NamedLaw> + 'a>;
+
 /// A model: a name and the law to use for a shot on a target.
 pub(crate) struct Model<'a> {
     pub name: String,
-    pub law_for: Box<dyn Fn(&str) -> Option<NamedLaw> + 'a>,
+    pub law_for: LawFor<'a>,
 }
 
 /// Rows: data set x model, with n, bias, RMSE, max |error| (mm).
