@@ -8,7 +8,7 @@ use crate::cavity::A0Law;
 use crate::error::PhysicsError;
 use crate::nose::NoseFactors;
 use crate::projectile::Projectile;
-use crate::solver::{closed_form_depth, Final, History, Inertia, Motion, Solver, SolverChoice};
+use crate::solver::{DepthKernel, Final, History, Inertia, Motion, Solver, SolverChoice};
 use crate::target::Target;
 use crate::tolerance::{QUADRATURE_DEFAULT_REL, RIGID_LIMIT_V_OVER_C};
 use crate::warning::Warning;
@@ -68,6 +68,7 @@ pub struct PreparedScene {
     a0: Option<f64>,
     strength_force: f64,
     inertia_per_b0: f64,
+    kernel: DepthKernel,
 }
 
 impl PreparedScene {
@@ -89,12 +90,14 @@ impl PreparedScene {
         let strength = scene.a0.strength(&scene.target)?;
         let strength_force = p.area() * factors.ka * strength;
         let inertia_per_b0 = p.area() * factors.kb * scene.target.density();
+        let kernel = DepthKernel::new(scene.projectile.mass(), strength_force);
         Ok(PreparedScene {
             scene,
             factors,
             a0,
             strength_force,
             inertia_per_b0,
+            kernel,
         })
     }
 
@@ -154,22 +157,15 @@ impl PreparedScene {
     /// instantaneous law.
     pub fn depth(&self, v0: f64) -> Result<Option<f64>, PhysicsError> {
         let s = &self.scene;
-        if let (B0Law::Polynomial(_) | B0Law::Constant(_) | B0Law::Bounded(_), SolverChoice::Auto) =
-            (&s.b0.law, s.solver)
-        {
-            let b0 = match &s.b0.law {
-                B0Law::Polynomial(p) => p.eval(v0),
-                B0Law::Constant(c) => c.value(),
-                B0Law::Bounded(b) => b.eval(v0),
-                B0Law::MasriDurban(_) => unreachable!("excluded by the match above"),
-            };
+        let b0 = match (&s.b0.law, s.solver) {
+            (B0Law::Polynomial(p), SolverChoice::Auto) => Some(p.eval(v0)),
+            (B0Law::Constant(c), SolverChoice::Auto) => Some(c.value()),
+            (B0Law::Bounded(b), SolverChoice::Auto) => Some(b.eval(v0)),
+            _ => None,
+        };
+        if let Some(b0) = b0 {
             if v0.is_finite() && v0 >= 0.0 && b0.is_finite() && b0 >= 0.0 {
-                return Ok(closed_form_depth(
-                    s.projectile.mass(),
-                    v0,
-                    self.strength_force,
-                    self.inertia_per_b0 * b0,
-                ));
+                return Ok(self.kernel.depth(v0, self.inertia_per_b0 * b0));
             }
         }
         Ok(self.predict(v0)?.result.stop.depth())

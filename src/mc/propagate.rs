@@ -534,11 +534,20 @@ pub fn propagate(
                 invalid += c.invalid[k];
                 never += c.never[k];
             }
-            let (dm, dsd) = mean_sd(&depth);
-            let (tm, tsd) = mean_sd(&time);
+            // Depth and time statistics side by side: after sampling, this is the
+            // largest cost, and it would otherwise leave a core idle.
+            let ((dm, dsd, depth_edges), (tm, tsd, time_edges)) = std::thread::scope(|s| {
+                let d = s.spawn(|| {
+                    let (m, sd) = mean_sd(&depth);
+                    (m, sd, edges(&mut depth, &options.percentiles))
+                });
+                let (m, sd) = mean_sd(&time);
+                let t = (m, sd, edges(&mut time, &options.percentiles));
+                (d.join().unwrap_or((f64::NAN, f64::NAN, Vec::new())), t)
+            });
 
             let (nominal, delta_sd) = delta(inputs, &prep, inputs.speeds[k]);
-            let n = depth.len().max(1) as f64;
+            let n = (samples - invalid).max(1) as f64;
             let agrees = if delta_sd == 0.0 {
                 dsd < 1e-12 * dm.abs().max(1e-300)
             } else {
@@ -546,8 +555,8 @@ pub fn propagate(
             };
             bands.push(Band {
                 v0: inputs.speeds[k],
-                depth: edges(&mut depth, &options.percentiles),
-                time: edges(&mut time, &options.percentiles),
+                depth: depth_edges,
+                time: time_edges,
                 depth_mean: dm,
                 depth_sd: dsd,
                 time_mean: tm,

@@ -65,18 +65,51 @@ pub fn closed_form_stop(m: f64, v0: f64, f0: f64, k: f64) -> Stop {
 /// finite, non-negative values.
 #[inline]
 pub fn closed_form_depth(m: f64, v0: f64, f0: f64, k: f64) -> Option<f64> {
-    if f0 == 0.0 {
-        return (v0 == 0.0).then_some(0.0);
+    DepthKernel::new(m, f0).depth(v0, k)
+}
+
+/// Lf for one projectile and target at many speeds and inertias: m/2 and 1/F0
+/// are kept, so each depth costs one logarithm and one division.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DepthKernel {
+    half_mass: f64,
+    f0: f64,
+    inv_f0: f64,
+}
+
+impl DepthKernel {
+    /// For mass m (kg) and strength force F0 (N).
+    #[inline]
+    pub fn new(m: f64, f0: f64) -> Self {
+        DepthKernel {
+            half_mass: 0.5 * m,
+            f0,
+            inv_f0: 1.0 / f0,
+        }
     }
-    let x = k * v0 * v0 / f0;
-    Some(if x < 0.5 {
-        m * v0 * v0 / (2.0 * f0) * ln1p_over_x(x)
-    } else if x < 1e15 {
-        // 1 + x is exact to an ulp here and ln is much cheaper than ln_1p.
-        m * (1.0 + x).ln() / (2.0 * k)
-    } else {
-        m / (2.0 * k) * (k.ln() + 2.0 * v0.ln() - f0.ln() + (f0 / (k * v0 * v0)).ln_1p())
-    })
+
+    /// Lf (m) at impact speed v0 (m/s) and inertia k (kg/m); None if F0 = 0 and v0 > 0.
+    ///
+    /// ```text
+    /// Lf = m v0^2 / (2 F0) * ln(1 + x)/x,  x = k v0^2 / F0
+    /// ```
+    /// For x >= 0.5, 1 + x is exact to an ulp and ln is cheaper than ln_1p; for
+    /// x >= 1e15 the logarithm is taken in pieces so a tiny F0 cannot overflow x.
+    #[inline]
+    pub fn depth(&self, v0: f64, k: f64) -> Option<f64> {
+        if self.f0 == 0.0 {
+            return (v0 == 0.0).then_some(0.0);
+        }
+        let v2 = v0 * v0;
+        let x = k * v2 * self.inv_f0;
+        Some(if x < 0.5 {
+            self.half_mass * v2 * self.inv_f0 * ln1p_over_x(x)
+        } else if x < 1e15 {
+            self.half_mass * (1.0 + x).ln() / k
+        } else {
+            self.half_mass / k * (k.ln() + 2.0 * v0.ln() - self.f0.ln() + (self.f0 / (k * v2)).ln_1p())
+        })
+    }
 }
 
 /// The closed-form motion prepared for many time evaluations: the stop and

@@ -13,7 +13,7 @@ mod motion;
 mod ode;
 mod quadrature;
 
-pub use closed_form::{closed_form_depth, closed_form_state, closed_form_stop, ClosedFormMotion};
+pub use closed_form::{closed_form_depth, closed_form_state, closed_form_stop, ClosedFormMotion, DepthKernel};
 pub use motion::{Inertia, Motion};
 
 use std::fmt;
