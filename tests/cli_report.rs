@@ -31,7 +31,7 @@ fn the_main_job_writes_html_markdown_and_plots() {
     assert!(!html.contains("https://") && !html.contains("<script"));
     // Every plot has axes with units, a legend and data.
     let svgs: Vec<&str> = html.split("<svg").skip(1).collect();
-    assert_eq!(svgs.len(), 7);
+    assert_eq!(svgs.len(), 10);
     for s in &svgs {
         assert!(
             s.contains("(km/s)") || s.contains("(us)") || s.contains("relative error"),
@@ -46,6 +46,7 @@ fn the_main_job_writes_html_markdown_and_plots() {
         "Depth-time fits and their residuals",
         "Constant against velocity-dependent models",
         "Speed against error",
+        "Confidence bands against the experiments",
         "Provenance and notes",
     ] {
         assert!(html.contains(heading) && md.contains(heading), "{heading}");

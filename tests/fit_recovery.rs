@@ -142,3 +142,82 @@ fn law_coefficients_are_recovered_and_cover_95_percent() {
         assert!((0.93..=0.97).contains(&rate), "coefficient c{j}: coverage {rate}");
     }
 }
+
+#[test]
+fn velocity_time_and_combined_histories_recover_b0() {
+    // Add a velocity record (model + N(0, 2 m/s)) to a synthetic depth history.
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+    let (mut data, truth) = generate(&spec("aluminium-1", "quartic", vec![1500.0], 300, 11)).unwrap();
+    let b0_true = truth.target[0].shots[0].b0;
+    let shot = &mut data.shots[0];
+    let t = shot.target.clone();
+    let law = LawLibrary::shipped().resolve("quartic", Some("aluminium-1")).unwrap();
+    let scene = penfit::PreparedScene::new(penfit::Scene::new(
+        t,
+        shot.projectile.clone(),
+        vec![],
+        law,
+        penfit::A0Law::Bishop,
+    ))
+    .unwrap();
+    let (motion, _, _) = scene.motion(1500.0).unwrap();
+    let h = shot.history.as_mut().unwrap();
+    let (f0, penfit::solver::Inertia::Constant(k)) = (motion.strength_force(), motion.inertia()) else {
+        panic!()
+    };
+    let exact = penfit::solver::ClosedFormMotion::new(shot.projectile.mass(), 1500.0, f0, k);
+    let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+    let noise = Normal::new(0.0, 2.0).unwrap();
+    h.velocity = Some(
+        h.time
+            .iter()
+            .map(|&t| exact.state(t).1 + noise.sample(&mut rng))
+            .collect(),
+    );
+    for data_kind in [
+        penfit::fit::FitData::Velocity,
+        penfit::fit::FitData::Depth,
+        penfit::fit::FitData::History,
+    ] {
+        let f = fit_shot(
+            &data.shots[0],
+            &ShotFitOptions {
+                data: data_kind,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert!(
+            (f.b0.value - b0_true).abs() < 4.0 * f.b0.se,
+            "{data_kind:?}: {} +- {} vs {b0_true}",
+            f.b0.value,
+            f.b0.se
+        );
+        let expected_n = if data_kind == penfit::fit::FitData::History {
+            600
+        } else {
+            300
+        };
+        assert_eq!(f.n, expected_n, "{data_kind:?}");
+        if data_kind == penfit::fit::FitData::Velocity {
+            assert_eq!(f.residual_quantity, penfit::units::Quantity::Velocity);
+            assert!(
+                (f.residual_rms - 2.0).abs() < 0.3,
+                "velocity residual RMS {}",
+                f.residual_rms
+            );
+        }
+    }
+    // A velocity-only fit of a history without velocity is a clear error.
+    let (plain, _) = generate(&spec("aluminium-1", "quartic", vec![1500.0], 50, 1)).unwrap();
+    let e = fit_shot(
+        &plain.shots[0],
+        &ShotFitOptions {
+            data: penfit::fit::FitData::Velocity,
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("no velocity history"), "{e}");
+}

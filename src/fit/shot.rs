@@ -31,8 +31,12 @@ pub enum FitData {
     /// The history if the shot has one, else the final observations.
     #[default]
     Auto,
-    /// Depth (and velocity, if recorded) against time.
+    /// Depth and, if recorded, velocity against time.
     History,
+    /// Depth against time only.
+    Depth,
+    /// Velocity against time only (the history must record velocity).
+    Velocity,
     /// Final depth and stop time.
     Final,
 }
@@ -101,8 +105,11 @@ pub struct ShotFit {
     pub n: usize,
     /// Degrees of freedom n - p.
     pub dof: usize,
-    /// RMS of the unscaled depth (or first block's) residuals, in SI.
+    /// RMS of the first block's unscaled residuals (depth, or velocity for a
+    /// velocity-only fit), in SI.
     pub residual_rms: f64,
+    /// What `residual_rms` measures.
+    pub residual_quantity: crate::units::Quantity,
     /// Whether the noise was stated (normal quantiles) or estimated (Student t).
     pub sigma_known: bool,
     /// Condition number of the scaled Jacobian.
@@ -180,6 +187,22 @@ impl Model {
         0.5 * self.residuals(ln_b0, ln_a0).iter().map(|r| r * r).sum::<f64>()
     }
 
+    /// Jacobian by forward differences: half the cost of central ones, accurate
+    /// enough to steer Gauss-Newton (the covariance uses [`Model::jacobian`]).
+    fn jacobian_forward(&self, ln_b0: f64, ln_a0: f64) -> DMatrix<f64> {
+        let h = 1e-6;
+        let r0 = self.residuals(ln_b0, ln_a0);
+        let rb = self.residuals(ln_b0 + h, ln_a0);
+        let ra = self.residuals(ln_b0, ln_a0 + h);
+        DMatrix::from_fn(self.n(), 2, |i, j| {
+            if j == 0 {
+                (rb[i] - r0[i]) / h
+            } else {
+                (ra[i] - r0[i]) / h
+            }
+        })
+    }
+
     /// Jacobian of the scaled residuals by central differences (columns: ln b0[, ln A0]).
     fn jacobian(&self, ln_b0: f64, ln_a0: f64, fit_a0: bool) -> DMatrix<f64> {
         let h = 1e-5;
@@ -254,7 +277,7 @@ impl Jacobian for TwoParam<'_> {
     type Param = DVector<f64>;
     type Jacobian = DMatrix<f64>;
     fn jacobian(&self, p: &DVector<f64>) -> Result<DMatrix<f64>, argmin::core::Error> {
-        Ok(self.0.jacobian(p[0], p[1], true))
+        Ok(self.0.jacobian_forward(p[0], p[1]))
     }
 }
 
@@ -288,9 +311,14 @@ fn build_model(shot: &Shot, options: &ShotFitOptions) -> Result<(Model, &'static
         ));
     }
     let use_history = match options.data {
-        FitData::History => true,
+        FitData::History | FitData::Depth | FitData::Velocity => true,
         FitData::Final => false,
         FitData::Auto => shot.history.is_some(),
+    };
+    let (use_depth, use_velocity) = match options.data {
+        FitData::Depth => (true, false),
+        FitData::Velocity => (false, true),
+        _ => (true, true),
     };
     let mut blocks = Vec::new();
     let data = if use_history {
@@ -298,19 +326,27 @@ fn build_model(shot: &Shot, options: &ShotFitOptions) -> Result<(Model, &'static
             .history
             .as_ref()
             .ok_or_else(|| fail("has no history to fit".into()))?;
-        blocks.push(Block {
-            kind: Kind::Depth,
-            t: h.time.clone(),
-            y: h.depth.clone(),
-            sigma: shot.depth_noise,
-        });
-        if let Some(v) = &h.velocity {
+        if use_depth {
             blocks.push(Block {
+                kind: Kind::Depth,
+                t: h.time.clone(),
+                y: h.depth.clone(),
+                sigma: shot.depth_noise,
+            });
+        }
+        match (&h.velocity, use_velocity) {
+            (Some(v), true) => blocks.push(Block {
                 kind: Kind::Velocity,
                 t: h.time.clone(),
                 y: v.clone(),
                 sigma: None,
-            });
+            }),
+            (None, true) if !use_depth => {
+                return Err(fail(
+                    "has no velocity history to fit (no velocity_<unit> column)".into(),
+                ))
+            }
+            _ => {}
         }
         "history"
     } else {
@@ -379,7 +415,7 @@ fn build_model(shot: &Shot, options: &ShotFitOptions) -> Result<(Model, &'static
 }
 
 /// Minimises over ln b0 at fixed ln A0: a coarse scan on a subsample, then Brent.
-fn brent_b0(model: &Model, ln_a0: f64, evaluations: &mut usize) -> Result<f64, FitError> {
+fn brent_b0(model: &Model, ln_a0: f64, tol: f64, evaluations: &mut usize) -> Result<f64, FitError> {
     let n = model.n();
     let stride = (n / 64).max(1);
     let coarse = Model {
@@ -411,8 +447,7 @@ fn brent_b0(model: &Model, ln_a0: f64, evaluations: &mut usize) -> Result<f64, F
         .min_by(|a, b| a.1.total_cmp(b.1))
         .map_or(0, |(i, _)| i);
     let step = (hi - lo) / steps as f64;
-    // ln b0 to 1e-7: four orders below the smallest standard errors (about 1e-3).
-    let solver = BrentOpt::new(grid[best] - step, grid[best] + step).set_tolerance(1e-7, 1e-7);
+    let solver = BrentOpt::new(grid[best] - step, grid[best] + step).set_tolerance(tol, tol);
     let result = Executor::new(
         OneParam {
             model,
@@ -499,7 +534,7 @@ pub fn fit_shot(shot: &Shot, options: &ShotFitOptions) -> Result<ShotFit, FitErr
                 scale: vec![1.0],
                 ..model.clone()
             };
-            let th = brent_b0(&alone, alone.fixed_ln_a0, &mut evaluations)?;
+            let th = brent_b0(&alone, alone.fixed_ln_a0, 1e-4, &mut evaluations)?;
             let dof = alone.n().saturating_sub(p).max(1);
             model.scale[i] = (2.0 * alone.half_ssq(th, alone.fixed_ln_a0) / dof as f64)
                 .sqrt()
@@ -508,7 +543,10 @@ pub fn fit_shot(shot: &Shot, options: &ShotFitOptions) -> Result<ShotFit, FitErr
     }
     let sigma_known = unknown_blocks == 0 || model.blocks.len() > 1;
     let ln_a0_fixed = model.fixed_ln_a0;
-    let mut theta_b = brent_b0(&model, ln_a0_fixed, &mut evaluations)?;
+    // ln b0 to 1e-7, four orders below the smallest standard errors (about 1e-3);
+    // 1e-3 is enough where Gauss-Newton refines it with A0.
+    let tol = if options.fit_a0 { 1e-3 } else { 1e-7 };
+    let mut theta_b = brent_b0(&model, ln_a0_fixed, tol, &mut evaluations)?;
     let mut theta_a = ln_a0_fixed;
     if options.fit_a0 {
         let solver = GaussNewtonLS::new(BacktrackingLineSearch::new(
@@ -690,6 +728,11 @@ pub fn fit_shot(shot: &Shot, options: &ShotFitOptions) -> Result<ShotFit, FitErr
         n,
         dof,
         residual_rms,
+        residual_quantity: if model.blocks[0].kind == Kind::Velocity {
+            crate::units::Quantity::Velocity
+        } else {
+            crate::units::Quantity::Length
+        },
         sigma_known,
         condition,
         correlation,

@@ -100,6 +100,7 @@ pub fn build(options: &ReportOptions) -> Result<(Report, Vec<crate::data::FileIn
     let opts = ShotFitOptions::default();
     let speeds_fine = grid(500.0, 2500.0, 40);
     let mut bounded_laws: Vec<(String, NamedLaw)> = Vec::new();
+    let mut al1_artifact: Option<Artifact> = None;
     let mut mc_notes = Vec::new();
 
     for target_name in ["aluminium-1", "aluminium-2"] {
@@ -267,6 +268,9 @@ pub fn build(options: &ReportOptions) -> Result<(Report, Vec<crate::data::FileIn
             "bishop",
             &sph.files,
         );
+        if target_name == "aluminium-1" {
+            al1_artifact = Some(artifact.clone());
+        }
         let target = r.target.clone();
         let inputs = McInputs {
             speeds: grid(500.0, 2500.0, 16),
@@ -386,6 +390,145 @@ pub fn build(options: &ReportOptions) -> Result<(Report, Vec<crate::data::FileIn
             )],
             plots: vec![(format!("lf-{target_name}"), lf_chart.render())],
             tables: vec![bands],
+        });
+    }
+
+    // --- Lf against v0 for the experiments (Forrestal 1988), one plot per nose ---
+    if let Some(artifact) = &al1_artifact {
+        let mut sections_text = Vec::new();
+        let mut plots = Vec::new();
+        for (key, label) in [
+            ("spherical", "hemisphere"),
+            ("conical", "cone 18.35 deg"),
+            ("ogival", "ogive CRH 3"),
+        ] {
+            let shots: Vec<_> = exp.shots.iter().filter(|s| s.id.contains(key)).collect();
+            let Some(first) = shots.first() else { continue };
+            let mean_mass = shots.iter().map(|s| s.projectile.mass()).sum::<f64>() / shots.len() as f64;
+            let mu = first.projectile.friction();
+            let speeds = grid(400.0, 1500.0, 22);
+            let inputs = McInputs {
+                speeds: speeds.clone(),
+                v0_scatter: Dist::Normal { mean: 0.0, sd: 10.0 },
+                mass: Dist::Normal {
+                    mean: mean_mass,
+                    sd: 0.2e-3,
+                },
+                diameter: Dist::Fixed(first.projectile.diameter()),
+                density: Dist::Fixed(first.target.density()),
+                youngs_modulus: Dist::Fixed(first.target.youngs_modulus()),
+                poisson_ratio: Dist::Fixed(first.target.poisson_ratio()),
+                yield_stress: Dist::LogNormal {
+                    median: first.target.yield_stress(),
+                    sigma: 0.03,
+                },
+                friction: Dist::Fixed(mu),
+                nose: first.projectile.nose().clone(),
+                a0: A0Law::Bishop,
+                law: LawDraw::Artifact(Box::new(artifact.clone())),
+            };
+            let mc = propagate(
+                &inputs,
+                &McOptions {
+                    samples: options.samples,
+                    seed: options.seed,
+                    ..Default::default()
+                },
+                &|_, _| {},
+            )?;
+            let quartic = laws
+                .resolve("quartic", Some("aluminium-1"))
+                .map_err(|e| e.to_string())?;
+            let nominal = Projectile::new(
+                mean_mass,
+                first.projectile.diameter(),
+                first.projectile.nose().clone(),
+                mu,
+            )
+            .map_err(|e| e.to_string())?;
+            let qs = PreparedScene::new(Scene::new(
+                first.target.clone(),
+                nominal,
+                vec![],
+                quartic,
+                A0Law::Bishop,
+            ))
+            .map_err(|e| e.to_string())?;
+            let chart = Chart {
+                title: format!(
+                    "Final depth, {label}, {:.1} g, D0 7.1 mm, mu {mu}: experiments",
+                    mean_mass * 1e3
+                ),
+                x_label: "impact speed v0 (km/s)".into(),
+                y_label: "final depth Lf (mm)".into(),
+                log_x: false,
+                log_y: false,
+                series: vec![
+                    Series::Band {
+                        name: "MC 2.5-97.5%".into(),
+                        color: COLORS[0],
+                        x: speeds.iter().map(|v| v / 1e3).collect(),
+                        low: mc.bands.iter().map(|b| b.depth[0].value * 1e3).collect(),
+                        high: mc.bands.iter().map(|b| b.depth[2].value * 1e3).collect(),
+                    },
+                    Series::Line {
+                        name: "MC median".into(),
+                        color: COLORS[0],
+                        points: mc.bands.iter().map(|b| (b.v0 / 1e3, b.depth[1].value * 1e3)).collect(),
+                        dashed: false,
+                    },
+                    Series::Line {
+                        name: "Shaw quartic".into(),
+                        color: COLORS[4],
+                        points: speeds
+                            .iter()
+                            .filter_map(|&v| qs.depth(v).ok().flatten().map(|d| (v / 1e3, d * 1e3)))
+                            .collect(),
+                        dashed: true,
+                    },
+                    Series::Points {
+                        name: "experiments".into(),
+                        color: "#000000",
+                        points: shots
+                            .iter()
+                            .filter_map(|s| s.final_depth.map(|o| (s.impact_velocity / 1e3, o.value * 1e3)))
+                            .collect(),
+                        errors: Some(
+                            shots
+                                .iter()
+                                .filter_map(|s| s.final_depth.map(|o| (o.value * 1e3 - 0.5, o.value * 1e3 + 0.5)))
+                                .collect(),
+                        ),
+                    },
+                ],
+            };
+            // The band edges interpolated linearly to each shot's speed.
+            let edge_at = |v: f64, i: usize| {
+                let k = speeds.iter().position(|&g| g >= v).unwrap_or(speeds.len() - 1).max(1);
+                let (v0, v1) = (speeds[k - 1], speeds[k]);
+                let (e0, e1) = (mc.bands[k - 1].depth[i].value, mc.bands[k].depth[i].value);
+                e0 + (e1 - e0) * (v - v0) / (v1 - v0)
+            };
+            let inside = shots
+                .iter()
+                .filter(|s| {
+                    s.final_depth.is_some_and(|o| {
+                        o.value >= edge_at(s.impact_velocity, 0) && o.value <= edge_at(s.impact_velocity, 2)
+                    })
+                })
+                .count();
+            sections_text.push(format!(
+                "{label}: {inside} of {} experiments fall inside the 95% band at their impact speed.",
+                shots.len()
+            ));
+            plots.push((format!("lf-experiments-{key}"), chart.render()));
+        }
+        sections_text.insert(0, "The aluminium-1 b0 law fitted above from flat-nose SPH data (b0 is nose independent in the model), pushed through Monte Carlo for each nose of Forrestal, Okajima & Luk (1988) at the mean mass of its shots: v0 ~ N(grid, 10 m/s), m ~ N(mean, 0.2 g), Y0 lognormal 3%, coefficients drawn from their covariance. Below 0.5 km/s the law is extrapolated beyond its fitted range. The bands show the model's uncertainty, not the shot-to-shot scatter of the experiments.".into());
+        report.sections.push(Section {
+            heading: "Confidence bands against the experiments".into(),
+            text: sections_text,
+            plots,
+            tables: vec![],
         });
     }
 

@@ -18,7 +18,7 @@ pub struct Common {
     /// Fit A0 together with b0 (needs histories that reach the slow part).
     #[arg(long)]
     fit_a0: bool,
-    /// What to fit: auto (history if any), history or final.
+    /// What to fit: auto (history if any), history (depth and velocity), depth, velocity or final.
     #[arg(long, default_value = "auto")]
     data: String,
     /// A0 law: bishop, tate or a number.
@@ -80,8 +80,10 @@ fn options(c: &Common) -> Result<ShotFitOptions> {
     let data = match c.data.as_str() {
         "auto" => FitData::Auto,
         "history" => FitData::History,
+        "depth" => FitData::Depth,
+        "velocity" => FitData::Velocity,
         "final" => FitData::Final,
-        other => bail!("--data '{other}' is not auto, history or final"),
+        other => bail!("--data '{other}' is not auto, history, depth, velocity or final"),
     };
     if !(c.level > 0.0 && c.level < 1.0) {
         bail!("--level {} must be between 0 and 1", c.level);
@@ -123,7 +125,7 @@ fn shot_table(out: &mut String, fits: &[penfit::fit::ShotFit], level: f64) {
     let pct = level * 100.0;
     let _ = writeln!(
         out,
-        "{:<26} {:>9} {:>9} {:>9} {:>21} {:>10} {:>5} {:>10}  data",
+        "{:<26} {:>9} {:>9} {:>9} {:>21} {:>12} {:>5} {:>12} {:>8}  data",
         "shot",
         "v0 (km/s)",
         "b0",
@@ -132,14 +134,18 @@ fn shot_table(out: &mut String, fits: &[penfit::fit::ShotFit], level: f64) {
         "A0",
         "n",
         "rms",
+        "cond",
     );
     for f in fits {
         let (lo, hi) = f.b0.best_interval();
         let a0 = f.a0.map_or("-".into(), |a| format!("{:.3}+-{:.3}", a.value, a.se));
-        let rms = format!("{:.4} mm", f.residual_rms * 1e3);
+        let rms = match f.residual_quantity {
+            penfit::units::Quantity::Velocity => format!("{:.3} m/s", f.residual_rms),
+            _ => format!("{:.4} mm", f.residual_rms * 1e3),
+        };
         let _ = writeln!(
             out,
-            "{:<26} {:>9.4} {:>9.5} {:>9.5} {:>21} {:>10} {:>5} {:>10}  {}{}",
+            "{:<26} {:>9.4} {:>9.5} {:>9.5} {:>21} {:>12} {:>5} {:>12} {:>8.1e}  {}{}",
             f.shot_id,
             f.v0 / 1e3,
             f.b0.value,
@@ -148,6 +154,7 @@ fn shot_table(out: &mut String, fits: &[penfit::fit::ShotFit], level: f64) {
             a0,
             f.n,
             rms,
+            f.condition,
             f.data,
             if f.b0.profile.is_some() { " (profile)" } else { "" }
         );
