@@ -18,6 +18,8 @@ pub struct Polynomial {
     coefficients: Vec<f64>,
     center: f64,
     scale: f64,
+    /// 1/scale, so evaluation multiplies instead of dividing.
+    inv_scale: f64,
     range: Option<(f64, f64)>,
 }
 
@@ -55,6 +57,7 @@ impl Polynomial {
             coefficients,
             center: 0.0,
             scale,
+            inv_scale: 1.0 / scale,
             range,
         })
     }
@@ -84,8 +87,9 @@ impl Polynomial {
     }
 
     /// b0 at impact speed v0 (m/s).
+    #[inline]
     pub fn eval(&self, v0: f64) -> f64 {
-        let u = (v0 - self.center) / self.scale;
+        let u = (v0 - self.center) * self.inv_scale;
         self.coefficients.iter().rev().fold(0.0, |acc, c| acc * u + c)
     }
 
