@@ -552,7 +552,9 @@ pub fn fit_shot(shot: &Shot, options: &ShotFitOptions) -> Result<ShotFit, FitErr
         let solver = GaussNewtonLS::new(BacktrackingLineSearch::new(
             ArmijoCondition::new(1e-4).map_err(|e| FitError::Optimiser(e.to_string()))?,
         ))
-        .with_tolerance(1e-12)
+        // A change of 1e-8 in ||r|| (about sqrt(n)) moves the parameters by under 1e-3
+        // of their standard errors; a tighter stop costs iterations and buys nothing.
+        .with_tolerance(1e-8)
         .map_err(|e| FitError::Optimiser(e.to_string()))?;
         let start = DVector::from_vec(vec![theta_b, theta_a]);
         let result = Executor::new(TwoParam(&model), solver)
