@@ -61,6 +61,31 @@ pub struct McInputs {
 }
 
 impl McInputs {
+    /// Every input fixed at the values of `target` and `projectile` (no v0
+    /// scatter); set the fields that should be random afterwards.
+    pub fn nominal(
+        target: &crate::Target,
+        projectile: &crate::Projectile,
+        speeds: Vec<f64>,
+        a0: A0Law,
+        law: LawDraw,
+    ) -> Self {
+        McInputs {
+            speeds,
+            v0_scatter: Dist::Fixed(0.0),
+            mass: Dist::Fixed(projectile.mass()),
+            diameter: Dist::Fixed(projectile.diameter()),
+            density: Dist::Fixed(target.density()),
+            youngs_modulus: Dist::Fixed(target.youngs_modulus()),
+            poisson_ratio: Dist::Fixed(target.poisson_ratio()),
+            yield_stress: Dist::Fixed(target.yield_stress()),
+            friction: Dist::Fixed(projectile.friction()),
+            nose: projectile.nose().clone(),
+            a0,
+            law,
+        }
+    }
+
     /// The eight scalar inputs, in draw order, with their names.
     pub fn dists(&self) -> [(&'static str, Dist); 8] {
         [

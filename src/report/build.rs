@@ -66,6 +66,25 @@ fn lf_curve(target: &crate::Target, law: &NamedLaw, speeds: &[f64]) -> Result<Ve
         .collect())
 }
 
+/// The Monte Carlo 2.5-97.5% band of Lf and its median, in mm against km/s.
+fn mc_series(mc: &crate::mc::McResult) -> Vec<Series> {
+    vec![
+        Series::Band {
+            name: "MC 2.5-97.5%".into(),
+            color: COLORS[0],
+            x: mc.bands.iter().map(|b| b.v0 / 1e3).collect(),
+            low: mc.bands.iter().map(|b| b.depth[0].value * 1e3).collect(),
+            high: mc.bands.iter().map(|b| b.depth[2].value * 1e3).collect(),
+        },
+        Series::Line {
+            name: "MC median".into(),
+            color: COLORS[0],
+            points: mc.bands.iter().map(|b| (b.v0 / 1e3, b.depth[1].value * 1e3)).collect(),
+            dashed: false,
+        },
+    ]
+}
+
 /// Builds the report. Returns it with the data files read (for provenance).
 ///
 /// # Errors
@@ -272,25 +291,21 @@ pub fn build(options: &ReportOptions) -> Result<(Report, Vec<crate::data::FileIn
             al1_artifact = Some(artifact.clone());
         }
         let target = r.target.clone();
-        let inputs = McInputs {
-            speeds: grid(500.0, 2500.0, 16),
-            v0_scatter: Dist::Normal { mean: 0.0, sd: 10.0 },
-            mass: Dist::Normal {
-                mean: 3.6e-3,
-                sd: 0.01e-3,
-            },
-            diameter: Dist::Fixed(6.4e-3),
-            density: Dist::Fixed(target.density()),
-            youngs_modulus: Dist::Fixed(target.youngs_modulus()),
-            poisson_ratio: Dist::Fixed(target.poisson_ratio()),
-            yield_stress: Dist::LogNormal {
-                median: target.yield_stress(),
-                sigma: 0.03,
-            },
-            friction: Dist::Fixed(0.0),
-            nose: Nose::Flat(Flat),
-            a0: A0Law::Bishop,
-            law: LawDraw::Artifact(Box::new(artifact)),
+        let mut inputs = McInputs::nominal(
+            &target,
+            &flat_projectile()?,
+            grid(500.0, 2500.0, 16),
+            A0Law::Bishop,
+            LawDraw::Artifact(Box::new(artifact)),
+        );
+        inputs.v0_scatter = Dist::Normal { mean: 0.0, sd: 10.0 };
+        inputs.mass = Dist::Normal {
+            mean: 3.6e-3,
+            sd: 0.01e-3,
+        };
+        inputs.yield_stress = Dist::LogNormal {
+            median: target.yield_stress(),
+            sigma: 0.03,
         };
         let mc = propagate(
             &inputs,
@@ -302,22 +317,7 @@ pub fn build(options: &ReportOptions) -> Result<(Report, Vec<crate::data::FileIn
             &|_, _| {},
         )?;
         mc_notes.extend(mc.notes.iter().map(|n| format!("{target_name}: {n}")));
-        let xs: Vec<f64> = mc.bands.iter().map(|b| b.v0 / 1e3).collect();
-        let mut series = vec![
-            Series::Band {
-                name: "MC 2.5-97.5%".into(),
-                color: COLORS[0],
-                x: xs.clone(),
-                low: mc.bands.iter().map(|b| b.depth[0].value * 1e3).collect(),
-                high: mc.bands.iter().map(|b| b.depth[2].value * 1e3).collect(),
-            },
-            Series::Line {
-                name: "MC median".into(),
-                color: COLORS[0],
-                points: mc.bands.iter().map(|b| (b.v0 / 1e3, b.depth[1].value * 1e3)).collect(),
-                dashed: false,
-            },
-        ];
+        let mut series = mc_series(&mc);
         for (j, name) in ["quartic", "forrestal1988", "masri-durban"].iter().enumerate() {
             let law = laws.resolve(name, Some(target_name)).map_err(|e| e.to_string())?;
             series.push(Series::Line {
@@ -407,25 +407,21 @@ pub fn build(options: &ReportOptions) -> Result<(Report, Vec<crate::data::FileIn
             let mean_mass = shots.iter().map(|s| s.projectile.mass()).sum::<f64>() / shots.len() as f64;
             let mu = first.projectile.friction();
             let speeds = grid(400.0, 1500.0, 22);
-            let inputs = McInputs {
-                speeds: speeds.clone(),
-                v0_scatter: Dist::Normal { mean: 0.0, sd: 10.0 },
-                mass: Dist::Normal {
-                    mean: mean_mass,
-                    sd: 0.2e-3,
-                },
-                diameter: Dist::Fixed(first.projectile.diameter()),
-                density: Dist::Fixed(first.target.density()),
-                youngs_modulus: Dist::Fixed(first.target.youngs_modulus()),
-                poisson_ratio: Dist::Fixed(first.target.poisson_ratio()),
-                yield_stress: Dist::LogNormal {
-                    median: first.target.yield_stress(),
-                    sigma: 0.03,
-                },
-                friction: Dist::Fixed(mu),
-                nose: first.projectile.nose().clone(),
-                a0: A0Law::Bishop,
-                law: LawDraw::Artifact(Box::new(artifact.clone())),
+            let mut inputs = McInputs::nominal(
+                &first.target,
+                &first.projectile,
+                speeds.clone(),
+                A0Law::Bishop,
+                LawDraw::Artifact(Box::new(artifact.clone())),
+            );
+            inputs.v0_scatter = Dist::Normal { mean: 0.0, sd: 10.0 };
+            inputs.mass = Dist::Normal {
+                mean: mean_mass,
+                sd: 0.2e-3,
+            };
+            inputs.yield_stress = Dist::LogNormal {
+                median: first.target.yield_stress(),
+                sigma: 0.03,
             };
             let mc = propagate(
                 &inputs,
@@ -463,44 +459,35 @@ pub fn build(options: &ReportOptions) -> Result<(Report, Vec<crate::data::FileIn
                 y_label: "final depth Lf (mm)".into(),
                 log_x: false,
                 log_y: false,
-                series: vec![
-                    Series::Band {
-                        name: "MC 2.5-97.5%".into(),
-                        color: COLORS[0],
-                        x: speeds.iter().map(|v| v / 1e3).collect(),
-                        low: mc.bands.iter().map(|b| b.depth[0].value * 1e3).collect(),
-                        high: mc.bands.iter().map(|b| b.depth[2].value * 1e3).collect(),
-                    },
-                    Series::Line {
-                        name: "MC median".into(),
-                        color: COLORS[0],
-                        points: mc.bands.iter().map(|b| (b.v0 / 1e3, b.depth[1].value * 1e3)).collect(),
-                        dashed: false,
-                    },
-                    Series::Line {
-                        name: "Shaw quartic".into(),
-                        color: COLORS[4],
-                        points: speeds
-                            .iter()
-                            .filter_map(|&v| qs.depth(v).ok().flatten().map(|d| (v / 1e3, d * 1e3)))
-                            .collect(),
-                        dashed: true,
-                    },
-                    Series::Points {
-                        name: "experiments".into(),
-                        color: "#000000",
-                        points: shots
-                            .iter()
-                            .filter_map(|s| s.final_depth.map(|o| (s.impact_velocity / 1e3, o.value * 1e3)))
-                            .collect(),
-                        errors: Some(
-                            shots
+                series: [
+                    mc_series(&mc),
+                    vec![
+                        Series::Line {
+                            name: "Shaw quartic".into(),
+                            color: COLORS[4],
+                            points: speeds
                                 .iter()
-                                .filter_map(|s| s.final_depth.map(|o| (o.value * 1e3 - 0.5, o.value * 1e3 + 0.5)))
+                                .filter_map(|&v| qs.depth(v).ok().flatten().map(|d| (v / 1e3, d * 1e3)))
                                 .collect(),
-                        ),
-                    },
-                ],
+                            dashed: true,
+                        },
+                        Series::Points {
+                            name: "experiments".into(),
+                            color: "#000000",
+                            points: shots
+                                .iter()
+                                .filter_map(|s| s.final_depth.map(|o| (s.impact_velocity / 1e3, o.value * 1e3)))
+                                .collect(),
+                            errors: Some(
+                                shots
+                                    .iter()
+                                    .filter_map(|s| s.final_depth.map(|o| (o.value * 1e3 - 0.5, o.value * 1e3 + 0.5)))
+                                    .collect(),
+                            ),
+                        },
+                    ],
+                ]
+                .concat(),
             };
             // The band edges interpolated linearly to each shot's speed.
             let edge_at = |v: f64, i: usize| {

@@ -6,7 +6,6 @@ use std::time::Instant;
 
 use super::Table;
 use crate::mc::{propagate, Dist, LawDraw, McInputs, McOptions};
-use crate::nose::{Flat, Nose};
 use crate::scene::PreparedScene;
 use crate::solver::{Solver, SolverChoice};
 
@@ -58,20 +57,14 @@ pub(crate) fn measure(
     // Monte Carlo: the 97.5% edge of Lf for v0 ~ N(v0, 20 m/s) against the exact quantile.
     let sd = 20.0;
     let target = &scene.scene().target;
-    let inputs = McInputs {
-        speeds: vec![v0],
-        v0_scatter: Dist::Normal { mean: 0.0, sd },
-        mass: Dist::Fixed(scene.scene().projectile.mass()),
-        diameter: Dist::Fixed(scene.scene().projectile.diameter()),
-        density: Dist::Fixed(target.density()),
-        youngs_modulus: Dist::Fixed(target.youngs_modulus()),
-        poisson_ratio: Dist::Fixed(target.poisson_ratio()),
-        yield_stress: Dist::Fixed(target.yield_stress()),
-        friction: Dist::Fixed(0.0),
-        nose: Nose::Flat(Flat),
-        a0: scene.scene().a0,
-        law: LawDraw::Fixed(law.clone()),
-    };
+    let mut inputs = McInputs::nominal(
+        target,
+        &scene.scene().projectile,
+        vec![v0],
+        scene.scene().a0,
+        LawDraw::Fixed(law.clone()),
+    );
+    inputs.v0_scatter = Dist::Normal { mean: 0.0, sd };
     let q = scene
         .depth(v0 + Dist::Normal { mean: 0.0, sd }.quantile(0.975))
         .map_err(|e| e.to_string())?
