@@ -155,6 +155,7 @@ impl PreparedScene {
     /// # Errors
     /// As [`PreparedScene::motion`], and the quadrature's errors for an
     /// instantaneous law.
+    #[inline]
     pub fn depth(&self, v0: f64) -> Result<Option<f64>, PhysicsError> {
         let s = &self.scene;
         let b0 = match (&s.b0.law, s.solver) {
@@ -168,6 +169,13 @@ impl PreparedScene {
                 return Ok(self.kernel.depth(v0, self.inertia_per_b0 * b0));
             }
         }
+        self.depth_slow(v0)
+    }
+
+    /// The general path of [`PreparedScene::depth`]: an instantaneous law, a forced
+    /// solver, or an input the fast path refuses (which then gets its error).
+    #[cold]
+    fn depth_slow(&self, v0: f64) -> Result<Option<f64>, PhysicsError> {
         Ok(self.predict(v0)?.result.stop.depth())
     }
 

@@ -90,7 +90,19 @@ impl Polynomial {
     #[inline]
     pub fn eval(&self, v0: f64) -> f64 {
         let u = (v0 - self.center) * self.inv_scale;
-        self.coefficients.iter().rev().fold(0.0, |acc, c| acc * u + c)
+        match self.coefficients[..] {
+            // Estrin's scheme up to quartics: half the dependent multiply-adds of
+            // Horner's rule, the same value to a few ulps (u is O(1) in this basis).
+            [c0] => c0,
+            [c0, c1] => c0 + c1 * u,
+            [c0, c1, c2] => c0 + c1 * u + c2 * (u * u),
+            [c0, c1, c2, c3] => (c0 + c1 * u) + (u * u) * (c2 + c3 * u),
+            [c0, c1, c2, c3, c4] => {
+                let u2 = u * u;
+                (c0 + c1 * u) + u2 * (c2 + c3 * u) + (u2 * u2) * c4
+            }
+            ref c => c.iter().rev().fold(0.0, |acc, k| acc * u + k),
+        }
     }
 
     /// Degree (number of coefficients - 1).

@@ -69,7 +69,8 @@ pub fn closed_form_depth(m: f64, v0: f64, f0: f64, k: f64) -> Option<f64> {
 }
 
 /// Lf for one projectile and target at many speeds and inertias: m/2 and 1/F0
-/// are kept, so each depth costs one logarithm and one division.
+/// are kept, so each depth costs one logarithm and one division that runs
+/// beside it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DepthKernel {
     half_mass: f64,
@@ -105,7 +106,8 @@ impl DepthKernel {
         Some(if x < 0.5 {
             self.half_mass * v2 * self.inv_f0 * ln1p_over_x(x)
         } else if x < 1e15 {
-            self.half_mass * (1.0 + x).ln() / k
+            // m/(2k) does not depend on the logarithm, so the division runs beside it.
+            (1.0 + x).ln() * (self.half_mass / k)
         } else {
             self.half_mass / k * (k.ln() + 2.0 * v0.ln() - self.f0.ln() + (self.f0 / (k * v2)).ln_1p())
         })
