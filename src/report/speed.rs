@@ -13,6 +13,8 @@ use crate::solver::{Solver, SolverChoice};
 pub(crate) type Point = (String, f64, f64);
 
 fn time<F: FnMut()>(mut f: F) -> f64 {
+    // One call first, so the first method of a kind does not pay for cold caches.
+    f();
     let start = Instant::now();
     let mut n = 0u64;
     while start.elapsed().as_secs_f64() < 0.02 || n < 3 {
