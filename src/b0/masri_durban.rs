@@ -29,11 +29,15 @@ impl MasriDurban {
     /// assert!((pc1 - 1.2833).abs() < 5e-5 && (pc2 + 0.7194).abs() < 5e-5);
     /// ```
     pub fn pc(&self, target: &Target) -> (f64, f64) {
-        let nu = target.poisson_ratio();
-        let ratio = target.yield_stress() / target.youngs_modulus();
+        self.pc_from(target.poisson_ratio(), target.yield_stress() / target.youngs_modulus())
+    }
+
+    /// Pc1 and Pc2 from Poisson's ratio nu and Y0/E (the Monte Carlo inner loop,
+    /// which has no [`Target`] to hand).
+    pub fn pc_from(&self, nu: f64, yield_over_modulus: f64) -> (f64, f64) {
         let pc1 = 1.5
             - (1.0f64 / 3.0).powf(5.0 / 3.0) * (1.0 - 2.0 * nu) * (13.0 - 5.0 * nu) / (1.0 - nu).powf(5.0 / 3.0)
-                * ratio.cbrt();
+                * yield_over_modulus.cbrt();
         let pc2 = -(2.0 / 9.0) * ((1.0 - 2.0 * nu) * ((1.0 + nu) / (1.0 - nu)).powi(5)).sqrt();
         (pc1, pc2)
     }

@@ -301,7 +301,7 @@ fn evaluate(inputs: &McInputs, prep: &Prepared, x: &[f64; 8], theta: &[f64]) -> 
     let f0 = area * ka * strength;
     if let FastLaw::MasriDurban = prep.law {
         let c = (e / rho).sqrt();
-        let (pc1, pc2) = crate::b0::MasriDurban.pc(&crate::Target::new("mc", rho, e, nu, y0).ok()?);
+        let (pc1, pc2) = crate::b0::MasriDurban.pc_from(nu, y0 / e);
         let per = area * kb * rho;
         let motion = Motion::new(
             m,

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use super::svg::{Chart, Series};
 use super::{comparison, speed, Report, Section, Table};
-use crate::b0::{LawLibrary, NamedLaw};
+use crate::b0::{B0Law, Constant, LawLibrary, NamedLaw};
 use crate::cavity::A0Law;
 use crate::data::{load, Dataset, LoadOptions};
 use crate::fit::artifact::Artifact;
@@ -557,9 +557,12 @@ pub fn build(options: &ReportOptions) -> Result<(Report, Vec<crate::data::FileIn
             shot.target.clone(),
             shot.projectile.clone(),
             vec![],
-            LawLibrary::shipped()
-                .resolve(&format!("{}", f.b0.value), None)
-                .map_err(|e| e.to_string())?,
+            NamedLaw {
+                name: "fitted".into(),
+                source: String::new(),
+                target: None,
+                law: B0Law::Constant(Constant::new(f.b0.value).map_err(|e| e.to_string())?),
+            },
             A0Law::Bishop,
         ))
         .map_err(|e| e.to_string())?;
