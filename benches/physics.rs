@@ -3,7 +3,7 @@
 
 use std::hint::black_box;
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use penfit::b0::LawLibrary;
 use penfit::nose::{Flat, Nose};
 use penfit::{A0Law, PreparedScene, Projectile, Scene, Solver, SolverChoice, TargetLibrary};
@@ -24,6 +24,24 @@ fn benches(c: &mut Criterion) {
     c.bench_function("closed-form Lf, law and nose prepared (quartic b0 at v0)", |b| {
         b.iter(|| black_box(quartic.depth(black_box(1500.0)).unwrap()))
     });
+    // The same call over a sweep of speeds, as `predict --speeds`, the report and
+    // the Monte Carlo make it: criterion's time / 1024 is the cost of one Lf when
+    // consecutive calls may overlap in the processor.
+    let speeds: Vec<f64> = (0..1024).map(|i| 500.0 + 2000.0 * i as f64 / 1023.0).collect();
+    let mut g = c.benchmark_group("closed-form Lf over 1024 speeds, law and nose prepared");
+    g.throughput(Throughput::Elements(speeds.len() as u64));
+    g.bench_function("quartic b0, one call each", |b| {
+        b.iter(|| {
+            for &v in black_box(&speeds) {
+                black_box(quartic.depth(v).unwrap());
+            }
+        })
+    });
+    let mut out = vec![0.0; speeds.len()];
+    g.bench_function("quartic b0, one sweep (PreparedScene::depths_into)", |b| {
+        b.iter(|| quartic.depths_into(black_box(&speeds), black_box(&mut out)).unwrap())
+    });
+    g.finish();
     c.bench_function("closed-form predict (b0 law, warnings, Lf, tf)", |b| {
         b.iter(|| black_box(quartic.predict(black_box(1500.0)).unwrap()))
     });

@@ -69,6 +69,40 @@ pub struct PreparedScene {
     strength_force: f64,
     inertia_per_b0: f64,
     kernel: DepthKernel,
+    fast_b0: FastB0,
+}
+
+/// b0 laws set by the impact speed, copied out of the law so the hot path of
+/// [`PreparedScene::depth`] reads no heap memory and takes no branch on the law.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum FastB0 {
+    /// A polynomial of degree <= 4 (constants included), zero-padded, with its
+    /// coefficients multiplied by k_per_b0/F0 so that it gives x/v0^2 (x = k v0^2/F0).
+    Quartic { c: [f64; 5], center: f64, inv_scale: f64 },
+    /// Anything else goes through [`PreparedScene::predict`].
+    General,
+}
+
+impl FastB0 {
+    fn new(law: &B0Law, solver: SolverChoice, x_per_b0_v2: f64) -> Self {
+        if solver != SolverChoice::Auto {
+            return FastB0::General;
+        }
+        let (coefficients, center, scale) = match law {
+            B0Law::Constant(c) => (vec![c.value()], 0.0, 1.0),
+            B0Law::Polynomial(p) if p.degree() <= 4 => (p.coefficients().to_vec(), p.center(), p.scale()),
+            _ => return FastB0::General,
+        };
+        let mut c = [0.0; 5];
+        for (slot, b) in c.iter_mut().zip(&coefficients) {
+            *slot = b * x_per_b0_v2;
+        }
+        FastB0::Quartic {
+            c,
+            center,
+            inv_scale: 1.0 / scale,
+        }
+    }
 }
 
 impl PreparedScene {
@@ -91,7 +125,13 @@ impl PreparedScene {
         let strength_force = p.area() * factors.ka * strength;
         let inertia_per_b0 = p.area() * factors.kb * scene.target.density();
         let kernel = DepthKernel::new(scene.projectile.mass(), strength_force);
+        let fast_b0 = FastB0::new(
+            &scene.b0.law,
+            scene.solver,
+            inertia_per_b0 * kernel.inverse_strength_force(),
+        );
         Ok(PreparedScene {
+            fast_b0,
             scene,
             factors,
             a0,
@@ -157,19 +197,76 @@ impl PreparedScene {
     /// instantaneous law.
     #[inline]
     pub fn depth(&self, v0: f64) -> Result<Option<f64>, PhysicsError> {
-        let s = &self.scene;
-        let b0 = match (&s.b0.law, s.solver) {
-            (B0Law::Polynomial(p), SolverChoice::Auto) => Some(p.eval(v0)),
-            (B0Law::Constant(c), SolverChoice::Auto) => Some(c.value()),
-            (B0Law::Bounded(b), SolverChoice::Auto) => Some(b.eval(v0)),
-            _ => None,
-        };
-        if let Some(b0) = b0 {
-            if v0.is_finite() && v0 >= 0.0 && b0.is_finite() && b0 >= 0.0 {
-                return Ok(self.kernel.depth(v0, self.inertia_per_b0 * b0));
+        if let FastB0::Quartic {
+            c: [c0, c1, c2, c3, c4],
+            center,
+            inv_scale,
+        } = self.fast_b0
+        {
+            // The coefficients carry k_per_b0/F0, so the polynomial gives x/v0^2
+            // directly: Lf = (m/(2 F0)) (v0^2/x) ln(1 + x).
+            let u = (v0 - center) * inv_scale;
+            let u2 = u * u;
+            let x_per_v2 = (c0 + c1 * u) + u2 * (c2 + c3 * u) + (u2 * u2) * c4;
+            // A b0 or v0 that is negative, infinite or NaN makes x leave the common
+            // range, so the checked path below sees it and reports it.
+            if let Some(depth) = self.kernel.depth_common_x(v0, x_per_v2) {
+                return Ok(Some(depth));
             }
         }
         self.depth_slow(v0)
+    }
+
+    /// Lf (m) at each speed into `out` (same length): [`PreparedScene::depth`]
+    /// for a whole sweep, with `f64::INFINITY` where the projectile never
+    /// stops. For a b0 set by the impact speed the common case runs as one
+    /// branch-free loop that the compiler vectorises (2 lanes with SSE2, 4 with
+    /// AVX2, chosen at run time); speeds outside it take the checked scalar path.
+    ///
+    /// # Errors
+    /// The first failing speed's error, as [`PreparedScene::depth`].
+    ///
+    /// # Panics
+    /// If `out` and `speeds` differ in length.
+    pub fn depths_into(&self, speeds: &[f64], out: &mut [f64]) -> Result<(), PhysicsError> {
+        assert_eq!(speeds.len(), out.len(), "depths_into: one output per speed");
+        if let FastB0::Quartic { c, center, inv_scale } = self.fast_b0 {
+            let lanes = SweepLanes {
+                c,
+                center,
+                inv_scale,
+                half_mass_per_f0: 0.5 * self.scene.projectile.mass() * self.kernel.inverse_strength_force(),
+            };
+            #[cfg(target_arch = "x86_64")]
+            {
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    // SAFETY: the processor has AVX2, checked just above.
+                    unsafe { sweep_avx2(&lanes, speeds, out) };
+                } else {
+                    sweep(&lanes, speeds, out);
+                }
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            sweep(&lanes, speeds, out);
+        } else {
+            out.fill(f64::NAN);
+        }
+        for (o, &v) in out.iter_mut().zip(speeds) {
+            if o.is_nan() {
+                *o = self.depth(v)?.unwrap_or(f64::INFINITY);
+            }
+        }
+        Ok(())
+    }
+
+    /// [`PreparedScene::depths_into`] into a new vector.
+    ///
+    /// # Errors
+    /// As [`PreparedScene::depths_into`].
+    pub fn depths(&self, speeds: &[f64]) -> Result<Vec<f64>, PhysicsError> {
+        let mut out = vec![0.0; speeds.len()];
+        self.depths_into(speeds, &mut out)?;
+        Ok(out)
     }
 
     /// The general path of [`PreparedScene::depth`]: an instantaneous law, a forced
@@ -218,4 +315,41 @@ impl PreparedScene {
     pub fn solver_for(&self, v0: f64) -> Result<Solver, PhysicsError> {
         self.motion(v0)?.0.final_solver(self.scene.solver)
     }
+}
+
+/// What one lane of the vectorised sweep needs.
+struct SweepLanes {
+    c: [f64; 5],
+    center: f64,
+    inv_scale: f64,
+    half_mass_per_f0: f64,
+}
+
+/// Lf for x = k v0^2/F0 in [0.5, 1e15) and v0 >= 0, else NaN (the caller's
+/// cue to take the checked path). No branches, so the loop vectorises; the
+/// logarithm is fdlibm's, whose division vectorises where a table would need
+/// a gather.
+#[inline(always)]
+fn sweep(l: &SweepLanes, speeds: &[f64], out: &mut [f64]) {
+    let [c0, c1, c2, c3, c4] = l.c;
+    for (o, &v0) in out.iter_mut().zip(speeds) {
+        let u = (v0 - l.center) * l.inv_scale;
+        let u2 = u * u;
+        let v2 = v0 * v0;
+        let x = ((c0 + c1 * u) + u2 * (c2 + c3 * u) + (u2 * u2) * c4) * v2;
+        let ok = (0.5..1e15).contains(&x) & (v0 >= 0.0);
+        let xs = if ok { x } else { 1.0 };
+        let d = crate::numerics::fastmath::ln_normal(1.0 + xs) * (l.half_mass_per_f0 * v2 / xs);
+        *o = if ok { d } else { f64::NAN };
+    }
+}
+
+/// [`sweep`] compiled for AVX2.
+///
+/// # Safety
+/// The processor must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn sweep_avx2(l: &SweepLanes, speeds: &[f64], out: &mut [f64]) {
+    sweep(l, speeds, out);
 }

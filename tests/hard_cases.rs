@@ -167,6 +167,14 @@ fn no_strength_never_stops_and_is_an_answer() {
     let md = LawLibrary::shipped().resolve("masri-durban", None).unwrap();
     let s = prepared(t, 3.6e-3, Nose::Flat(Flat), md, A0Law::Bishop);
     assert_eq!(s.predict(1000.0).unwrap().result.stop, Stop::Never);
+    // A sweep of a law set by the impact speed: never stops, except at rest.
+    let t = Target::new("soft", 2710.0, 68.9e9, 0.33, 0.0).unwrap();
+    let quartic = LawLibrary::shipped().resolve("quartic-0.4gpa", None).unwrap();
+    let s = prepared(t, 3.6e-3, Nose::Flat(Flat), quartic, A0Law::Bishop);
+    assert_eq!(
+        s.depths(&[0.0, 1.0, 1500.0]).unwrap(),
+        vec![0.0, f64::INFINITY, f64::INFINITY]
+    );
 }
 
 #[test]

@@ -129,8 +129,42 @@ fn fast_depth_path_equals_the_full_prediction() {
         for v0 in [0.0, 1.0, 700.0, 2500.0] {
             let fast = s.depth(v0).unwrap();
             let full = s.predict(v0).unwrap().result.stop.depth();
-            assert_eq!(fast, full, "{law} v0={v0}");
+            // The fast path folds k/F0 into the law's coefficients and uses the
+            // table logarithm: the same number to a few ulp.
+            match (fast, full) {
+                (Some(a), Some(b)) => assert!(
+                    a == b || ((a - b) / b).abs() < 8.0 * f64::EPSILON,
+                    "{law} v0={v0}: {a} vs {b}"
+                ),
+                _ => assert_eq!(fast, full, "{law} v0={v0}"),
+            }
         }
         assert!(s.depth(-1.0).is_err() && s.depth(f64::NAN).is_err());
+    }
+}
+
+#[test]
+fn a_sweep_equals_one_call_per_speed() {
+    let mut speeds: Vec<f64> = (0..997).map(|i| 3.0 * i as f64).collect();
+    // Hard cases inside one sweep: rest, a crawl, the lane remainder, huge speeds.
+    speeds.extend([0.0, 1e-6, 1e-3, 0.4 * 5000.0, 1e5, 1e7]);
+    for law in ["quartic", "linear", "forrestal1988", "masri-durban"] {
+        let s = scene("aluminium-1", law, 3.6e-3, 6.4e-3, Nose::Flat(Flat), 0.0);
+        // The linear law turns negative at high speed: that speed's error is the sweep's.
+        let valid: Vec<f64> = speeds.iter().copied().filter(|&v| s.depth(v).is_ok()).collect();
+        assert_eq!(s.depths(&speeds).is_ok(), valid.len() == speeds.len(), "{law}");
+        let sweep = s.depths(&valid).unwrap();
+        for (&v0, &d) in valid.iter().zip(&sweep) {
+            let one = s.depth(v0).unwrap().unwrap_or(f64::INFINITY);
+            assert!(
+                d == one || ((d - one) / one).abs() < 8.0 * f64::EPSILON,
+                "{law} v0={v0}: sweep {d} vs {one}"
+            );
+        }
+        let mut bad = valid.clone();
+        bad[500] = f64::NAN;
+        assert!(s.depths(&bad).is_err(), "{law}: a NaN speed is an error");
+        bad[500] = -1.0;
+        assert!(s.depths(&bad).is_err(), "{law}: a negative speed is an error");
     }
 }

@@ -12,6 +12,7 @@
 
 use super::{sample_times, Final, History, Inertia, Motion, Solver, Stop};
 use crate::error::PhysicsError;
+use crate::numerics::fastmath;
 use crate::numerics::special::{atan_over_x, ln1p_over_x, tan_over_x};
 use crate::tolerance::CLOSED_FORM_REL;
 
@@ -89,12 +90,54 @@ impl DepthKernel {
         }
     }
 
+    /// Lf (m) in the common case only, from x/v0^2 (with x = k v0^2/F0), as few
+    /// instructions as possible: Lf = (m/(2 F0)) (v0^2/x) ln(1 + x), so the
+    /// division by x runs beside the logarithm. Some when v0 >= 0 and x is in
+    /// [1e-4, 1e15), which also implies that v0, k and F0 are finite and
+    /// k, F0 > 0; otherwise None, and the caller takes its checked path. The
+    /// prepared scene's b0 polynomial gives x/v0^2 directly.
+    #[inline(always)]
+    pub fn depth_common_x(&self, v0: f64, x_per_v2: f64) -> Option<f64> {
+        let v2 = v0 * v0;
+        let x = x_per_v2 * v2;
+        if (1e-4..1e15).contains(&x) && v0 >= 0.0 {
+            let ln = if x < 0.5 {
+                fastmath::ln_1p(x)
+            } else {
+                fastmath::ln_above_1_5(1.0 + x)
+            };
+            Some(ln * (self.half_mass * self.inv_f0 * v2 / x))
+        } else {
+            None
+        }
+    }
+
+    /// 1/F0 (1/N).
+    pub fn inverse_strength_force(&self) -> f64 {
+        self.inv_f0
+    }
+
+    /// Lf for 1e-4 <= x < 1e15. m/(2k) does not depend on the logarithm, so its
+    /// division runs beside it.
+    #[inline(always)]
+    fn depth_mid(&self, x: f64, k: f64) -> f64 {
+        let ln = if x < 0.5 {
+            fastmath::ln_1p(x)
+        } else {
+            // 1 + x is exact to half an ulp here: no correction term is needed, and
+            // the table logarithm needs no division.
+            fastmath::ln_above_1_5(1.0 + x)
+        };
+        ln * (self.half_mass / k)
+    }
+
     /// Lf (m) at impact speed v0 (m/s) and inertia k (kg/m); None if F0 = 0 and v0 > 0.
     ///
     /// ```text
     /// Lf = m v0^2 / (2 F0) * ln(1 + x)/x,  x = k v0^2 / F0
     /// ```
-    /// For x >= 0.5, 1 + x is exact to an ulp and ln is cheaper than ln_1p; for
+    /// Below x = 1e-4 the series of ln(1 + x)/x is used; above, the inlined
+    /// [`fastmath`] logarithm (2 ulp), which lets consecutive calls overlap; for
     /// x >= 1e15 the logarithm is taken in pieces so a tiny F0 cannot overflow x.
     #[inline]
     pub fn depth(&self, v0: f64, k: f64) -> Option<f64> {
@@ -103,11 +146,10 @@ impl DepthKernel {
         }
         let v2 = v0 * v0;
         let x = k * v2 * self.inv_f0;
-        Some(if x < 0.5 {
+        Some(if x < 1e-4 {
             self.half_mass * v2 * self.inv_f0 * ln1p_over_x(x)
         } else if x < 1e15 {
-            // m/(2k) does not depend on the logarithm, so the division runs beside it.
-            (1.0 + x).ln() * (self.half_mass / k)
+            self.depth_mid(x, k)
         } else {
             self.half_mass / k * (k.ln() + 2.0 * v0.ln() - self.f0.ln() + (self.f0 / (k * v2)).ln_1p())
         })

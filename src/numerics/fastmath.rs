@@ -1,0 +1,341 @@
+//! Inlinable, branch-free elementary functions for the hot loops (Monte Carlo,
+//! fitting, the prepared Lf).
+//!
+//! The standard library's `ln`, `sin`, `atan` are calls into the C library:
+//! accurate, but opaque to the compiler, so a loop over samples pays a call per
+//! element and is never vectorised. These are the fdlibm algorithms (Sun
+//! Microsystems, 1993; the same coefficients as musl's `log`, `__sin`, `__cos`
+//! and `atan`) with their range reductions written as selects instead of
+//! branches. Each is within 1 ulp of the correctly rounded result on its
+//! stated domain in fdlibm's analysis; the tests below check 2 ulp against the
+//! C library over millions of arguments.
+//!
+//! Domains are preconditions, not checks, because a check is a branch:
+//! - [`ln_normal`]: positive, normal, finite x;
+//! - [`ln_above_1_5`]: finite x >= 1.5;
+//! - [`ln_1p`]: x >= 0 and finite (1 + x normal);
+//! - [`sin_cos_quadrant`]: 0 <= x <= pi/2;
+//! - [`atan_nonneg`]: 0 <= x < 2^66 (beyond, atan is pi/2 to the last bit).
+//!
+//! Callers outside these domains use the standard library.
+
+use super::ln_table::LN_TABLE;
+
+const LN2_HI: f64 = f64::from_bits(0x3FE6_2E42_FEE0_0000);
+const LN2_LO: f64 = f64::from_bits(0x3DEA_39EF_3579_3C76);
+const LG1: f64 = f64::from_bits(0x3FE5_5555_5555_5593);
+const LG2: f64 = f64::from_bits(0x3FD9_9999_9997_FA04);
+const LG3: f64 = f64::from_bits(0x3FD2_4924_9422_9359);
+const LG4: f64 = f64::from_bits(0x3FCC_71C5_1D8E_78AF);
+const LG5: f64 = f64::from_bits(0x3FC7_4664_96CB_03DE);
+const LG6: f64 = f64::from_bits(0x3FC3_9A09_D078_C69F);
+const LG7: f64 = f64::from_bits(0x3FC2_F112_DF3E_5244);
+
+/// 2^52 as f64: adding it to a small integer's bits converts without `cvtqq2pd`,
+/// which AVX2 lacks.
+const TWO52: f64 = 4_503_599_627_370_496.0;
+
+/// x = m 2^k with m in [sqrt(2)/2, sqrt(2)): (k, m - 1), exact.
+#[inline(always)]
+fn reduce(x: f64) -> (f64, f64) {
+    let bits = x.to_bits().wrapping_add((0x3FF0_0000 - 0x3FE6_A09E) << 32);
+    // k + 1023 sits in bits 52..63 after the shift; convert it through 2^52.
+    let k = f64::from_bits((bits >> 52) | TWO52.to_bits()) - (TWO52 + 1023.0);
+    let m = f64::from_bits((bits & 0x000F_FFFF_FFFF_FFFF) + (0x3FE6_A09E << 32));
+    (k, m - 1.0)
+}
+
+/// ln x for positive, normal, finite x (fdlibm `e_log.c`).
+#[inline(always)]
+pub fn ln_normal(x: f64) -> f64 {
+    let (k, f) = reduce(x);
+    log_tail(k, f, f / (2.0 + f))
+}
+
+/// The rest of fdlibm's logarithm from k, f = m - 1 and s = f/(2 + f).
+#[inline(always)]
+fn log_tail(k: f64, f: f64, s: f64) -> f64 {
+    let hfsq = 0.5 * f * f;
+    let z = s * s;
+    let w = z * z;
+    let t1 = w * (LG2 + w * (LG4 + w * LG6));
+    let t2 = z * (LG1 + w * (LG3 + w * (LG5 + w * LG7)));
+    let r = t2 + t1;
+    s * (hfsq + r) + k * LN2_LO - hfsq + f + k * LN2_HI
+}
+
+/// ln x for normal, finite x >= 1.5, without a division: the scheme of ARM's
+/// optimized-routines `log` (Szabolcs Nagy, 2018) without FMA. x = 2^k z with
+/// z in [0.6875, 1.375); a 128-entry table gives c near z with ln c, and
+/// r = (z - c)/c is exact to about an ulp because c is stored as a
+/// double-double. Then ln x = k ln 2 + ln c + ln(1 + r), |r| < 1/256, the last
+/// by its Taylor series to r^7 (omitted terms below 1e-19). Near x = 1 the
+/// table's ln c and r cancel, hence the domain; there use [`ln_normal`].
+#[inline(always)]
+pub fn ln_above_1_5(x: f64) -> f64 {
+    const OFF: u64 = 0x3FE6_0000_0000_0000;
+    let bits = x.to_bits();
+    let tmp = bits.wrapping_sub(OFF);
+    let i = ((tmp >> 45) & 127) as usize;
+    let k = (tmp as i64) >> 52;
+    // k in [-1023, 1024]: shifted to a small positive integer and converted through 2^52.
+    let k = f64::from_bits(((k + 1024) as u64) | TWO52.to_bits()) - (TWO52 + 1024.0);
+    let z = f64::from_bits(bits.wrapping_sub(tmp & (0xFFF << 52)));
+    let [invc, logc, chi, clo] = LN_TABLE[i];
+    // z and chi lie in one binade interval, so z - chi is exact (Sterbenz).
+    let r = ((z - chi) - clo) * invc;
+    let w = k * LN2_HI + logc;
+    let hi = w + r;
+    let lo = (w - hi) + r + k * LN2_LO;
+    // ln(1 + r) - r in Estrin's form: 20 cycles of latency instead of 28.
+    let r2 = r * r;
+    let r4 = r2 * r2;
+    let p = (r2 * (-0.5 + r * (1.0 / 3.0)) + r4 * (-0.25 + r * 0.2)) + (r4 * r2) * (-1.0 / 6.0 + r * (1.0 / 7.0));
+    (lo + p) + hi
+}
+
+/// ln x for any x: [`ln_normal`] on its domain, the standard library elsewhere
+/// (zero, subnormals, negatives, infinities and NaN).
+#[inline(always)]
+pub fn ln(x: f64) -> f64 {
+    if (f64::MIN_POSITIVE..f64::INFINITY).contains(&x) {
+        ln_normal(x)
+    } else {
+        ln_special(x)
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn ln_special(x: f64) -> f64 {
+    x.ln()
+}
+
+/// ln(1 + x) for finite x >= 0, accurate in relative terms down to x = 0:
+/// with u = 1 + x rounded, ln(1 + x) = ln u + (x - (u - 1))/u to first order
+/// in the rounding error of u (Goldberg 1991, theorem 4's companion).
+#[inline(always)]
+pub fn ln_1p(x: f64) -> f64 {
+    let u = 1.0 + x;
+    ln_normal(u) + (x - (u - 1.0)) / u
+}
+
+/// [`ln_1p`] when 1/(1 + x) is already known (it saves the division).
+#[inline(always)]
+pub fn ln_1p_with_inverse(x: f64, u: f64, inv_u: f64) -> f64 {
+    ln_normal(u) + (x - (u - 1.0)) * inv_u
+}
+
+const S1: f64 = f64::from_bits(0xBFC5_5555_5555_5549);
+const S2: f64 = f64::from_bits(0x3F81_1111_1110_F8A6);
+const S3: f64 = f64::from_bits(0xBF2A_01A0_19C1_61D5);
+const S4: f64 = f64::from_bits(0x3EC7_1DE3_57B1_FE7D);
+const S5: f64 = f64::from_bits(0xBE5A_E5E6_8A2B_9CEB);
+const S6: f64 = f64::from_bits(0x3DE5_D93A_5ACF_D57C);
+const C1: f64 = f64::from_bits(0x3FA5_5555_5555_554C);
+const C2: f64 = f64::from_bits(0xBF56_C16C_16C1_5177);
+const C3: f64 = f64::from_bits(0x3EFA_01A0_19CB_1590);
+const C4: f64 = f64::from_bits(0xBE92_7E4F_809C_52AD);
+const C5: f64 = f64::from_bits(0x3E21_EE9E_BDB4_B1C4);
+const C6: f64 = f64::from_bits(0xBDA8_FAE9_BE88_38D4);
+const PIO2_HI: f64 = f64::from_bits(0x3FF9_21FB_5444_2D18);
+const PIO2_LO: f64 = f64::from_bits(0x3C91_A626_3314_5C07);
+const PIO4: f64 = std::f64::consts::FRAC_PI_4;
+
+/// sin and cos of |r| <= pi/4 (fdlibm `k_sin.c`, `k_cos.c` with no tail).
+#[inline(always)]
+fn sin_cos_kernel(r: f64) -> (f64, f64) {
+    let z = r * r;
+    let w = z * z;
+    let rs = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+    let sin = r + z * r * (S1 + z * rs);
+    let rc = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+    let hz = 0.5 * z;
+    let one_minus = 1.0 - hz;
+    let cos = one_minus + (((1.0 - one_minus) - hz) + z * rc);
+    (sin, cos)
+}
+
+/// (sin x, cos x) for 0 <= x <= pi/2: above pi/4 the kernel runs on pi/2 - x
+/// (exact by Sterbenz's lemma before the low part of pi/2 is added) and swaps.
+#[inline(always)]
+pub fn sin_cos_quadrant(x: f64) -> (f64, f64) {
+    let upper = x > PIO4;
+    let r = if upper { (PIO2_HI - x) + PIO2_LO } else { x };
+    let (s, c) = sin_cos_kernel(r);
+    if upper {
+        (c, s)
+    } else {
+        (s, c)
+    }
+}
+
+const AT: [f64; 11] = [
+    f64::from_bits(0x3FD5_5555_5555_550D),
+    f64::from_bits(0xBFC9_9999_9998_EBC4),
+    f64::from_bits(0x3FC2_4924_9200_83FF),
+    f64::from_bits(0xBFBC_71C6_FE23_1671),
+    f64::from_bits(0x3FB7_45CD_C54C_206E),
+    f64::from_bits(0xBFB3_B0F2_AF74_9A6D),
+    f64::from_bits(0x3FB1_0D66_A0D0_3D51),
+    f64::from_bits(0xBFAD_DE2D_52DE_FD9A),
+    f64::from_bits(0x3FA9_7B4B_2476_0DEB),
+    f64::from_bits(0xBFA2_B444_2C6A_6C2F),
+    f64::from_bits(0x3F90_AD3A_E322_DA11),
+];
+/// atan of 1/2, 1, 3/2 and infinity (high and low parts), from fdlibm.
+const ATAN_HI: [f64; 4] = [
+    f64::from_bits(0x3FDDAC670561BB4F),
+    f64::from_bits(0x3FE921FB54442D18),
+    f64::from_bits(0x3FEF730BD281F69B),
+    f64::from_bits(0x3FF921FB54442D18),
+];
+const ATAN_LO: [f64; 4] = [
+    f64::from_bits(0x3C7A2B7F222F65E2),
+    f64::from_bits(0x3C81A62633145C07),
+    f64::from_bits(0x3C7007887AF0CBBD),
+    f64::from_bits(0x3C91A62633145C07),
+];
+
+/// atan x for 0 <= x < 2^66 (fdlibm `s_atan.c`): the reduction to |x'| < 7/16
+/// picks one of five Moebius maps by selects, so every lane runs the same code.
+#[inline(always)]
+pub fn atan_nonneg(x: f64) -> f64 {
+    // Interval 0: x < 7/16, no reduction; 1: (2x - 1)/(2 + x) about atan(1/2);
+    // 2: (x - 1)/(x + 1) about atan(1); 3: (x - 3/2)/(1 + 3x/2) about atan(3/2);
+    // 4: -1/x about pi/2.
+    let (a, b, c, d, hi, lo) = if x < 0.4375 {
+        (1.0, 0.0, 0.0, 1.0, 0.0, 0.0)
+    } else if x < 0.6875 {
+        (2.0, -1.0, 1.0, 2.0, ATAN_HI[0], ATAN_LO[0])
+    } else if x < 1.1875 {
+        (1.0, -1.0, 1.0, 1.0, ATAN_HI[1], ATAN_LO[1])
+    } else if x < 2.4375 {
+        (1.0, -1.5, 1.5, 1.0, ATAN_HI[2], ATAN_LO[2])
+    } else {
+        (0.0, -1.0, 1.0, 0.0, ATAN_HI[3], ATAN_LO[3])
+    };
+    let xr = (a * x + b) / (c * x + d);
+    let z = xr * xr;
+    let w = z * z;
+    let s1 = z * (AT[0] + w * (AT[2] + w * (AT[4] + w * (AT[6] + w * (AT[8] + w * AT[10])))));
+    let s2 = w * (AT[1] + w * (AT[3] + w * (AT[5] + w * (AT[7] + w * AT[9]))));
+    hi - ((xr * (s1 + s2) - lo) - xr)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Distance in units in the last place (both finite, same sign).
+    fn ulps(a: f64, b: f64) -> u64 {
+        if a == b {
+            return 0;
+        }
+        (a.to_bits() as i64 - b.to_bits() as i64).unsigned_abs()
+    }
+
+    /// A reproducible spread of arguments: xorshift bits mapped into [lo, hi)
+    /// both uniformly and log-uniformly.
+    fn arguments(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+        let mut s = 0x9E37_79B9_7F4A_7C15u64;
+        let mut out = Vec::with_capacity(2 * n);
+        for _ in 0..n {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            let u = (s >> 11) as f64 / (1u64 << 53) as f64;
+            out.push(lo + (hi - lo) * u);
+            if lo > 0.0 {
+                out.push((lo.ln() + (hi.ln() - lo.ln()) * u).exp().min(hi));
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn ln_is_within_two_ulp_of_the_c_library() {
+        let mut worst = 0;
+        for x in arguments(f64::MIN_POSITIVE, f64::MAX, 1_000_000)
+            .into_iter()
+            .chain(arguments(0.5, 2.0, 1_000_000))
+        {
+            worst = worst.max(ulps(ln_normal(x), x.ln()));
+        }
+        assert!(worst <= 2, "ln: {worst} ulp");
+        // Exact points and the ends of the normal range.
+        assert_eq!(ln_normal(1.0), 0.0);
+        assert_eq!(ln_normal(std::f64::consts::E), 1.0);
+        assert!(ulps(ln_normal(f64::MIN_POSITIVE), f64::MIN_POSITIVE.ln()) <= 1);
+        assert!(ulps(ln_normal(f64::MAX), f64::MAX.ln()) <= 1);
+    }
+
+    #[test]
+    fn table_ln_is_within_two_ulp_above_one_and_a_half() {
+        let mut worst = 0;
+        for x in arguments(1.5, f64::MAX, 1_000_000)
+            .into_iter()
+            .chain(arguments(1.5, 4.0, 1_000_000))
+        {
+            worst = worst.max(ulps(ln_above_1_5(x), x.ln()));
+        }
+        assert!(worst <= 2, "table ln: {worst} ulp");
+        assert!(ulps(ln_above_1_5(2.0), std::f64::consts::LN_2) <= 1);
+        assert!(ulps(ln_above_1_5(f64::MAX), f64::MAX.ln()) <= 1);
+    }
+
+    #[test]
+    fn ln_outside_the_normal_range_defers_to_the_standard_library() {
+        assert_eq!(ln(0.0), f64::NEG_INFINITY);
+        assert!(ln(-1.0).is_nan());
+        assert!(ln(f64::NAN).is_nan());
+        assert_eq!(ln(f64::INFINITY), f64::INFINITY);
+        assert_eq!(ln(5e-324), 5e-324f64.ln());
+    }
+
+    #[test]
+    fn ln_1p_is_accurate_from_zero_up() {
+        let mut worst = 0;
+        for x in arguments(1e-300, 1e300, 1_000_000) {
+            worst = worst.max(ulps(ln_1p(x), x.ln_1p()));
+        }
+        assert!(worst <= 2, "ln_1p: {worst} ulp");
+        assert_eq!(ln_1p(0.0), 0.0);
+        assert_eq!(ln_1p(1e-300), 1e-300);
+    }
+
+    #[test]
+    fn sin_and_cos_are_within_two_ulp_on_the_first_quadrant() {
+        let mut worst = (0, 0);
+        for x in arguments(0.0, std::f64::consts::FRAC_PI_2, 1_000_000)
+            .into_iter()
+            .chain(arguments(1e-300, std::f64::consts::FRAC_PI_2, 1_000_000))
+        {
+            let (s, c) = sin_cos_quadrant(x);
+            worst.0 = worst.0.max(ulps(s, x.sin()));
+            // cos near pi/2 is tiny: compare in absolute terms there, as the
+            // argument's own rounding (half an ulp of pi/2) dominates.
+            if x < 1.5 {
+                worst.1 = worst.1.max(ulps(c, x.cos()));
+            } else {
+                assert!((c - x.cos()).abs() < 1e-16, "cos({x})");
+            }
+        }
+        assert!(worst.0 <= 2 && worst.1 <= 2, "sin {} ulp, cos {} ulp", worst.0, worst.1);
+        assert_eq!(sin_cos_quadrant(0.0), (0.0, 1.0));
+    }
+
+    #[test]
+    fn atan_is_within_two_ulp_over_its_domain() {
+        let mut worst = 0;
+        for x in arguments(0.0, 4.0, 1_000_000)
+            .into_iter()
+            .chain(arguments(1e-300, 1e19, 1_000_000))
+        {
+            worst = worst.max(ulps(atan_nonneg(x), x.atan()));
+        }
+        assert!(worst <= 2, "atan: {worst} ulp");
+        assert_eq!(atan_nonneg(0.0), 0.0);
+        assert_eq!(atan_nonneg(1.0), std::f64::consts::FRAC_PI_4);
+    }
+}
