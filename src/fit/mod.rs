@@ -1,11 +1,12 @@
 //! Fitting b0 (and A0) to penetration data, with honest uncertainties.
 //!
 //! - [`fit_shot`]: one shot, from its depth-time (and velocity-time) history or
-//!   from its final depth and stop time. Brent (argmin `BrentOpt`) for one
-//!   parameter, Gauss-Newton with a line search (argmin `GaussNewtonLS`, nalgebra)
-//!   for b0 and A0 together; parameters are fitted as logarithms so they stay
-//!   positive. Standard errors from sigma^2 (J^T J)^-1, Wald and
-//!   profile-likelihood intervals.
+//!   from its final depth and stop time. Brent (argmin `BrentOpt`) locates the
+//!   optimum on a subsample of the history, then Gauss-Newton with a line search
+//!   (argmin `GaussNewtonLS`, nalgebra) polishes it on every row with the analytic
+//!   Jacobian of the closed form ([`crate::solver::Sensitivity`]); b0 alone or b0
+//!   and A0 together, fitted as logarithms so they stay positive. Standard errors
+//!   from sigma^2 (J^T J)^-1, Wald and profile-likelihood intervals.
 //! - [`fit_law`]: b0(v0) across shots as a constant, linear, polynomial or bounded
 //!   law, weighted by each shot's b0 uncertainty, with covariance and Student-t
 //!   intervals; [`compare_laws`] ranks the forms by AIC, AICc, BIC and

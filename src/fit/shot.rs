@@ -10,6 +10,12 @@
 //! exp(theta +- q se) with q the normal (known sigma) or Student-t (estimated)
 //! quantile. Where the cost is visibly not quadratic over that interval, the
 //! profile-likelihood interval is computed as well.
+//!
+//! Solver: a coarse grid and argmin's `BrentOpt` in ln b0 on an evenly spaced
+//! subsample of at most ~64 rows find the basin cheaply; argmin's Gauss-Newton
+//! with an Armijo backtracking line search then converges on all rows, using the
+//! closed form's analytic derivatives in ln b0 and ln A0 (no finite differences).
+//! Laws without a closed form fall back to central differences of the solver.
 
 use argmin::core::{CostFunction, Executor, Jacobian, Operator, State};
 use argmin::solver::brent::{BrentOpt, BrentRoot};
@@ -23,7 +29,8 @@ use crate::b0::{B0Law, Constant, NamedLaw};
 use crate::cavity::A0Law;
 use crate::data::{Shot, Uncertainty};
 use crate::scene::{PreparedScene, Scene};
-use crate::solver::{closed_form_state, ClosedFormMotion, Stop};
+use crate::solver::{closed_form_state, ClosedFormMotion, Rows, Sensitivity, Stop};
+use std::cell::{Cell, RefCell};
 
 /// Which observations to fit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -156,8 +163,69 @@ impl Model {
         self.blocks.iter().map(|b| b.y.len()).sum()
     }
 
-    /// Scaled residuals (model - data)/sigma at ln b0, ln A0.
-    fn residuals_into(&self, ln_b0: f64, ln_a0: f64, out: &mut Vec<f64>) {
+    /// Scaled residuals and the Jacobian columns in ln b0 and ln A0, in one
+    /// pass: the closed form's analytic derivatives ([`Sensitivity`]), batched.
+    fn eval_into(&self, ln_b0: f64, ln_a0: f64, e: &mut Eval) {
+        let n = self.n();
+        for v in [&mut e.r, &mut e.jb, &mut e.ja] {
+            v.clear();
+            v.resize(n, 0.0);
+        }
+        let (f0, k) = (self.f0_per_a0 * ln_a0.exp(), self.k_per_b0 * ln_b0.exp());
+        let Some(sens) = Sensitivity::new(self.m, self.v0, f0, k) else {
+            // F0 or k zero, infinite or NaN at an extreme trial point: the general
+            // closed form, with derivatives by central differences.
+            self.residuals_slow(ln_b0, ln_a0, &mut e.r);
+            let h = 1e-6;
+            let mut plus = Vec::new();
+            let mut minus = Vec::new();
+            for (col, (db, da)) in [(&mut e.jb, (h, 0.0)), (&mut e.ja, (0.0, h))] {
+                self.residuals_slow(ln_b0 + db, ln_a0 + da, &mut plus);
+                self.residuals_slow(ln_b0 - db, ln_a0 - da, &mut minus);
+                for ((c, p), m) in col.iter_mut().zip(&plus).zip(&minus) {
+                    *c = (p - m) / (2.0 * h);
+                }
+            }
+            return;
+        };
+        let mut at = 0;
+        for (b, &sigma) in self.blocks.iter().zip(&self.scale) {
+            let end = at + b.y.len();
+            let (r, jb, ja) = (&mut e.r[at..end], &mut e.jb[at..end], &mut e.ja[at..end]);
+            match b.kind {
+                Kind::Depth | Kind::Velocity => {
+                    let rows = Rows {
+                        t: &b.t,
+                        y: &b.y,
+                        inv_sigma: 1.0 / sigma,
+                        r,
+                        d_ln_k: jb,
+                        d_ln_f0: ja,
+                    };
+                    if b.kind == Kind::Depth {
+                        sens.depth_rows(rows);
+                    } else {
+                        sens.velocity_rows(rows);
+                    }
+                }
+                Kind::FinalDepth | Kind::StopTime => {
+                    let (value, d) = if b.kind == Kind::FinalDepth {
+                        sens.final_depth()
+                    } else {
+                        sens.stop_time()
+                    };
+                    r[0] = (value - b.y[0]) / sigma;
+                    jb[0] = d[0] / sigma;
+                    ja[0] = d[1] / sigma;
+                }
+            }
+            at = end;
+        }
+    }
+
+    /// Scaled residuals (model - data)/sigma at ln b0, ln A0, one state at a
+    /// time: the fallback of [`Model::eval_into`].
+    fn residuals_slow(&self, ln_b0: f64, ln_a0: f64, out: &mut Vec<f64>) {
         out.clear();
         let (f0, k) = (self.f0_per_a0 * ln_a0.exp(), self.k_per_b0 * ln_b0.exp());
         let motion = ClosedFormMotion::new(self.m, self.v0, f0, k);
@@ -177,50 +245,37 @@ impl Model {
         }
     }
 
-    fn residuals(&self, ln_b0: f64, ln_a0: f64) -> Vec<f64> {
-        let mut r = Vec::with_capacity(self.n());
-        self.residuals_into(ln_b0, ln_a0, &mut r);
-        r
+    fn eval(&self, ln_b0: f64, ln_a0: f64) -> Eval {
+        let mut e = Eval::default();
+        self.eval_into(ln_b0, ln_a0, &mut e);
+        e
     }
 
     fn half_ssq(&self, ln_b0: f64, ln_a0: f64) -> f64 {
-        0.5 * self.residuals(ln_b0, ln_a0).iter().map(|r| r * r).sum::<f64>()
+        self.eval(ln_b0, ln_a0).half_ssq()
+    }
+}
+
+/// Scaled residuals and the Jacobian's columns (ln b0, ln A0) at one point.
+#[derive(Debug, Clone, Default)]
+struct Eval {
+    r: Vec<f64>,
+    jb: Vec<f64>,
+    ja: Vec<f64>,
+}
+
+impl Eval {
+    fn half_ssq(&self) -> f64 {
+        0.5 * self.r.iter().map(|r| r * r).sum::<f64>()
     }
 
-    /// Jacobian by forward differences: half the cost of central ones, accurate
-    /// enough to steer Gauss-Newton (the covariance uses [`Model::jacobian`]).
-    fn jacobian_forward(&self, ln_b0: f64, ln_a0: f64) -> DMatrix<f64> {
-        let h = 1e-6;
-        let r0 = self.residuals(ln_b0, ln_a0);
-        let rb = self.residuals(ln_b0 + h, ln_a0);
-        let ra = self.residuals(ln_b0, ln_a0 + h);
-        DMatrix::from_fn(self.n(), 2, |i, j| {
-            if j == 0 {
-                (rb[i] - r0[i]) / h
-            } else {
-                (ra[i] - r0[i]) / h
-            }
-        })
-    }
-
-    /// Jacobian of the scaled residuals by central differences (columns: ln b0[, ln A0]).
-    fn jacobian(&self, ln_b0: f64, ln_a0: f64, fit_a0: bool) -> DMatrix<f64> {
-        let h = 1e-5;
-        let p = if fit_a0 { 2 } else { 1 };
-        let mut j = DMatrix::zeros(self.n(), p);
-        let col = |plus: Vec<f64>, minus: Vec<f64>| {
-            plus.iter()
-                .zip(&minus)
-                .map(|(a, b)| (a - b) / (2.0 * h))
-                .collect::<Vec<_>>()
-        };
-        let c0 = col(self.residuals(ln_b0 + h, ln_a0), self.residuals(ln_b0 - h, ln_a0));
-        j.set_column(0, &DVector::from_vec(c0));
+    /// The Jacobian with one column (ln b0) or two (ln b0, ln A0).
+    fn jacobian(&self, fit_a0: bool) -> DMatrix<f64> {
         if fit_a0 {
-            let c1 = col(self.residuals(ln_b0, ln_a0 + h), self.residuals(ln_b0, ln_a0 - h));
-            j.set_column(1, &DVector::from_vec(c1));
+            DMatrix::from_fn(self.r.len(), 2, |i, j| if j == 0 { self.jb[i] } else { self.ja[i] })
+        } else {
+            DMatrix::from_column_slice(self.r.len(), 1, &self.jb)
         }
-        j
     }
 }
 
@@ -263,22 +318,120 @@ fn best_a0_for(model: &Model, ln_b0: f64) -> (f64, f64) {
     }
 }
 
-struct TwoParam<'a>(&'a Model);
+/// The least-squares problem for argmin's Gauss-Newton: ln b0 alone (A0 held
+/// at `ln_a0`) or ln b0 and ln A0. Residuals and Jacobian come from one pass;
+/// the last point is cached because argmin asks for them separately.
+struct LeastSquares<'a> {
+    model: &'a Model,
+    fit_a0: bool,
+    ln_a0: f64,
+    cache: RefCell<Option<(Vec<f64>, Eval)>>,
+    passes: Cell<usize>,
+    /// Half the sum of squares at the first point asked for (the start).
+    start_cost: Cell<Option<f64>>,
+}
 
-impl Operator for TwoParam<'_> {
-    type Param = DVector<f64>;
-    type Output = DVector<f64>;
-    fn apply(&self, p: &DVector<f64>) -> Result<DVector<f64>, argmin::core::Error> {
-        Ok(DVector::from_vec(self.0.residuals(p[0], p[1])))
+impl<'a> LeastSquares<'a> {
+    fn new(model: &'a Model, fit_a0: bool, ln_a0: f64) -> Self {
+        LeastSquares {
+            model,
+            fit_a0,
+            ln_a0,
+            cache: RefCell::new(None),
+            passes: Cell::new(0),
+            start_cost: Cell::new(None),
+        }
+    }
+
+    fn point(&self, p: &DVector<f64>) -> (f64, f64) {
+        (p[0], if self.fit_a0 { p[1] } else { self.ln_a0 })
+    }
+
+    fn with<T>(&self, p: &DVector<f64>, f: impl FnOnce(&Eval) -> T) -> T {
+        let mut cache = self.cache.borrow_mut();
+        if !matches!(&*cache, Some((q, _)) if q.as_slice() == p.as_slice()) {
+            let (b, a) = self.point(p);
+            self.passes.set(self.passes.get() + 1);
+            let e = self.model.eval(b, a);
+            if self.start_cost.get().is_none() {
+                self.start_cost.set(Some(e.half_ssq()));
+            }
+            *cache = Some((p.as_slice().to_vec(), e));
+        }
+        f(&cache.as_ref().expect("filled just above").1)
     }
 }
 
-impl Jacobian for TwoParam<'_> {
+impl Operator for LeastSquares<'_> {
+    type Param = DVector<f64>;
+    type Output = DVector<f64>;
+    fn apply(&self, p: &DVector<f64>) -> Result<DVector<f64>, argmin::core::Error> {
+        Ok(self.with(p, |e| DVector::from_column_slice(&e.r)))
+    }
+}
+
+impl Jacobian for LeastSquares<'_> {
     type Param = DVector<f64>;
     type Jacobian = DMatrix<f64>;
     fn jacobian(&self, p: &DVector<f64>) -> Result<DMatrix<f64>, argmin::core::Error> {
-        Ok(self.0.jacobian_forward(p[0], p[1]))
+        Ok(self.with(p, |e| e.jacobian(self.fit_a0)))
     }
+}
+
+/// Polishes (ln b0, ln A0) on every row with argmin's Gauss-Newton and a
+/// backtracking line search; A0 moves only if `fit_a0`. `tol` bounds the
+/// change of the residual norm that ends it. Returns the start if Gauss-Newton
+/// does not improve on it, with the evaluation there (usually the last one
+/// Gauss-Newton made, so it costs no extra pass).
+fn gauss_newton(
+    model: &Model,
+    fit_a0: bool,
+    start: (f64, f64),
+    tol: f64,
+    evaluations: &mut usize,
+) -> Result<((f64, f64), Eval), FitError> {
+    let solver = GaussNewtonLS::new(BacktrackingLineSearch::new(
+        ArmijoCondition::new(1e-4).map_err(|e| FitError::Optimiser(e.to_string()))?,
+    ))
+    .with_tolerance(tol)
+    .map_err(|e| FitError::Optimiser(e.to_string()))?;
+    let init = if fit_a0 {
+        DVector::from_vec(vec![start.0, start.1])
+    } else {
+        DVector::from_vec(vec![start.0])
+    };
+    let problem = LeastSquares::new(model, fit_a0, start.1);
+    let result = Executor::new(problem, solver)
+        .configure(|s| s.param(init).max_iters(100))
+        .run()
+        .map_err(|e| FitError::Optimiser(e.to_string()))?;
+    let problem = result
+        .problem
+        .problem
+        .as_ref()
+        .ok_or_else(|| FitError::Optimiser("Gauss-Newton lost its problem".into()))?;
+    *evaluations += problem.passes.get();
+    let best = result
+        .state
+        .get_best_param()
+        .ok_or_else(|| FitError::Optimiser("Gauss-Newton returned no parameter".into()))?;
+    let end = problem.point(best);
+    let cached = problem.cache.borrow_mut().take();
+    let at_end = match cached {
+        Some((q, e)) if q.as_slice() == best.as_slice() => e,
+        _ => {
+            *evaluations += 1;
+            model.eval(end.0, end.1)
+        }
+    };
+    let start_cost = problem.start_cost.get().unwrap_or(f64::INFINITY);
+    let finite = end.0.is_finite() && end.1.is_finite();
+    Ok(if finite && at_end.half_ssq() <= start_cost {
+        (end, at_end)
+    } else {
+        *evaluations += 1;
+        (start, model.eval(start.0, start.1))
+    })
 }
 
 /// Search range of ln b0: b0 in [1e-3, 50].
@@ -414,8 +567,17 @@ fn build_model(shot: &Shot, options: &ShotFitOptions) -> Result<(Model, &'static
     Ok((model, data))
 }
 
-/// Minimises over ln b0 at fixed ln A0: a coarse scan on a subsample, then Brent.
-fn brent_b0(model: &Model, ln_a0: f64, tol: f64, evaluations: &mut usize) -> Result<f64, FitError> {
+/// Minimises over ln b0 at fixed ln A0: a coarse scan and Brent on a
+/// subsample of about 64 rows per block, then Gauss-Newton on every row from
+/// there (two or three passes, where Brent alone needs a dozen). `tol` bounds
+/// the change of the residual norm that ends the polish.
+fn fit_b0(model: &Model, ln_a0: f64, tol: f64, evaluations: &mut usize) -> Result<f64, FitError> {
+    let start = brent_b0(model, ln_a0, evaluations)?;
+    Ok(gauss_newton(model, false, (start, ln_a0), tol, evaluations)?.0 .0)
+}
+
+/// Minimises over ln b0 at fixed ln A0 on a subsample: a coarse scan, then Brent.
+fn brent_b0(model: &Model, ln_a0: f64, evaluations: &mut usize) -> Result<f64, FitError> {
     let n = model.n();
     let stride = (n / 64).max(1);
     let coarse = Model {
@@ -447,10 +609,10 @@ fn brent_b0(model: &Model, ln_a0: f64, tol: f64, evaluations: &mut usize) -> Res
         .min_by(|a, b| a.1.total_cmp(b.1))
         .map_or(0, |(i, _)| i);
     let step = (hi - lo) / steps as f64;
-    let solver = BrentOpt::new(grid[best] - step, grid[best] + step).set_tolerance(tol, tol);
+    let solver = BrentOpt::new(grid[best] - step, grid[best] + step).set_tolerance(1e-6, 1e-6);
     let result = Executor::new(
         OneParam {
-            model,
+            model: &coarse,
             ln_a0: Some(ln_a0),
             offset: 0.0,
         },
@@ -534,7 +696,8 @@ pub fn fit_shot(shot: &Shot, options: &ShotFitOptions) -> Result<ShotFit, FitErr
                 scale: vec![1.0],
                 ..model.clone()
             };
-            let th = brent_b0(&alone, alone.fixed_ln_a0, 1e-4, &mut evaluations)?;
+            // sigma to about 1e-6 relative: far below its own sampling error.
+            let th = fit_b0(&alone, alone.fixed_ln_a0, 1e-4, &mut evaluations)?;
             let dof = alone.n().saturating_sub(p).max(1);
             model.scale[i] = (2.0 * alone.half_ssq(th, alone.fixed_ln_a0) / dof as f64)
                 .sqrt()
@@ -543,39 +706,15 @@ pub fn fit_shot(shot: &Shot, options: &ShotFitOptions) -> Result<ShotFit, FitErr
     }
     let sigma_known = unknown_blocks == 0 || model.blocks.len() > 1;
     let ln_a0_fixed = model.fixed_ln_a0;
-    // ln b0 to 1e-7, four orders below the smallest standard errors (about 1e-3);
-    // 1e-3 is enough where Gauss-Newton refines it with A0.
-    let tol = if options.fit_a0 { 1e-3 } else { 1e-7 };
-    let mut theta_b = brent_b0(&model, ln_a0_fixed, tol, &mut evaluations)?;
-    let mut theta_a = ln_a0_fixed;
-    if options.fit_a0 {
-        let solver = GaussNewtonLS::new(BacktrackingLineSearch::new(
-            ArmijoCondition::new(1e-4).map_err(|e| FitError::Optimiser(e.to_string()))?,
-        ))
-        // A change of 1e-8 in ||r|| (about sqrt(n)) moves the parameters by under 1e-3
-        // of their standard errors; a tighter stop costs iterations and buys nothing.
-        .with_tolerance(1e-8)
-        .map_err(|e| FitError::Optimiser(e.to_string()))?;
-        let start = DVector::from_vec(vec![theta_b, theta_a]);
-        let result = Executor::new(TwoParam(&model), solver)
-            .configure(|s| s.param(start).max_iters(100))
-            .run()
-            .map_err(|e| FitError::Optimiser(e.to_string()))?;
-        let best = result
-            .state
-            .get_best_param()
-            .cloned()
-            .ok_or_else(|| FitError::Optimiser("Gauss-Newton returned no parameter".into()))?;
-        evaluations += result.problem.counts.values().sum::<u64>() as usize;
-        if best.iter().all(|x| x.is_finite()) && model.half_ssq(best[0], best[1]) <= model.half_ssq(theta_b, theta_a) {
-            theta_b = best[0];
-            theta_a = best[1];
-        }
-    }
-    // One evaluation at the optimum serves the cost and the residual RMS.
-    let r_best = model.residuals(theta_b, theta_a);
-    let cost = 0.5 * r_best.iter().map(|x| x * x).sum::<f64>();
-    evaluations += 1;
+    // Brent on a subsample, then Gauss-Newton on every row (ln b0, or ln b0 and
+    // ln A0). A change of 1e-8 in ||r|| (about sqrt(n)) moves the parameters by
+    // under 1e-3 of their standard errors; a tighter stop costs passes and buys nothing.
+    let start = brent_b0(&model, ln_a0_fixed, &mut evaluations)?;
+    let ((theta_b, theta_a), at_best) =
+        gauss_newton(&model, options.fit_a0, (start, ln_a0_fixed), 1e-8, &mut evaluations)?;
+    // The pass at the optimum serves the cost, the residual RMS and the Jacobian.
+    let r_best = &at_best.r;
+    let cost = at_best.half_ssq();
     let dof = n - p;
     let s2 = if sigma_known {
         1.0
@@ -595,8 +734,7 @@ pub fn fit_shot(shot: &Shot, options: &ShotFitOptions) -> Result<ShotFit, FitErr
             shot.id
         )));
     }
-    let j = model.jacobian(theta_b, theta_a, options.fit_a0);
-    evaluations += 2 * p;
+    let j = at_best.jacobian(options.fit_a0);
     let jtj = j.transpose() * &j;
     let svd = j.clone().svd(false, false);
     let condition = svd.singular_values.max() / svd.singular_values.min();

@@ -14,7 +14,7 @@
 //! - [`ln_normal`]: positive, normal, finite x;
 //! - [`ln_above_1_5`]: finite x >= 1.5;
 //! - [`ln_1p`]: x >= 0 and finite (1 + x normal);
-//! - [`sin_cos_quadrant`]: 0 <= x <= pi/2;
+//! - [`sin_cos_quadrant`]: 0 <= x <= pi/2; [`sin_cos_kernel`]: |x| <= pi/4;
 //! - [`atan_nonneg`]: 0 <= x < 2^66 (beyond, atan is pi/2 to the last bit).
 //!
 //! Callers outside these domains use the standard library.
@@ -144,7 +144,7 @@ const PIO4: f64 = std::f64::consts::FRAC_PI_4;
 
 /// sin and cos of |r| <= pi/4 (fdlibm `k_sin.c`, `k_cos.c` with no tail).
 #[inline(always)]
-fn sin_cos_kernel(r: f64) -> (f64, f64) {
+pub fn sin_cos_kernel(r: f64) -> (f64, f64) {
     let z = r * r;
     let w = z * z;
     let rs = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);

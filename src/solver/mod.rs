@@ -12,9 +12,11 @@ mod closed_form;
 mod motion;
 mod ode;
 mod quadrature;
+mod sensitivity;
 
 pub use closed_form::{closed_form_depth, closed_form_state, closed_form_stop, ClosedFormMotion, DepthKernel};
 pub use motion::{Inertia, Motion};
+pub use sensitivity::{Rows, Sensitivity};
 
 use std::fmt;
 use std::str::FromStr;
