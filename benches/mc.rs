@@ -1,5 +1,6 @@
 //! Monte Carlo throughput (issue 5): closed-form samples per second on all cores.
-//! Run: `cargo bench --bench mc`; samples/s = 1,048,576 / the time shown.
+//! Run: `cargo bench --bench mc`; samples/s = 1,048,576 / the time shown (the
+//! band statistics included), and (sample, speed) pairs per second on a grid.
 
 use std::hint::black_box;
 
@@ -37,6 +38,24 @@ fn benches(c: &mut Criterion) {
     g.throughput(Throughput::Elements(samples as u64));
     g.bench_function("1,048,576 samples, all cores", |b| {
         b.iter(|| black_box(propagate(&inputs, &options, &|_, _| {}).unwrap()))
+    });
+    g.finish();
+    // A grid of 8 speeds shares each sample's draws (common random numbers):
+    // throughput counts one (sample, speed) pair as one element.
+    let grid = McInputs {
+        speeds: (1..=8).map(|i| 312.5 * i as f64).collect(),
+        ..inputs
+    };
+    let samples = 1 << 18;
+    let options = McOptions {
+        samples,
+        ..Default::default()
+    };
+    let mut g = c.benchmark_group("Monte Carlo, closed form, 3 random inputs, 8 speeds");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements((samples * 8) as u64));
+    g.bench_function("262,144 samples x 8 speeds, all cores", |b| {
+        b.iter(|| black_box(propagate(&grid, &options, &|_, _| {}).unwrap()))
     });
     g.finish();
 }

@@ -106,6 +106,33 @@ impl Dist {
         }
     }
 
+    /// `out.len()` draws from one generator. Normal and lognormal draws come
+    /// from the vectorised Box-Muller transform (two words per pair of draws),
+    /// the others from [`Dist::sample`]; a fixed value draws nothing.
+    pub fn fill<R: Rng + ?Sized>(&self, rng: &mut R, out: &mut [f64]) {
+        match *self {
+            Dist::Fixed(v) => out.fill(v),
+            Dist::Normal { mean, sd } => {
+                standard_normals(rng, out);
+                for o in out.iter_mut() {
+                    *o = mean + sd * *o;
+                }
+            }
+            Dist::LogNormal { median, sigma } => {
+                standard_normals(rng, out);
+                for o in out.iter_mut() {
+                    *o *= sigma;
+                }
+                super::kernel::scaled_exp(median, out);
+            }
+            _ => {
+                for o in out.iter_mut() {
+                    *o = self.sample(rng);
+                }
+            }
+        }
+    }
+
     /// The quantile function at p in (0, 1) (clamped, so statrs never panics).
     pub fn quantile(&self, p: f64) -> f64 {
         let p = p.clamp(1e-15, 1.0 - 1e-15);
@@ -234,6 +261,16 @@ impl Dist {
         };
         d.validate().map_err(|e| format!("'{text}': {e}"))
     }
+}
+
+/// Standard normal draws into `out`, one 64-bit word each (an odd length draws
+/// one spare word).
+fn standard_normals<R: Rng + ?Sized>(rng: &mut R, out: &mut [f64]) {
+    let even = out.len() + out.len() % 2;
+    let bits: Vec<u64> = (0..even).map(|_| rng.next_u64()).collect();
+    let mut z = vec![0.0; even];
+    super::kernel::normals_from_bits(&bits, &mut z);
+    out.copy_from_slice(&z[..out.len()]);
 }
 
 #[cfg(test)]

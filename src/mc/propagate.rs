@@ -13,7 +13,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use nalgebra::{DMatrix, DVector};
 use rand_distr::{Distribution, StandardNormal};
 
-use super::{chunk_rng, Dist, CHUNK};
+use super::{chunk_rng, kernel, order, Dist, CHUNK};
 use crate::b0::{B0Law, NamedLaw};
 use crate::cavity::A0Law;
 use crate::fit::artifact::Artifact;
@@ -322,21 +322,32 @@ fn evaluate(inputs: &McInputs, prep: &Prepared, x: &[f64; 8], theta: &[f64]) -> 
     Some(closed_form_stop(m, v0, f0, area * kb * rho * b0))
 }
 
-/// Draws one sample's inputs and law parameters.
-fn draw<R: rand::Rng>(inputs: &McInputs, prep: &Prepared, rng: &mut R, x: &mut [f64; 8], theta: &mut [f64]) {
-    for (slot, (_, d)) in x.iter_mut().zip(inputs.dists()) {
-        *slot = d.sample(rng);
-    }
-    theta.copy_from_slice(&prep.theta);
-    if let Some(l) = &prep.chol {
-        let z = DVector::from_iterator(
-            theta.len(),
-            (0..theta.len()).map(|_| Distribution::<f64>::sample(&StandardNormal, rng)),
-        );
-        let dz = l * z;
-        for (t, d) in theta.iter_mut().zip(dz.iter()) {
-            *t += d;
+/// b0 per sample at speeds `v0`, from the law's parameter columns; NaN where
+/// the law is undefined (the checked path then rejects the sample).
+fn law_b0_column(law: &FastLaw, theta: &[Vec<f64>], v0: &[f64], out: &mut Vec<f64>) {
+    out.clear();
+    match *law {
+        FastLaw::Constant => out.extend_from_slice(&theta[0]),
+        FastLaw::Polynomial { center, scale } => {
+            let inv = 1.0 / scale;
+            out.extend(v0.iter().map(|&v| (v - center) * inv));
+            let top = theta.len() - 1;
+            let u: Vec<f64> = std::mem::take(out);
+            out.extend_from_slice(&theta[top]);
+            for c in theta[..top].iter().rev() {
+                for ((o, &ui), &ci) in out.iter_mut().zip(&u).zip(c) {
+                    *o = *o * ui + ci;
+                }
+            }
         }
+        FastLaw::Bounded { limit } => out.extend(v0.iter().zip(&theta[0]).zip(&theta[1]).map(|((&v, &a), &s)| {
+            if s > 0.0 {
+                limit + a * (-v / s).exp()
+            } else {
+                f64::NAN
+            }
+        })),
+        FastLaw::MasriDurban => out.resize(v0.len(), f64::NAN),
     }
 }
 
@@ -347,7 +358,25 @@ struct Chunk {
     never: Vec<usize>,
 }
 
-fn run_chunk(inputs: &McInputs, prep: &Prepared, seed: u64, chunk: usize, count: usize) -> Chunk {
+/// One worker's buffers, reused from chunk to chunk.
+#[derive(Default)]
+struct Scratch {
+    cols: [Vec<f64>; 8],
+    theta: Vec<Vec<f64>>,
+    ka: Vec<f64>,
+    kb: Vec<f64>,
+    forces: kernel::Forces,
+    v0: Vec<f64>,
+    b0: Vec<f64>,
+    lf: Vec<f64>,
+    tf: Vec<f64>,
+}
+
+/// One chunk: the inputs are drawn column by column (v0 scatter, m, D0, rho_t,
+/// E, nu, Y0, mu, then the law's coefficients sample by sample), then Lf and tf
+/// come from the vectorised kernel, with the checked scalar path for the samples
+/// it leaves out.
+fn run_chunk(inputs: &McInputs, prep: &Prepared, seed: u64, chunk: usize, count: usize, w: &mut Scratch) -> Chunk {
     let g = inputs.speeds.len();
     let mut out = Chunk {
         depth: vec![Vec::with_capacity(count); g],
@@ -356,25 +385,92 @@ fn run_chunk(inputs: &McInputs, prep: &Prepared, seed: u64, chunk: usize, count:
         never: vec![0; g],
     };
     let mut rng = chunk_rng(seed, 0, chunk as u64);
-    let mut x = [0.0; 8];
-    let mut theta = vec![0.0; prep.theta.len()];
-    for _ in 0..count {
-        draw(inputs, prep, &mut rng, &mut x, &mut theta);
-        let scatter = x[0];
-        for (k, &v) in inputs.speeds.iter().enumerate() {
-            x[0] = v + scatter;
-            match evaluate(inputs, prep, &x, &theta) {
-                Some(Stop::At { depth, time }) => {
-                    out.depth[k].push(depth);
-                    out.time[k].push(time);
-                }
-                Some(Stop::Never) => {
-                    out.never[k] += 1;
-                    out.depth[k].push(f64::INFINITY);
-                    out.time[k].push(f64::INFINITY);
-                }
-                None => out.invalid[k] += 1,
+    for (col, (_, d)) in w.cols.iter_mut().zip(inputs.dists()) {
+        col.resize(count, 0.0);
+        d.fill(&mut rng, col);
+    }
+    let p = prep.theta.len();
+    w.theta.resize(p, Vec::new());
+    for (col, &t) in w.theta.iter_mut().zip(&prep.theta) {
+        col.clear();
+        col.resize(count, t);
+    }
+    if let Some(l) = &prep.chol {
+        let mut z = vec![0.0; p];
+        for s in 0..count {
+            for zj in z.iter_mut() {
+                *zj = Distribution::<f64>::sample(&StandardNormal, &mut rng);
             }
+            for (i, col) in w.theta.iter_mut().enumerate() {
+                col[s] += (0..=i).map(|j| l[(i, j)] * z[j]).sum::<f64>();
+            }
+        }
+    }
+    let [scatter, mass, diameter, density, youngs, poisson, yield_stress, friction] = &w.cols;
+    w.ka.clear();
+    w.kb.clear();
+    match prep.fixed_factors {
+        Some((a, b)) => {
+            w.ka.resize(count, a);
+            w.kb.resize(count, b);
+        }
+        None => {
+            for &mu in friction {
+                let (a, b) = match inputs.nose.factors(mu) {
+                    Ok(f) if mu >= 0.0 => (f.ka, f.kb),
+                    _ => (f64::NAN, f64::NAN),
+                };
+                w.ka.push(a);
+                w.kb.push(b);
+            }
+        }
+    }
+    kernel::forces(
+        inputs.a0,
+        &kernel::Columns {
+            mass,
+            diameter,
+            density,
+            youngs_modulus: youngs,
+            poisson_ratio: poisson,
+            yield_stress,
+            ka: &w.ka,
+            kb: &w.kb,
+        },
+        &mut w.forces,
+    );
+    let mut x = [0.0; 8];
+    let mut th = vec![0.0; p];
+    for (k, &v) in inputs.speeds.iter().enumerate() {
+        w.v0.clear();
+        w.v0.extend(scatter.iter().map(|s| v + s));
+        law_b0_column(&prep.law, &w.theta, &w.v0, &mut w.b0);
+        kernel::stops(mass, &w.forces, &w.b0, &w.v0, &mut w.lf, &mut w.tf);
+        for s in 0..count {
+            let (depth, time) = if w.lf[s].is_nan() {
+                for (xi, col) in x.iter_mut().zip(&w.cols) {
+                    *xi = col[s];
+                }
+                x[0] = w.v0[s];
+                for (t, col) in th.iter_mut().zip(&w.theta) {
+                    *t = col[s];
+                }
+                match evaluate(inputs, prep, &x, &th) {
+                    Some(Stop::At { depth, time }) => (depth, time),
+                    Some(Stop::Never) => {
+                        out.never[k] += 1;
+                        (f64::INFINITY, f64::INFINITY)
+                    }
+                    None => {
+                        out.invalid[k] += 1;
+                        continue;
+                    }
+                }
+            } else {
+                (w.lf[s], w.tf[s])
+            };
+            out.depth[k].push(depth);
+            out.time[k].push(time);
         }
     }
     out
@@ -392,19 +488,6 @@ fn positions(n: usize, percentiles: &[f64]) -> Vec<(f64, f64, f64)> {
             (h(p), h((nf * p - half) / nf), h((nf * p + half) / nf))
         })
         .collect()
-}
-
-/// Puts the order statistics at `ranks` (ascending, unique) in place, in O(n)
-/// overall: each selection works on what lies right of the previous rank.
-fn select_ranks(data: &mut [f64], ranks: &[usize]) {
-    let mut start = 0;
-    for &r in ranks {
-        if r >= data.len() || r < start {
-            continue;
-        }
-        data[start..].select_nth_unstable_by(r - start, f64::total_cmp);
-        start = r + 1;
-    }
 }
 
 /// Band edges from the order statistics (linear interpolation between ranks);
@@ -426,15 +509,21 @@ fn edges(data: &mut [f64], percentiles: &[f64]) -> Vec<BandEdge> {
         .flat_map(|&(a, b, c)| [a, b, c])
         .flat_map(|h| [h.floor() as usize, h.ceil() as usize])
         .collect();
+    let last = data.len() - 1;
+    for r in ranks.iter_mut() {
+        *r = (*r).min(last);
+    }
     ranks.sort_unstable();
     ranks.dedup();
-    select_ranks(data, &ranks);
+    let values = order::order_statistics(data, &ranks);
+    let value = |r: usize| values[ranks.binary_search(&r.min(last)).unwrap_or(0)];
     let at = |h: f64| {
-        let (lo, hi) = (h.floor() as usize, (h.ceil() as usize).min(data.len() - 1));
-        if lo == hi || data[hi] == data[lo] {
-            data[lo]
+        let (lo, hi) = (h.floor() as usize, (h.ceil() as usize).min(last));
+        let (a, b) = (value(lo), value(hi));
+        if lo == hi || a == b {
+            a
         } else {
-            data[lo] + (h - lo as f64) * (data[hi] - data[lo])
+            a + (h - lo as f64) * (b - a)
         }
     };
     percentiles
@@ -448,15 +537,24 @@ fn edges(data: &mut [f64], percentiles: &[f64]) -> Vec<BandEdge> {
         .collect()
 }
 
+/// Mean and sd of the finite values, in one pass: sums of the values less the
+/// first finite one, so a narrow spread about a large mean loses no digits.
 fn mean_sd(x: &[f64]) -> (f64, f64) {
-    let finite = || x.iter().copied().filter(|v| v.is_finite());
-    let n = finite().count() as f64;
-    if n == 0.0 {
+    let Some(&shift) = x.iter().find(|v| v.is_finite()) else {
         return (f64::NAN, f64::NAN);
+    };
+    let (mut n, mut s1, mut s2) = (0usize, 0.0, 0.0);
+    for &v in x {
+        let finite = v.is_finite();
+        let d = if finite { v - shift } else { 0.0 };
+        n += usize::from(finite);
+        s1 += d;
+        s2 += d * d;
     }
-    let m = finite().sum::<f64>() / n;
-    let var = finite().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
-    (m, var.sqrt())
+    let nf = n as f64;
+    let m = s1 / nf;
+    let var = ((s2 - s1 * m) / (nf - 1.0).max(1.0)).max(0.0);
+    (shift + m, var.sqrt())
 }
 
 /// First-order propagation of Lf at grid speed v: the nominal value and sd.
@@ -531,16 +629,19 @@ pub fn propagate(
         let slots: Vec<std::sync::Mutex<Option<Chunk>>> = (0..chunks).map(|_| std::sync::Mutex::new(None)).collect();
         std::thread::scope(|s| {
             for _ in 0..options.threads.max(1).min(chunks) {
-                s.spawn(|| loop {
-                    let c = next.fetch_add(1, Ordering::Relaxed);
-                    if c >= chunks {
-                        break;
+                s.spawn(|| {
+                    let mut scratch = Scratch::default();
+                    loop {
+                        let c = next.fetch_add(1, Ordering::Relaxed);
+                        if c >= chunks {
+                            break;
+                        }
+                        let r = run_chunk(inputs, &prep, options.seed, c, CHUNK, &mut scratch);
+                        if let Ok(mut slot) = slots[c].lock() {
+                            *slot = Some(r);
+                        }
+                        progress(done.fetch_add(1, Ordering::Relaxed) + 1, chunks);
                     }
-                    let r = run_chunk(inputs, &prep, options.seed, c, CHUNK);
-                    if let Ok(mut slot) = slots[c].lock() {
-                        *slot = Some(r);
-                    }
-                    progress(done.fetch_add(1, Ordering::Relaxed) + 1, chunks);
                 });
             }
         });

@@ -15,7 +15,8 @@
 //! - [`ln_above_1_5`]: finite x >= 1.5;
 //! - [`ln_1p`]: x >= 0 and finite (1 + x normal);
 //! - [`sin_cos_quadrant`]: 0 <= x <= pi/2; [`sin_cos_kernel`]: |x| <= pi/4;
-//! - [`atan_nonneg`]: 0 <= x < 2^66 (beyond, atan is pi/2 to the last bit).
+//! - [`atan_nonneg`]: 0 <= x < 2^66 (beyond, atan is pi/2 to the last bit);
+//! - [`exp_moderate`]: |x| <= 708; [`sin_cos_turn`]: 0 <= u < 1 (of 2 pi u).
 //!
 //! Callers outside these domains use the standard library.
 
@@ -223,9 +224,80 @@ pub fn atan_nonneg(x: f64) -> f64 {
     hi - ((xr * (s1 + s2) - lo) - xr)
 }
 
+/// fdlibm's P1..P5 (shortest decimals of the same doubles).
+const EXP_P: [f64; 5] = [
+    1.666_666_666_666_660_2e-1,
+    -2.777_777_777_701_559_3e-3,
+    6.613_756_321_437_934e-5,
+    -1.653_390_220_546_525_2e-6,
+    4.138_136_797_057_238_5e-8,
+];
+const INV_LN2: f64 = std::f64::consts::LOG2_E;
+
+/// e^x for |x| <= 708 (fdlibm `e_exp.c`): x = k ln 2 + r with |r| <= ln 2 / 2,
+/// e^r from fdlibm's rational form, and 2^k built from its bits (k rounded by
+/// `floor`, converted through 2^52), so there is no branch.
+#[inline(always)]
+pub fn exp_moderate(x: f64) -> f64 {
+    let k = (x * INV_LN2 + 0.5).floor();
+    let hi = x - k * LN2_HI;
+    let lo = k * LN2_LO;
+    let r = hi - lo;
+    let t = r * r;
+    let c = r - t * (EXP_P[0] + t * (EXP_P[1] + t * (EXP_P[2] + t * (EXP_P[3] + t * EXP_P[4]))));
+    let y = 1.0 - ((lo - (r * c) / (2.0 - c)) - hi);
+    // k + 1023 in [315, 1745] after the domain: its bits sit in the low mantissa
+    // of k + 1023 + 2^52, and shifting them up 52 places gives 2^k.
+    let biased = (k + (TWO52 + 1023.0)).to_bits() - TWO52.to_bits();
+    y * f64::from_bits(biased << 52)
+}
+
+/// sin and cos of 2 pi u for u in [0, 1): u is split into a quadrant and a
+/// fraction (both exact), the kernel runs on the fraction's angle, and the
+/// quadrant rotates the pair by selects.
+#[inline(always)]
+pub fn sin_cos_turn(u: f64) -> (f64, f64) {
+    let t = 4.0 * u;
+    let q = t.floor();
+    let (s, c) = sin_cos_quadrant((t - q) * std::f64::consts::FRAC_PI_2);
+    let (s, c) = if q >= 2.0 { (-s, -c) } else { (s, c) };
+    if q == 1.0 || q == 3.0 {
+        (c, -s)
+    } else {
+        (s, c)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn exp_is_within_two_ulp_of_the_c_library() {
+        for x in arguments(-708.0, 708.0, 200_000)
+            .into_iter()
+            .chain(arguments(-1e-3, 1e-3, 100_000))
+        {
+            for x in [x, -x] {
+                let (a, b) = (exp_moderate(x), x.exp());
+                assert!(ulps(a, b) <= 2, "exp({x:e}): {a:e} vs {b:e}");
+            }
+        }
+        assert_eq!(exp_moderate(0.0), 1.0);
+    }
+
+    #[test]
+    fn sin_cos_of_a_turn_match_the_c_library() {
+        for i in 0..400_000u32 {
+            let u = (i as f64 + 0.37) / 400_000.0;
+            let (s, c) = sin_cos_turn(u);
+            let a = std::f64::consts::TAU * u;
+            // Absolute: the reference angle 2 pi u carries its own rounding (up to
+            // half an ulp of 2 pi, 4.4e-16).
+            assert!((s - a.sin()).abs() < 1e-15 && (c - a.cos()).abs() < 1e-15, "u = {u}");
+        }
+        assert_eq!(sin_cos_turn(0.0), (0.0, 1.0));
+    }
 
     /// Distance in units in the last place (both finite, same sign).
     fn ulps(a: f64, b: f64) -> u64 {

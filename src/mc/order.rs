@@ -1,0 +1,209 @@
+//! Order statistics of large samples: the values at a few ranks (band edges
+//! and their Monte Carlo error neighbours) without sorting everything.
+//!
+//! For large samples, the Floyd-Rivest idea in one pass: a sorted strided
+//! subsample brackets each cluster of wanted ranks between two values chosen
+//! with a wide margin; one pass over the data counts what lies below each
+//! bracket and copies what lies inside; sorting the small brackets gives the
+//! ranks. A bracket that misses its ranks (probability about 1e-4 each, or any
+//! NaN in the data) falls back to recursive selection, so the answer is always
+//! exact: the same values a full sort would put at those ranks.
+
+/// Below this many values, recursive selection is used directly.
+const FILTER_FROM: usize = 1 << 16;
+/// The subsample's size.
+const SUBSAMPLE: usize = 1 << 14;
+/// Ranks closer than this share one bracket.
+const CLUSTER_GAP: usize = 4096;
+
+/// The values at `ranks` (ascending, unique, each < data.len()) of `data` as
+/// a full sort by `f64::total_cmp` would order it. `data` is reordered.
+pub(super) fn order_statistics(data: &mut [f64], ranks: &[usize]) -> Vec<f64> {
+    if data.len() >= FILTER_FROM && !data.iter().any(|v| v.is_nan()) {
+        if let Some(v) = filtered(data, ranks) {
+            return v;
+        }
+    }
+    select_ranks(data, ranks);
+    ranks.iter().map(|&r| data[r]).collect()
+}
+
+/// The bracket-and-filter pass; None if a bracket missed its ranks.
+fn filtered(data: &[f64], ranks: &[usize]) -> Option<Vec<f64>> {
+    let n = data.len();
+    let stride = n / SUBSAMPLE;
+    let mut sub: Vec<f64> = data.iter().step_by(stride).copied().collect();
+    sub.sort_unstable_by(f64::total_cmp);
+    let m = sub.len();
+    // Clusters of ranks: (first rank index, last rank index) into `ranks`.
+    let mut clusters: Vec<(usize, usize)> = Vec::new();
+    for (i, &r) in ranks.iter().enumerate() {
+        match clusters.last_mut() {
+            Some((_, last)) if r - ranks[*last] < CLUSTER_GAP => *last = i,
+            _ => clusters.push((i, i)),
+        }
+    }
+    // Each bracket: values [a, b] whose ranks should enclose the cluster's.
+    let brackets: Vec<(f64, f64)> = clusters
+        .iter()
+        .map(|&(i, j)| {
+            let at = |r: usize, side: f64| {
+                let q = (r as f64 + 0.5) / n as f64;
+                let sd = (m as f64 * q * (1.0 - q)).sqrt();
+                let idx = q * m as f64 + side * (4.0 * sd + 8.0);
+                if idx < 0.0 {
+                    f64::NEG_INFINITY
+                } else if idx >= (m - 1) as f64 {
+                    f64::INFINITY
+                } else {
+                    sub[idx as usize]
+                }
+            };
+            (at(ranks[i], -1.0), at(ranks[j], 1.0))
+        })
+        .collect();
+    // Block by block, so each block is read from L1 once per bracket, and
+    // without branches on the data: every value is written to its bracket's
+    // buffer and the length advances only if it belongs (a random comparison
+    // would mispredict half the time).
+    const BLOCK: usize = 4096;
+    let mut below = vec![0usize; brackets.len()];
+    let mut len = vec![0usize; brackets.len()];
+    let mut inside: Vec<Vec<f64>> = brackets.iter().map(|_| vec![0.0; 4 * BLOCK]).collect();
+    for block in data.chunks(BLOCK) {
+        for (c, &(a, b)) in brackets.iter().enumerate() {
+            let w = &mut inside[c];
+            if w.len() < len[c] + BLOCK {
+                w.resize(2 * w.len() + BLOCK, 0.0);
+            }
+            let (mut l, mut count) = (len[c], 0usize);
+            for &x in block {
+                count += usize::from(x < a);
+                w[l] = x;
+                l += usize::from((x >= a) & (x <= b));
+            }
+            below[c] += count;
+            len[c] = l;
+        }
+    }
+    let mut out = vec![0.0; ranks.len()];
+    for (c, &(i, j)) in clusters.iter().enumerate() {
+        let w = &mut inside[c];
+        w.truncate(len[c]);
+        if below[c] > ranks[i] || below[c] + w.len() <= ranks[j] {
+            return None;
+        }
+        w.sort_unstable_by(f64::total_cmp);
+        for k in i..=j {
+            out[k] = w[ranks[k] - below[c]];
+        }
+    }
+    Some(out)
+}
+
+/// Puts the order statistics at `ranks` (ascending, unique) in place: select
+/// the middle rank, then recurse into each side with the ranks that fall there,
+/// so k ranks cost O(n log k) rather than k passes over the data.
+pub(super) fn select_ranks(data: &mut [f64], ranks: &[usize]) {
+    let ranks: Vec<usize> = ranks.iter().copied().filter(|&r| r < data.len()).collect();
+    multiselect(data, &ranks, 0);
+}
+
+fn multiselect(data: &mut [f64], ranks: &[usize], offset: usize) {
+    if ranks.is_empty() || data.is_empty() {
+        return;
+    }
+    let span = ranks[ranks.len() - 1] - ranks[0];
+    if ranks.len() > 2 && span < 1024 {
+        // A tight cluster: isolate its window and sort it.
+        let (lo, hi) = (ranks[0] - offset, ranks[ranks.len() - 1] - offset);
+        data.select_nth_unstable_by(lo, f64::total_cmp);
+        let rest = &mut data[lo + 1..];
+        rest.select_nth_unstable_by(hi - lo - 1, f64::total_cmp);
+        rest[..hi - lo - 1].sort_unstable_by(f64::total_cmp);
+        return;
+    }
+    let mid = ranks.len() / 2;
+    let r = ranks[mid] - offset;
+    data.select_nth_unstable_by(r, f64::total_cmp);
+    let (left, right) = data.split_at_mut(r);
+    multiselect(left, &ranks[..mid], offset);
+    multiselect(&mut right[1..], &ranks[mid + 1..], offset + r + 1);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn data(n: usize, distinct: u64) -> Vec<f64> {
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        (0..n)
+            .map(|_| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                ((state >> 11) % distinct) as f64
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_selected_ranks_equal_a_full_sort() {
+        // Clusters (band edges and their MC-error neighbours), a lone rank, both
+        // ends and heavy duplication, below and above the filter's threshold.
+        for (n, distinct) in [(100_003, 50_000), (1_000_003, 1 << 40), (300_000, 7)] {
+            let d = data(n, distinct);
+            let mut sorted = d.clone();
+            sorted.sort_unstable_by(f64::total_cmp);
+            let ranks = [
+                0,
+                1,
+                2490,
+                2500,
+                2510,
+                2511,
+                50_000,
+                50_001,
+                50_150,
+                97_400,
+                97_500,
+                97_650,
+                n - 1,
+            ];
+            let mut work = d.clone();
+            let v = order_statistics(&mut work, &ranks);
+            let mut work = d.clone();
+            select_ranks(&mut work, &ranks);
+            for (k, &r) in ranks.iter().enumerate() {
+                assert_eq!(v[k], sorted[r], "n {n}, rank {r}");
+                assert_eq!(work[r], sorted[r], "n {n}, rank {r}");
+            }
+        }
+    }
+
+    #[test]
+    fn infinities_and_sorted_or_reversed_input_stay_exact() {
+        // Never-stopping samples are +inf; an ordered input defeats the
+        // subsample's randomness assumption only in speed, never in the answer.
+        let n = 200_000;
+        let mut d = data(n, 1 << 30);
+        for v in d.iter_mut().step_by(10) {
+            *v = f64::INFINITY;
+        }
+        let ranks = [5_000, 5_010, 100_000, 195_000, 199_999];
+        for order in 0..3 {
+            let mut x = d.clone();
+            if order == 1 {
+                x.sort_unstable_by(f64::total_cmp);
+            } else if order == 2 {
+                x.sort_unstable_by(|a, b| b.total_cmp(a));
+            }
+            let mut sorted = x.clone();
+            sorted.sort_unstable_by(f64::total_cmp);
+            let v = order_statistics(&mut x, &ranks);
+            for (k, &r) in ranks.iter().enumerate() {
+                assert_eq!(v[k], sorted[r], "order {order}, rank {r}");
+            }
+        }
+    }
+}
