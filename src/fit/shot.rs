@@ -400,31 +400,50 @@ fn gauss_newton(
     } else {
         DVector::from_vec(vec![start.0])
     };
-    let problem = LeastSquares::new(model, fit_a0, start.1);
-    let result = Executor::new(problem, solver)
-        .configure(|s| s.param(init).max_iters(100))
-        .run()
-        .map_err(|e| FitError::Optimiser(e.to_string()))?;
-    let problem = result
-        .problem
-        .problem
-        .as_ref()
-        .ok_or_else(|| FitError::Optimiser("Gauss-Newton lost its problem".into()))?;
-    *evaluations += problem.passes.get();
-    let best = result
-        .state
-        .get_best_param()
-        .ok_or_else(|| FitError::Optimiser("Gauss-Newton returned no parameter".into()))?;
-    let end = problem.point(best);
-    let cached = problem.cache.borrow_mut().take();
-    let at_end = match cached {
-        Some((q, e)) if q.as_slice() == best.as_slice() => e,
-        _ => {
-            *evaluations += 1;
-            model.eval(end.0, end.1)
+    // One iteration first: from Brent's start it usually lands so close that
+    // the next Gauss-Newton step, computed from the Jacobian already in hand,
+    // is below a thousandth of a standard error; then the fit is done in two
+    // passes over the rows instead of the three that a cost-change test needs.
+    let mut start_cost = f64::INFINITY;
+    let mut from = init;
+    let mut last = None;
+    for max_iters in [1, 100] {
+        let problem = LeastSquares::new(model, fit_a0, start.1);
+        let result = Executor::new(problem, solver.clone())
+            .configure(|s| s.param(from.clone()).max_iters(max_iters))
+            .run()
+            .map_err(|e| FitError::Optimiser(e.to_string()))?;
+        let problem = result
+            .problem
+            .problem
+            .as_ref()
+            .ok_or_else(|| FitError::Optimiser("Gauss-Newton lost its problem".into()))?;
+        *evaluations += problem.passes.get();
+        if start_cost.is_infinite() {
+            start_cost = problem.start_cost.get().unwrap_or(f64::INFINITY);
         }
-    };
-    let start_cost = problem.start_cost.get().unwrap_or(f64::INFINITY);
+        let best = result
+            .state
+            .get_best_param()
+            .ok_or_else(|| FitError::Optimiser("Gauss-Newton returned no parameter".into()))?
+            .clone();
+        let end = problem.point(&best);
+        let cached = problem.cache.borrow_mut().take();
+        let at_end = match cached {
+            Some((q, e)) if q.as_slice() == best.as_slice() => e,
+            _ => {
+                *evaluations += 1;
+                model.eval(end.0, end.1)
+            }
+        };
+        let converged = max_iters > 1 || step_is_negligible(&at_end, fit_a0);
+        last = Some((end, at_end));
+        if converged {
+            break;
+        }
+        from = best;
+    }
+    let (end, at_end) = last.ok_or_else(|| FitError::Optimiser("Gauss-Newton did not run".into()))?;
     let finite = end.0.is_finite() && end.1.is_finite();
     Ok(if finite && at_end.half_ssq() <= start_cost {
         (end, at_end)
@@ -432,6 +451,23 @@ fn gauss_newton(
         *evaluations += 1;
         (start, model.eval(start.0, start.1))
     })
+}
+
+/// Whether the Gauss-Newton step from this evaluation is below 1e-3 of each
+/// parameter's standard error (so taking it would not change any reported
+/// digit that matters); false if the normal matrix is singular.
+fn step_is_negligible(e: &Eval, fit_a0: bool) -> bool {
+    let j = e.jacobian(fit_a0);
+    let r = DVector::from_column_slice(&e.r);
+    let Some(inv) = (j.transpose() * &j).try_inverse() else {
+        return false;
+    };
+    let step = &inv * (j.transpose() * r);
+    let dof = (e.r.len() as f64 - j.ncols() as f64).max(1.0);
+    let s2 = (2.0 * e.half_ssq() / dof).max(f64::MIN_POSITIVE);
+    step.iter()
+        .enumerate()
+        .all(|(i, d)| d.is_finite() && d.abs() <= 1e-3 * (s2 * inv[(i, i)]).sqrt())
 }
 
 /// Search range of ln b0: b0 in [1e-3, 50].
@@ -576,7 +612,9 @@ fn fit_b0(model: &Model, ln_a0: f64, tol: f64, evaluations: &mut usize) -> Resul
     Ok(gauss_newton(model, false, (start, ln_a0), tol, evaluations)?.0 .0)
 }
 
-/// Minimises over ln b0 at fixed ln A0 on a subsample: a coarse scan, then Brent.
+/// Minimises over ln b0 at fixed ln A0 on a subsample: a coarse scan (12 points
+/// over b0 in [1e-3, 50]), then Brent to 1e-4; the Gauss-Newton polish on every
+/// row supplies the precision.
 fn brent_b0(model: &Model, ln_a0: f64, evaluations: &mut usize) -> Result<f64, FitError> {
     let n = model.n();
     let stride = (n / 64).max(1);
@@ -598,7 +636,7 @@ fn brent_b0(model: &Model, ln_a0: f64, evaluations: &mut usize) -> Result<f64, F
             .collect(),
         ..model.clone()
     };
-    let steps = 22;
+    let steps = 11;
     let (lo, hi) = LN_B0_RANGE;
     let grid: Vec<f64> = (0..=steps).map(|i| lo + (hi - lo) * i as f64 / steps as f64).collect();
     let costs: Vec<f64> = grid.iter().map(|&g| coarse.half_ssq(g, ln_a0)).collect();
@@ -609,7 +647,7 @@ fn brent_b0(model: &Model, ln_a0: f64, evaluations: &mut usize) -> Result<f64, F
         .min_by(|a, b| a.1.total_cmp(b.1))
         .map_or(0, |(i, _)| i);
     let step = (hi - lo) / steps as f64;
-    let solver = BrentOpt::new(grid[best] - step, grid[best] + step).set_tolerance(1e-6, 1e-6);
+    let solver = BrentOpt::new(grid[best] - step, grid[best] + step).set_tolerance(1e-4, 1e-5);
     let result = Executor::new(
         OneParam {
             model: &coarse,
@@ -736,8 +774,13 @@ pub fn fit_shot(shot: &Shot, options: &ShotFitOptions) -> Result<ShotFit, FitErr
     }
     let j = at_best.jacobian(options.fit_a0);
     let jtj = j.transpose() * &j;
-    let svd = j.clone().svd(false, false);
-    let condition = svd.singular_values.max() / svd.singular_values.min();
+    // One column has one singular value, so its condition number is 1 exactly.
+    let condition = if j.ncols() == 1 {
+        1.0
+    } else {
+        let svd = j.clone().svd(false, false);
+        svd.singular_values.max() / svd.singular_values.min()
+    };
     let cov = jtj
         .try_inverse()
         .filter(|c| c.iter().all(|x| x.is_finite()))
