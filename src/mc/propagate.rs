@@ -779,3 +779,119 @@ pub fn sobol_depth(
     }
     Ok(dists.iter().map(|(name, _)| *name).zip(idx).collect())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::b0::LawLibrary;
+    use crate::nose::Ogive;
+
+    /// Every sample of a chunk, taken one by one on the checked scalar path.
+    fn scalar_chunk(inputs: &McInputs, prep: &Prepared, w: &Scratch, count: usize) -> Chunk {
+        let g = inputs.speeds.len();
+        let mut out = Chunk {
+            depth: vec![Vec::new(); g],
+            time: vec![Vec::new(); g],
+            invalid: vec![0; g],
+            never: vec![0; g],
+        };
+        for (k, &v) in inputs.speeds.iter().enumerate() {
+            for s in 0..count {
+                let mut x: [f64; 8] = std::array::from_fn(|i| w.cols[i][s]);
+                x[0] += v;
+                let th: Vec<f64> = w.theta.iter().map(|c| c[s]).collect();
+                match evaluate(inputs, prep, &x, &th) {
+                    Some(Stop::At { depth, time }) => {
+                        out.depth[k].push(depth);
+                        out.time[k].push(time);
+                    }
+                    Some(Stop::Never) => {
+                        out.never[k] += 1;
+                        out.depth[k].push(f64::INFINITY);
+                        out.time[k].push(f64::INFINITY);
+                    }
+                    None => out.invalid[k] += 1,
+                }
+            }
+        }
+        out
+    }
+
+    fn assert_same(inputs: &McInputs) {
+        let prep = prepare(inputs).unwrap();
+        let mut w = Scratch::default();
+        let fast = run_chunk(inputs, &prep, 11, 3, CHUNK, &mut w);
+        let slow = scalar_chunk(inputs, &prep, &w, CHUNK);
+        let kernel_path = w.lf.iter().filter(|v| !v.is_nan()).count();
+        let strength = !matches!(inputs.yield_stress, Dist::Fixed(0.0));
+        let inertia =
+            !matches!(&inputs.law, LawDraw::Fixed(NamedLaw { law: B0Law::Constant(c), .. }) if c.value() == 0.0);
+        assert_eq!(
+            kernel_path > CHUNK / 2,
+            strength && inertia,
+            "{kernel_path} samples took the column kernel"
+        );
+        assert_eq!(fast.invalid, slow.invalid);
+        assert_eq!(fast.never, slow.never);
+        for (a, b) in fast.depth.iter().flatten().zip(slow.depth.iter().flatten()) {
+            assert!(a == b || ((a - b) / b).abs() < 1e-14, "Lf {a:e} vs {b:e}");
+        }
+        for (a, b) in fast.time.iter().flatten().zip(slow.time.iter().flatten()) {
+            assert!(a == b || ((a - b) / b).abs() < 1e-14, "tf {a:e} vs {b:e}");
+        }
+        assert_eq!(
+            fast.depth.iter().map(Vec::len).sum::<usize>(),
+            slow.depth.iter().map(Vec::len).sum::<usize>()
+        );
+    }
+
+    fn base(law: &str) -> McInputs {
+        McInputs {
+            speeds: vec![1e-3, 300.0, 1500.0, 3000.0],
+            v0_scatter: Dist::Normal { mean: 0.0, sd: 5.0 },
+            mass: Dist::Normal { mean: 3.6e-3, sd: 2e-3 },
+            diameter: Dist::Fixed(6.4e-3),
+            density: Dist::Fixed(2710.0),
+            youngs_modulus: Dist::Fixed(68.9e9),
+            poisson_ratio: Dist::Uniform { low: 0.2, high: 0.45 },
+            yield_stress: Dist::Uniform { low: 0.0, high: 0.6e9 },
+            friction: Dist::Uniform { low: -0.02, high: 0.2 },
+            nose: Nose::Ogive(Ogive::new(3.0).unwrap()),
+            a0: A0Law::Bishop,
+            law: LawDraw::Fixed(LawLibrary::shipped().resolve(law, Some("aluminium-1")).unwrap()),
+        }
+    }
+
+    #[test]
+    fn the_column_kernel_equals_the_checked_scalar_path_sample_by_sample() {
+        // Wide spreads on purpose: negative masses and friction (outside the
+        // domain), v0 near and below 0, a quartic that goes negative at low speed,
+        // per-sample nose factors, and then no strength at all (never stops),
+        // no inertia (b0 = 0) and a Tate A0.
+        let mut cases = vec![base("quartic"), base("linear")];
+        let mut none = base("quartic");
+        none.yield_stress = Dist::Fixed(0.0);
+        cases.push(none);
+        let mut zero_b0 = base("quartic");
+        zero_b0.law = LawDraw::Fixed(NamedLaw {
+            name: "zero".into(),
+            source: String::new(),
+            target: None,
+            law: B0Law::Constant(crate::b0::Constant::new(0.0).unwrap()),
+        });
+        zero_b0.a0 = A0Law::Tate;
+        cases.push(zero_b0);
+        for inputs in &cases {
+            assert_same(inputs);
+        }
+        let prep = prepare(&cases[2]).unwrap();
+        let chunk = run_chunk(&cases[2], &prep, 1, 0, CHUNK, &mut Scratch::default());
+        assert!(chunk.never.iter().all(|&n| n > 0), "no strength: samples never stop");
+        let prep = prepare(&cases[0]).unwrap();
+        let chunk = run_chunk(&cases[0], &prep, 1, 0, CHUNK, &mut Scratch::default());
+        assert!(
+            chunk.invalid.iter().all(|&n| n > 0),
+            "negative masses are outside the domain"
+        );
+    }
+}
