@@ -33,6 +33,7 @@ pub mod report;
 pub mod scene;
 pub mod scene_spec;
 pub mod solver;
+pub mod sph;
 pub mod target;
 pub mod tolerance;
 pub mod units;

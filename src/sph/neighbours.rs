@@ -1,0 +1,151 @@
+//! Neighbour search by a cell list: particles are binned into square cells of
+//! the kernel's support, so each particle looks only at the 3 x 3 cells around
+//! its own. Built in O(n); the per-particle lists are filled in parallel.
+
+/// For each particle, the indices of the others within `radius` (unordered).
+pub struct Neighbours {
+    /// Offsets into `list` (n + 1 entries).
+    start: Vec<usize>,
+    list: Vec<u32>,
+}
+
+impl Neighbours {
+    /// The neighbours of particle `i`.
+    pub fn of(&self, i: usize) -> &[u32] {
+        &self.list[self.start[i]..self.start[i + 1]]
+    }
+
+    /// Total pairs counted from both sides.
+    pub fn len(&self) -> usize {
+        self.list.len()
+    }
+
+    /// Whether no particle has a neighbour.
+    pub fn is_empty(&self) -> bool {
+        self.list.is_empty()
+    }
+
+    /// Finds every pair closer than `radius` among positions (x, y), using
+    /// `threads` workers.
+    pub fn build(x: &[f64], y: &[f64], radius: f64, threads: usize) -> Self {
+        let n = x.len();
+        if n == 0 {
+            return Neighbours {
+                start: vec![0],
+                list: Vec::new(),
+            };
+        }
+        let (x0, y0) = (
+            x.iter().copied().fold(f64::INFINITY, f64::min),
+            y.iter().copied().fold(f64::INFINITY, f64::min),
+        );
+        let (x1, y1) = (
+            x.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            y.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        );
+        let nx = (((x1 - x0) / radius) as usize + 1).min(1 << 15);
+        let ny = (((y1 - y0) / radius) as usize + 1).min(1 << 15);
+        let cell_of = |i: usize| {
+            let cx = (((x[i] - x0) / radius) as usize).min(nx - 1);
+            let cy = (((y[i] - y0) / radius) as usize).min(ny - 1);
+            (cx, cy)
+        };
+        // Counting sort of the particles by cell.
+        let mut count = vec![0usize; nx * ny + 1];
+        for i in 0..n {
+            let (cx, cy) = cell_of(i);
+            count[cy * nx + cx + 1] += 1;
+        }
+        for c in 1..count.len() {
+            count[c] += count[c - 1];
+        }
+        let mut fill = count.clone();
+        let mut sorted = vec![0u32; n];
+        for i in 0..n {
+            let (cx, cy) = cell_of(i);
+            let c = cy * nx + cx;
+            sorted[fill[c]] = i as u32;
+            fill[c] += 1;
+        }
+        let r2 = radius * radius;
+        let find = |i: usize, out: &mut Vec<u32>| {
+            let (cx, cy) = cell_of(i);
+            for dy in cy.saturating_sub(1)..=(cy + 1).min(ny - 1) {
+                for dx in cx.saturating_sub(1)..=(cx + 1).min(nx - 1) {
+                    let c = dy * nx + dx;
+                    for &j in &sorted[count[c]..count[c + 1]] {
+                        let j = j as usize;
+                        let (ddx, ddy) = (x[i] - x[j], y[i] - y[j]);
+                        if j != i && ddx * ddx + ddy * ddy < r2 {
+                            out.push(j as u32);
+                        }
+                    }
+                }
+            }
+        };
+        let threads = threads.clamp(1, 64);
+        let per = n.div_ceil(threads);
+        let parts: Vec<(Vec<usize>, Vec<u32>)> = std::thread::scope(|s| {
+            let handles: Vec<_> = (0..threads)
+                .map(|t| {
+                    let find = &find;
+                    s.spawn(move || {
+                        let (lo, hi) = (t * per, ((t + 1) * per).min(n));
+                        let mut lens = Vec::with_capacity(hi.saturating_sub(lo));
+                        let mut list = Vec::new();
+                        for i in lo..hi {
+                            let before = list.len();
+                            find(i, &mut list);
+                            lens.push(list.len() - before);
+                        }
+                        (lens, list)
+                    })
+                })
+                .collect();
+            handles.into_iter().map(|h| h.join().unwrap_or_default()).collect()
+        });
+        let mut start = Vec::with_capacity(n + 1);
+        start.push(0);
+        let mut list = Vec::new();
+        for (lens, part) in parts {
+            for l in lens {
+                start.push(start[start.len() - 1] + l);
+            }
+            list.extend(part);
+        }
+        Neighbours { start, list }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_cell_list_finds_exactly_the_pairs_a_brute_force_search_finds() {
+        let mut s = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let n = 1500;
+        let x: Vec<f64> = (0..n).map(|_| next() * 0.05).collect();
+        let y: Vec<f64> = (0..n).map(|_| next() * 0.02 - 0.01).collect();
+        let radius = 1.7e-3;
+        for threads in [1, 3] {
+            let nb = Neighbours::build(&x, &y, radius, threads);
+            for i in 0..n {
+                let mut got: Vec<u32> = nb.of(i).to_vec();
+                got.sort_unstable();
+                let want: Vec<u32> = (0..n)
+                    .filter(|&j| j != i && (x[i] - x[j]).powi(2) + (y[i] - y[j]).powi(2) < radius * radius)
+                    .map(|j| j as u32)
+                    .collect();
+                assert_eq!(got, want, "particle {i}");
+            }
+        }
+        assert!(Neighbours::build(&[], &[], 1.0, 2).is_empty());
+    }
+}

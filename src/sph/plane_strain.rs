@@ -1,0 +1,526 @@
+//! A plane-strain SPH solid: total-Lagrangian bookkeeping of particles that
+//! carry mass, density, velocity, specific internal energy and the deviatoric
+//! stress, advanced by the midpoint predictor-corrector with a CFL-limited step.
+//!
+//! Equations (Libersky and Petschek 1991; Monaghan 1992), for particle i and
+//! its neighbours j, with grad_i W_ij = dW/dr (x_i - x_j)/r:
+//!
+//! ```text
+//! drho_i/dt = sum_j m_j (v_i - v_j) . grad_i W_ij
+//! dv_i/dt   = sum_j m_j T_ij grad_i W_ij,
+//!             T_ij = sigma_i/rho_i^2 + sigma_j/rho_j^2 - Pi_ij I + f_ij^4 (R_i + R_j)
+//! de_i/dt   = -1/2 sum_j m_j (v_i - v_j) . T_ij grad_i W_ij
+//! ```
+//!
+//! sigma = -p I + S with p from the [`Eos`] and S from [`strength::update`]
+//! (Jaumann rate, radial return). Pi_ij is Monaghan's artificial viscosity
+//! (alpha, beta); R is the artificial stress of Gray, Monaghan and Swift
+//! (2001) that keeps tensile regions from clumping (f_ij = W(r)/W(dx)). The
+//! energy equation is the exact partner of the momentum equation, so the
+//! total energy kinetic + internal is conserved up to the time-stepping error;
+//! the viscous and plastic dissipation are booked separately.
+
+use super::eos::Eos;
+use super::kernel::CubicSpline;
+use super::neighbours::Neighbours;
+use super::strength::{self, Deviator};
+use super::SphError;
+
+/// An elastic-perfectly-plastic solid.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Material {
+    /// The equation of state.
+    pub eos: Eos,
+    /// Shear modulus G (Pa).
+    pub shear_modulus: f64,
+    /// Yield stress Y0 (Pa); infinity for an elastic solid.
+    pub yield_stress: f64,
+}
+
+impl Material {
+    /// Checks the parameters.
+    ///
+    /// # Errors
+    /// [`SphError::Parameter`] naming the first bad one.
+    pub fn validate(&self) -> Result<(), SphError> {
+        self.eos.validate()?;
+        if !(self.shear_modulus.is_finite() && self.shear_modulus > 0.0) {
+            return Err(SphError::Parameter(format!(
+                "shear modulus G = {} Pa: expected a positive modulus",
+                self.shear_modulus
+            )));
+        }
+        if self.yield_stress.is_nan() || self.yield_stress <= 0.0 {
+            return Err(SphError::Parameter(format!(
+                "yield stress Y0 = {} Pa: expected a positive stress (infinity for elastic)",
+                self.yield_stress
+            )));
+        }
+        Ok(())
+    }
+
+    /// The longitudinal (P-wave) speed at density rho, sqrt((K + 4G/3)/rho) (m/s).
+    pub fn wave_speed(&self, rho: f64) -> f64 {
+        ((self.eos.bulk_modulus() + 4.0 / 3.0 * self.shear_modulus) / rho).sqrt()
+    }
+}
+
+/// Numerical settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settings {
+    /// Monaghan viscosity's linear coefficient.
+    pub alpha: f64,
+    /// Its quadratic coefficient.
+    pub beta: f64,
+    /// Artificial-stress coefficient (Gray et al. 2001 use 0.3); 0 for none.
+    pub artificial_stress: f64,
+    /// Courant number of the step, dt = cfl h / max(c + |v|).
+    pub cfl: f64,
+    /// Worker threads.
+    pub threads: usize,
+    /// Periodic in y with this (lower edge, period) in m: particles within the
+    /// kernel's support of one edge see ghost copies of those at the other. For
+    /// plane-wave tests; None for free edges.
+    pub periodic_y: Option<(f64, f64)>,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            alpha: 1.0,
+            beta: 2.0,
+            artificial_stress: 0.3,
+            cfl: 0.3,
+            threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            periodic_y: None,
+        }
+    }
+}
+
+/// The particles (SI), structure of arrays.
+#[derive(Debug, Clone, Default)]
+pub struct Particles {
+    /// Positions (m).
+    pub x: Vec<f64>,
+    /// See `x`.
+    pub y: Vec<f64>,
+    /// Velocities (m/s).
+    pub vx: Vec<f64>,
+    /// See `vx`.
+    pub vy: Vec<f64>,
+    /// Masses per metre of depth (kg/m).
+    pub mass: Vec<f64>,
+    /// Densities (kg/m^3).
+    pub rho: Vec<f64>,
+    /// Specific internal energy (J/kg).
+    pub e: Vec<f64>,
+    /// Deviatoric stress (Pa).
+    pub s: Vec<Deviator>,
+    /// Accumulated plastic strain.
+    pub plastic_strain: Vec<f64>,
+    /// Particles whose y velocity is held at zero (a symmetry plane or a
+    /// uniaxial-strain test).
+    pub fix_vy: Vec<bool>,
+}
+
+impl Particles {
+    /// A rectangle of nx by ny particles of spacing dx (m), lower-left particle
+    /// at (x0, y0), at rest at density rho0 with no stress.
+    pub fn lattice(nx: usize, ny: usize, dx: f64, x0: f64, y0: f64, rho0: f64) -> Self {
+        let n = nx * ny;
+        let mut p = Particles {
+            mass: vec![rho0 * dx * dx; n],
+            rho: vec![rho0; n],
+            vx: vec![0.0; n],
+            vy: vec![0.0; n],
+            e: vec![0.0; n],
+            s: vec![[0.0; 3]; n],
+            plastic_strain: vec![0.0; n],
+            fix_vy: vec![false; n],
+            ..Default::default()
+        };
+        for j in 0..ny {
+            for i in 0..nx {
+                p.x.push(x0 + i as f64 * dx);
+                p.y.push(y0 + j as f64 * dx);
+            }
+        }
+        p
+    }
+
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+}
+
+/// Energies (J per metre of depth, plane strain).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Energies {
+    /// Sum of m v^2 / 2.
+    pub kinetic: f64,
+    /// Sum of m e (strain energy and heat).
+    pub internal: f64,
+    /// Dissipated by the artificial viscosity so far (included in `internal`).
+    pub viscous: f64,
+    /// Dissipated by plastic flow so far (included in `internal`).
+    pub plastic: f64,
+}
+
+/// Rates of one particle.
+#[derive(Debug, Clone, Copy, Default)]
+struct Rates {
+    drho: f64,
+    ax: f64,
+    ay: f64,
+    de: f64,
+    de_visc: f64,
+    grad_v: [[f64; 2]; 2],
+}
+
+/// A plane-strain SPH simulation of one material.
+pub struct Simulation {
+    /// The particles now.
+    pub particles: Particles,
+    /// Their material.
+    pub material: Material,
+    /// Numerical settings.
+    pub settings: Settings,
+    kernel: CubicSpline,
+    w_dx: f64,
+    /// Time (s).
+    pub time: f64,
+    /// Steps taken.
+    pub steps: usize,
+    viscous: f64,
+    plastic: f64,
+}
+
+impl Simulation {
+    /// For particles of spacing dx (m) with smoothing length h = 1.3 dx.
+    ///
+    /// # Errors
+    /// [`SphError::Parameter`] for a bad material, spacing or setting, or
+    /// particles whose arrays differ in length or hold non-finite values.
+    pub fn new(particles: Particles, dx: f64, material: Material, settings: Settings) -> Result<Self, SphError> {
+        material.validate()?;
+        let kernel = CubicSpline::new(1.3 * dx)?;
+        if !(settings.cfl > 0.0 && settings.cfl <= 1.0) {
+            return Err(SphError::Parameter(format!(
+                "CFL number {}: expected a value in (0, 1]",
+                settings.cfl
+            )));
+        }
+        let p = &particles;
+        let n = p.len();
+        let lens = [
+            p.y.len(),
+            p.vx.len(),
+            p.vy.len(),
+            p.mass.len(),
+            p.rho.len(),
+            p.e.len(),
+            p.s.len(),
+            p.plastic_strain.len(),
+            p.fix_vy.len(),
+        ];
+        if lens.iter().any(|&l| l != n) {
+            return Err(SphError::Parameter("particle arrays of different lengths".into()));
+        }
+        if let Some(i) =
+            (0..n).find(|&i| !(p.mass[i] > 0.0 && p.rho[i] > 0.0 && p.x[i].is_finite() && p.y[i].is_finite()))
+        {
+            return Err(SphError::Parameter(format!(
+                "particle {i}: expected finite position and positive mass and density"
+            )));
+        }
+        Ok(Simulation {
+            w_dx: kernel.w(dx),
+            kernel,
+            particles,
+            material,
+            settings,
+            time: 0.0,
+            steps: 0,
+            viscous: 0.0,
+            plastic: 0.0,
+        })
+    }
+
+    /// The smoothing length (m).
+    pub fn h(&self) -> f64 {
+        self.kernel.h()
+    }
+
+    /// The stable step: cfl h / max(c + |v|) (s).
+    pub fn stable_step(&self) -> f64 {
+        let p = &self.particles;
+        let fastest = (0..p.len())
+            .map(|i| self.material.wave_speed(p.rho[i]) + p.vx[i].hypot(p.vy[i]))
+            .fold(0.0, f64::max);
+        self.settings.cfl * self.kernel.h() / fastest
+    }
+
+    /// Energies now.
+    pub fn energies(&self) -> Energies {
+        let p = &self.particles;
+        Energies {
+            kinetic: (0..p.len())
+                .map(|i| 0.5 * p.mass[i] * (p.vx[i].powi(2) + p.vy[i].powi(2)))
+                .sum(),
+            internal: (0..p.len()).map(|i| p.mass[i] * p.e[i]).sum(),
+            viscous: self.viscous,
+            plastic: self.plastic,
+        }
+    }
+
+    /// The artificial stress of one particle (Gray et al. 2001): -eps sigma'/rho^2
+    /// for each tensile principal stress sigma', rotated back to x, y.
+    fn artificial(&self, sigma: [f64; 3], rho: f64) -> [f64; 3] {
+        let eps = self.settings.artificial_stress;
+        if eps == 0.0 {
+            return [0.0; 3];
+        }
+        let (sxx, syy, sxy) = (sigma[0], sigma[1], sigma[2]);
+        let theta = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+        let (sn, cs) = theta.sin_cos();
+        let s1 = cs * cs * sxx + 2.0 * cs * sn * sxy + sn * sn * syy;
+        let s2 = sn * sn * sxx - 2.0 * cs * sn * sxy + cs * cs * syy;
+        let r1 = if s1 > 0.0 { -eps * s1 / (rho * rho) } else { 0.0 };
+        let r2 = if s2 > 0.0 { -eps * s2 / (rho * rho) } else { 0.0 };
+        [
+            cs * cs * r1 + sn * sn * r2,
+            sn * sn * r1 + cs * cs * r2,
+            cs * sn * (r1 - r2),
+        ]
+    }
+
+    /// The particles plus ghost copies across a periodic edge (ghosts last).
+    fn with_ghosts(&self, p: &Particles) -> Particles {
+        let Some((y0, ly)) = self.settings.periodic_y else {
+            return p.clone();
+        };
+        let reach = self.kernel.support();
+        let mut out = p.clone();
+        for i in 0..p.len() {
+            let shift = if p.y[i] < y0 + reach {
+                ly
+            } else if p.y[i] >= y0 + ly - reach {
+                -ly
+            } else {
+                continue;
+            };
+            out.x.push(p.x[i]);
+            out.y.push(p.y[i] + shift);
+            out.vx.push(p.vx[i]);
+            out.vy.push(p.vy[i]);
+            out.mass.push(p.mass[i]);
+            out.rho.push(p.rho[i]);
+            out.e.push(p.e[i]);
+            out.s.push(p.s[i]);
+            out.plastic_strain.push(p.plastic_strain[i]);
+            out.fix_vy.push(p.fix_vy[i]);
+        }
+        out
+    }
+
+    /// Rates of the first `n` particles of `p` (the rest are ghosts).
+    fn rates(&self, p: &Particles, nb: &Neighbours, n: usize) -> Vec<Rates> {
+        let all = p.len();
+        let m = &self.material;
+        // Per-particle stress sigma/rho^2, artificial stress and sound speed.
+        let pre: Vec<([f64; 3], [f64; 3], f64)> = (0..all)
+            .map(|i| {
+                let pr = m.eos.pressure(p.rho[i], p.e[i]);
+                let sigma = [p.s[i][0] - pr, p.s[i][1] - pr, p.s[i][2]];
+                let r2 = p.rho[i] * p.rho[i];
+                (
+                    [sigma[0] / r2, sigma[1] / r2, sigma[2] / r2],
+                    self.artificial(sigma, p.rho[i]),
+                    m.wave_speed(p.rho[i]),
+                )
+            })
+            .collect();
+        let (alpha, beta, h) = (self.settings.alpha, self.settings.beta, self.kernel.h());
+        let one = |i: usize| -> Rates {
+            let mut r = Rates::default();
+            let (si, ri, ci) = pre[i];
+            for &j in nb.of(i) {
+                let j = j as usize;
+                let (dx, dy) = (p.x[i] - p.x[j], p.y[i] - p.y[j]);
+                let dist = dx.hypot(dy);
+                if dist == 0.0 {
+                    continue;
+                }
+                let dw = self.kernel.dw_dr(dist) / dist;
+                let (gx, gy) = (dw * dx, dw * dy);
+                let (vx, vy) = (p.vx[i] - p.vx[j], p.vy[i] - p.vy[j]);
+                let mj = p.mass[j];
+                let (sj, rj, cj) = pre[j];
+                let vdotx = vx * dx + vy * dy;
+                let pi = if vdotx < 0.0 {
+                    let mu = h * vdotx / (dist * dist + 0.01 * h * h);
+                    let rho_bar = 0.5 * (p.rho[i] + p.rho[j]);
+                    (-alpha * 0.5 * (ci + cj) * mu + beta * mu * mu) / rho_bar
+                } else {
+                    0.0
+                };
+                let f4 = (self.kernel.w(dist) / self.w_dx).powi(4);
+                let txx = si[0] + sj[0] - pi + f4 * (ri[0] + rj[0]);
+                let tyy = si[1] + sj[1] - pi + f4 * (ri[1] + rj[1]);
+                let txy = si[2] + sj[2] + f4 * (ri[2] + rj[2]);
+                let (fx, fy) = (txx * gx + txy * gy, txy * gx + tyy * gy);
+                r.ax += mj * fx;
+                r.ay += mj * fy;
+                let vg = vx * gx + vy * gy;
+                r.drho += mj * vg;
+                r.de -= 0.5 * mj * (vx * fx + vy * fy);
+                r.de_visc += 0.5 * mj * pi * vg;
+                // grad v_i = sum_j (m_j / rho_j) (v_j - v_i) (x) grad_i W_ij.
+                let vol = mj / p.rho[j];
+                r.grad_v[0][0] -= vol * vx * gx;
+                r.grad_v[0][1] -= vol * vx * gy;
+                r.grad_v[1][0] -= vol * vy * gx;
+                r.grad_v[1][1] -= vol * vy * gy;
+            }
+            if p.fix_vy[i] {
+                r.ay = 0.0;
+            }
+            r
+        };
+        let threads = self.settings.threads.clamp(1, 64);
+        let per = n.div_ceil(threads).max(1);
+        std::thread::scope(|s| {
+            let handles: Vec<_> = (0..n)
+                .step_by(per)
+                .map(|lo| {
+                    let one = &one;
+                    s.spawn(move || (lo..(lo + per).min(n)).map(one).collect::<Vec<_>>())
+                })
+                .collect();
+            handles.into_iter().flat_map(|h| h.join().unwrap_or_default()).collect()
+        })
+    }
+
+    /// Advances base by dt with the given rates into a new state; returns it and
+    /// the plastic work done (J/m).
+    fn advance(&self, base: &Particles, rates: &[Rates], v_for_x: &Particles, dt: f64) -> (Particles, f64) {
+        let mut out = base.clone();
+        let m = &self.material;
+        let mut plastic = 0.0;
+        for (i, r) in rates.iter().enumerate() {
+            out.x[i] += dt * v_for_x.vx[i];
+            out.y[i] += dt * v_for_x.vy[i];
+            out.vx[i] += dt * r.ax;
+            out.vy[i] = if base.fix_vy[i] { 0.0 } else { base.vy[i] + dt * r.ay };
+            out.rho[i] += dt * r.drho;
+            let (s, dep) = strength::update(&base.s[i], &r.grad_v, 0.0, dt, m.shear_modulus, m.yield_stress);
+            out.s[i] = s;
+            out.plastic_strain[i] += dep;
+            // The elastic energy the return removes is dissipated: Y0 dep per volume.
+            let dw = if dep > 0.0 {
+                m.yield_stress * dep / base.rho[i]
+            } else {
+                0.0
+            };
+            out.e[i] += dt * r.de;
+            plastic += base.mass[i] * dw;
+        }
+        (out, plastic)
+    }
+
+    /// One step of dt (s): midpoint predictor-corrector, neighbours found once.
+    pub fn step(&mut self, dt: f64) {
+        let n = self.particles.len();
+        let ext = self.with_ghosts(&self.particles);
+        let nb = Neighbours::build(&ext.x, &ext.y, self.kernel.support(), self.settings.threads);
+        let r0 = self.rates(&ext, &nb, n);
+        let (half, _) = self.advance(&self.particles, &r0, &self.particles, 0.5 * dt);
+        // The ghosts are the same particles as before, so the neighbour list holds.
+        let r1 = self.rates(&self.with_ghosts(&half), &nb, n);
+        let (next, plastic) = self.advance(&self.particles, &r1, &half, dt);
+        self.viscous += dt
+            * r1.iter()
+                .zip(&self.particles.mass)
+                .map(|(r, m)| m * r.de_visc)
+                .sum::<f64>();
+        self.plastic += plastic;
+        self.particles = next;
+        self.time += dt;
+        self.steps += 1;
+    }
+
+    /// Steps at the stable step until `t_end` (s); returns the steps taken.
+    pub fn run_until(&mut self, t_end: f64) -> usize {
+        let start = self.steps;
+        while self.time < t_end {
+            let dt = self.stable_step().min(t_end - self.time);
+            if dt.is_nan() || dt <= 0.0 {
+                break;
+            }
+            self.step(dt);
+        }
+        self.steps - start
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn solid() -> Material {
+        Material {
+            eos: Eos::Linear {
+                rho0: 2710.0,
+                bulk_modulus: 67.5e9,
+            },
+            shear_modulus: 25.9e9,
+            yield_stress: f64::INFINITY,
+        }
+    }
+
+    #[test]
+    fn the_discrete_operators_reproduce_linear_fields() {
+        // Interior particle of a lattice: a linear velocity gives its gradient,
+        // and a linear stress gives its divergence over the density.
+        let dx = 1e-3;
+        let mut p = Particles::lattice(21, 21, dx, 0.0, 0.0, 2710.0);
+        let (a, b) = (1e3, 1e12);
+        for i in 0..p.len() {
+            p.vx[i] = a * p.x[i];
+            p.s[i] = [b * p.x[i], 0.0, 0.0];
+        }
+        let sim = Simulation::new(
+            p,
+            dx,
+            solid(),
+            Settings {
+                alpha: 0.0,
+                beta: 0.0,
+                artificial_stress: 0.0,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let nb = Neighbours::build(&sim.particles.x, &sim.particles.y, sim.kernel.support(), 1);
+        let r = sim.rates(&sim.particles, &nb, sim.particles.len());
+        let c = 10 * 21 + 10;
+        let g = r[c].grad_v;
+        assert!(
+            (g[0][0] / a - 1.0).abs() < 0.02 && g[1][1].abs() < 1e-9 * a && g[0][1].abs() < 1e-9 * a,
+            "{g:?}"
+        );
+        assert!((r[c].drho / (-2710.0 * a) - 1.0).abs() < 0.02, "drho {}", r[c].drho);
+        assert!(
+            (r[c].ax / (b / 2710.0) - 1.0).abs() < 0.02,
+            "ax {} vs {}",
+            r[c].ax,
+            b / 2710.0
+        );
+    }
+}

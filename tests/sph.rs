@@ -1,0 +1,109 @@
+//! SPH solid: an elastic wave travels at the longitudinal speed, and the
+//! energy balance closes (issue 6, first validations).
+
+use penfit::sph::eos::Eos;
+use penfit::sph::plane_strain::{Material, Particles, Settings, Simulation};
+
+// Aluminium-1 of Shaw (2012) Table 1: rho 2710 kg/m^3, E 68.9 GPa, nu 0.33.
+const RHO: f64 = 2710.0;
+const E: f64 = 68.9e9;
+const NU: f64 = 0.33;
+
+fn elastic() -> Material {
+    Material {
+        eos: Eos::Linear {
+            rho0: RHO,
+            bulk_modulus: E / (3.0 * (1.0 - 2.0 * NU)),
+        },
+        shear_modulus: E / (2.0 * (1.0 + NU)),
+        yield_stress: f64::INFINITY,
+    }
+}
+
+/// A 300 x 12 strip (dx = 1 mm), periodic across, in uniaxial strain (v_y held at 0) with a
+/// Gaussian velocity pulse in its middle: it splits into two waves of half the
+/// amplitude that travel at c_L = sqrt((K + 4G/3)/rho).
+fn strip() -> (Simulation, f64) {
+    let dx = 1e-3;
+    let (nx, ny) = (300, 12);
+    let mut p = Particles::lattice(nx, ny, dx, 0.0, 0.0, RHO);
+    let (xc, w) = (0.15, 8e-3);
+    for i in 0..p.len() {
+        p.vx[i] = (-((p.x[i] - xc) / w).powi(2)).exp();
+        p.fix_vy[i] = true;
+    }
+    let settings = Settings {
+        alpha: 0.2,
+        beta: 0.4,
+        artificial_stress: 0.0,
+        // Periodic across the strip: a plane wave with no free edges to slow it.
+        periodic_y: Some((-0.5 * dx, ny as f64 * dx)),
+        ..Default::default()
+    };
+    (Simulation::new(p, dx, elastic(), settings).unwrap(), dx)
+}
+
+/// The right-going peak's position on the middle row (parabolic interpolation).
+fn peak(sim: &Simulation) -> f64 {
+    let p = &sim.particles;
+    let row: Vec<usize> = (0..p.len())
+        .filter(|&i| (p.y[i] - 6e-3).abs() < 1e-4 && p.x[i] > 0.151)
+        .collect();
+    let k = (1..row.len() - 1)
+        .max_by(|&a, &b| p.vx[row[a]].total_cmp(&p.vx[row[b]]))
+        .unwrap();
+    let (a, b, c) = (p.vx[row[k - 1]], p.vx[row[k]], p.vx[row[k + 1]]);
+    let dx = p.x[row[k + 1]] - p.x[row[k]];
+    p.x[row[k]] + 0.5 * dx * (a - c) / (a - 2.0 * b + c)
+}
+
+#[test]
+fn an_elastic_wave_travels_at_the_longitudinal_speed_within_2_percent() {
+    let (mut sim, _) = strip();
+    let c = elastic().wave_speed(RHO);
+    sim.run_until(4e-6);
+    let x1 = peak(&sim);
+    sim.run_until(12e-6);
+    let x2 = peak(&sim);
+    let speed = (x2 - x1) / 8e-6;
+    eprintln!("wave speed {speed:.1} m/s, c_L {c:.1} m/s");
+    assert!(
+        (speed / c - 1.0).abs() < 0.02,
+        "wave speed {speed:.0} m/s against c_L = {c:.0} m/s"
+    );
+}
+
+#[test]
+fn the_energy_balance_closes_and_viscous_heating_is_booked() {
+    let (mut sim, _) = strip();
+    let start = sim.energies();
+    sim.run_until(10e-6);
+    let end = sim.energies();
+    let total = |e: &penfit::sph::plane_strain::Energies| e.kinetic + e.internal;
+    let drift = (total(&end) - total(&start)).abs() / total(&start);
+    assert!(drift < 1e-3, "kinetic + internal drifts by {drift:e}");
+    // The pulse turns partly into strain energy (internal), and viscosity heats.
+    assert!(end.internal > 0.1 * start.kinetic);
+    assert!(
+        end.viscous >= 0.0 && end.viscous < 0.05 * start.kinetic,
+        "viscous {:e}",
+        end.viscous
+    );
+}
+
+#[test]
+fn bad_inputs_are_refused_with_the_parameter_named() {
+    let p = Particles::lattice(3, 3, 1e-3, 0.0, 0.0, RHO);
+    let mut m = elastic();
+    m.shear_modulus = -1.0;
+    let err = Simulation::new(p.clone(), 1e-3, m, Settings::default())
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(err.contains("shear modulus"), "{err}");
+    let err = Simulation::new(p, 0.0, elastic(), Settings::default())
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(err.contains("smoothing length"), "{err}");
+}
