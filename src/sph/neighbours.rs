@@ -102,7 +102,11 @@ impl Neighbours {
                     })
                 })
                 .collect();
-            handles.into_iter().map(|h| h.join().unwrap_or_default()).collect()
+            // A worker's panic is a bug: re-raise it rather than lose its particles.
+            handles
+                .into_iter()
+                .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+                .collect()
         });
         let mut start = Vec::with_capacity(n + 1);
         start.push(0);

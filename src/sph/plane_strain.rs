@@ -183,6 +183,34 @@ struct Rates {
     grad_v: [[f64; 2]; 2],
 }
 
+/// What the pair loop needs of each particle, computed once per evaluation.
+#[derive(Debug, Clone, Copy)]
+struct Pre {
+    s: [f64; 3],
+    r: [f64; 3],
+    c: f64,
+    vol: f64,
+}
+
+/// `f(0), ..., f(n - 1)` computed by `threads` workers on contiguous ranges, in order.
+fn par_map<T: Send, F: Fn(usize) -> T + Sync>(n: usize, threads: usize, f: F) -> Vec<T> {
+    let per = n.div_ceil(threads.max(1)).max(1);
+    std::thread::scope(|s| {
+        let handles: Vec<_> = (0..n)
+            .step_by(per)
+            .map(|lo| {
+                let f = &f;
+                s.spawn(move || (lo..(lo + per).min(n)).map(f).collect::<Vec<T>>())
+            })
+            .collect();
+        // A worker's panic is a bug: re-raise it rather than return fewer rates.
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+            .collect()
+    })
+}
+
 /// A plane-strain SPH simulation of one material.
 pub struct Simulation {
     /// The particles now.
@@ -333,27 +361,29 @@ impl Simulation {
     fn rates(&self, p: &Particles, nb: &Neighbours, n: usize) -> Vec<Rates> {
         let all = p.len();
         let m = &self.material;
-        // Per-particle stress sigma/rho^2, artificial stress and sound speed.
-        let pre: Vec<([f64; 3], [f64; 3], f64)> = (0..all)
-            .map(|i| {
-                let pr = m.eos.pressure(p.rho[i], p.e[i]);
-                let sigma = [p.s[i][0] - pr, p.s[i][1] - pr, p.s[i][2]];
-                let r2 = p.rho[i] * p.rho[i];
-                (
-                    [sigma[0] / r2, sigma[1] / r2, sigma[2] / r2],
-                    self.artificial(sigma, p.rho[i]),
-                    m.wave_speed(p.rho[i]),
-                )
-            })
-            .collect();
+        // Per particle: sigma/rho^2, the artificial stress, sound speed and volume.
+        let threads = self.settings.threads.clamp(1, 64);
+        let pre: Vec<Pre> = par_map(all, threads, |i| {
+            let pr = m.eos.pressure(p.rho[i], p.e[i]);
+            let sigma = [p.s[i][0] - pr, p.s[i][1] - pr, p.s[i][2]];
+            let r2 = p.rho[i] * p.rho[i];
+            Pre {
+                s: [sigma[0] / r2, sigma[1] / r2, sigma[2] / r2],
+                r: self.artificial(sigma, p.rho[i]),
+                c: m.wave_speed(p.rho[i]),
+                vol: p.mass[i] / p.rho[i],
+            }
+        });
         let (alpha, beta, h) = (self.settings.alpha, self.settings.beta, self.kernel.h());
         let one = |i: usize| -> Rates {
             let mut r = Rates::default();
-            let (si, ri, ci) = pre[i];
+            let Pre {
+                s: si, r: ri, c: ci, ..
+            } = pre[i];
             for &j in nb.of(i) {
                 let j = j as usize;
                 let (dx, dy) = (p.x[i] - p.x[j], p.y[i] - p.y[j]);
-                let dist = dx.hypot(dy);
+                let dist = (dx * dx + dy * dy).sqrt();
                 if dist == 0.0 {
                     continue;
                 }
@@ -361,7 +391,12 @@ impl Simulation {
                 let (gx, gy) = (dw * dx, dw * dy);
                 let (vx, vy) = (p.vx[i] - p.vx[j], p.vy[i] - p.vy[j]);
                 let mj = p.mass[j];
-                let (sj, rj, cj) = pre[j];
+                let Pre {
+                    s: sj,
+                    r: rj,
+                    c: cj,
+                    vol,
+                } = pre[j];
                 let vdotx = vx * dx + vy * dy;
                 let pi = if vdotx < 0.0 {
                     let mu = h * vdotx / (dist * dist + 0.01 * h * h);
@@ -370,7 +405,12 @@ impl Simulation {
                 } else {
                     0.0
                 };
-                let f4 = (self.kernel.w(dist) / self.w_dx).powi(4);
+                let tensile = ri != [0.0; 3] || rj != [0.0; 3];
+                let f4 = if tensile {
+                    (self.kernel.w(dist) / self.w_dx).powi(4)
+                } else {
+                    0.0
+                };
                 let txx = si[0] + sj[0] - pi + f4 * (ri[0] + rj[0]);
                 let tyy = si[1] + sj[1] - pi + f4 * (ri[1] + rj[1]);
                 let txy = si[2] + sj[2] + f4 * (ri[2] + rj[2]);
@@ -382,7 +422,6 @@ impl Simulation {
                 r.de -= 0.5 * mj * (vx * fx + vy * fy);
                 r.de_visc += 0.5 * mj * pi * vg;
                 // grad v_i = sum_j (m_j / rho_j) (v_j - v_i) (x) grad_i W_ij.
-                let vol = mj / p.rho[j];
                 r.grad_v[0][0] -= vol * vx * gx;
                 r.grad_v[0][1] -= vol * vx * gy;
                 r.grad_v[1][0] -= vol * vy * gx;
@@ -393,18 +432,7 @@ impl Simulation {
             }
             r
         };
-        let threads = self.settings.threads.clamp(1, 64);
-        let per = n.div_ceil(threads).max(1);
-        std::thread::scope(|s| {
-            let handles: Vec<_> = (0..n)
-                .step_by(per)
-                .map(|lo| {
-                    let one = &one;
-                    s.spawn(move || (lo..(lo + per).min(n)).map(one).collect::<Vec<_>>())
-                })
-                .collect();
-            handles.into_iter().flat_map(|h| h.join().unwrap_or_default()).collect()
-        })
+        par_map(n, threads, one)
     }
 
     /// Advances base by dt with the given rates into a new state; returns it and
