@@ -7,7 +7,7 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use penfit::sph::eos::Eos;
-use penfit::sph::plane_strain::{Material, Particles, Settings, Simulation};
+use penfit::sph::solid::{Material, Particles, Settings, Simulation};
 
 fn benches(c: &mut Criterion) {
     // Aluminium-1 (Shaw 2012 Table 1) with Mie-Gruneisen (Meyers 1994) and a

@@ -2,7 +2,7 @@
 //! energy balance closes (issue 6, first validations).
 
 use penfit::sph::eos::Eos;
-use penfit::sph::plane_strain::{Material, Particles, Settings, Simulation};
+use penfit::sph::solid::{Material, Particles, Settings, Simulation};
 
 // Aluminium-1 of Shaw (2012) Table 1: rho 2710 kg/m^3, E 68.9 GPa, nu 0.33.
 const RHO: f64 = 2710.0;
@@ -79,7 +79,7 @@ fn the_energy_balance_closes_and_viscous_heating_is_booked() {
     let start = sim.energies();
     sim.run_until(10e-6);
     let end = sim.energies();
-    let total = |e: &penfit::sph::plane_strain::Energies| e.kinetic + e.internal;
+    let total = |e: &penfit::sph::solid::Energies| e.kinetic + e.internal;
     let drift = (total(&end) - total(&start)).abs() / total(&start);
     assert!(drift < 1e-3, "kinetic + internal drifts by {drift:e}");
     // The pulse turns partly into strain energy (internal), and viscosity heats.

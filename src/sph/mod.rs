@@ -7,7 +7,7 @@
 pub mod eos;
 pub mod kernel;
 pub mod neighbours;
-pub mod plane_strain;
+pub mod solid;
 pub mod strength;
 
 /// An SPH input that cannot be used.

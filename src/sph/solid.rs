@@ -1,4 +1,4 @@
-//! A plane-strain SPH solid: total-Lagrangian bookkeeping of particles that
+//! An SPH solid in plane strain or axisymmetry: particles that
 //! carry mass, density, velocity, specific internal energy and the deviatoric
 //! stress, advanced by the midpoint predictor-corrector with a CFL-limited step.
 //!
@@ -19,6 +19,19 @@
 //! energy equation is the exact partner of the momentum equation, so the
 //! total energy kinetic + internal is conserved up to the time-stepping error;
 //! the viscous and plastic dissipation are booked separately.
+//!
+//! Axisymmetry (x = r, y = z; Petschek and Libersky 1993, Johnson et al. 1996):
+//! each particle is a ring of mass M; the planar operators above run with the
+//! planar mass M/(2 pi r), and the hoop terms are added as sources,
+//!
+//! ```text
+//! drho/dt += -rho v_r/r,   dv_r/dt += (sigma_rr - sigma_tt)/(rho r),
+//! dv_z/dt += sigma_rz/(rho r),   de/dt += sigma_tt v_r/(rho r),
+//! ```
+//!
+//! with the hoop strain rate v_r/r entering the deviator's trace, so the hoop
+//! stress S_tt = -(S_rr + S_zz) takes part in the yield test. Mirror ghosts
+//! across the axis (v_r and S_rz change sign) complete the kernel there.
 
 use super::eos::Eos;
 use super::kernel::CubicSpline;
@@ -82,6 +95,18 @@ pub struct Settings {
     /// kernel's support of one edge see ghost copies of those at the other. For
     /// plane-wave tests; None for free edges.
     pub periodic_y: Option<(f64, f64)>,
+    /// Plane strain or axisymmetry.
+    pub geometry: Geometry,
+}
+
+/// The geometry of the 2D model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Geometry {
+    /// x, y in a plane; masses per metre of depth.
+    #[default]
+    PlaneStrain,
+    /// x = r >= 0, y = z about the axis r = 0; masses of whole rings.
+    Axisymmetric,
 }
 
 impl Default for Settings {
@@ -93,6 +118,7 @@ impl Default for Settings {
             cfl: 0.3,
             threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
             periodic_y: None,
+            geometry: Geometry::PlaneStrain,
         }
     }
 }
@@ -121,6 +147,8 @@ pub struct Particles {
     /// Particles whose y velocity is held at zero (a symmetry plane or a
     /// uniaxial-strain test).
     pub fix_vy: Vec<bool>,
+    /// Particles whose x velocity is held at zero.
+    pub fix_vx: Vec<bool>,
 }
 
 impl Particles {
@@ -137,6 +165,7 @@ impl Particles {
             s: vec![[0.0; 3]; n],
             plastic_strain: vec![0.0; n],
             fix_vy: vec![false; n],
+            fix_vx: vec![false; n],
             ..Default::default()
         };
         for j in 0..ny {
@@ -144,6 +173,17 @@ impl Particles {
                 p.x.push(x0 + i as f64 * dx);
                 p.y.push(y0 + j as f64 * dx);
             }
+        }
+        p
+    }
+
+    /// A cylinder of nr rings by nz layers of spacing dx (m) about the axis, ring
+    /// centres at r = (i + 1/2) dx, lowest layer at z0, at rest at rho0; each
+    /// particle's mass is its whole ring's, rho0 2 pi r dx^2.
+    pub fn rings(nr: usize, nz: usize, dx: f64, z0: f64, rho0: f64) -> Self {
+        let mut p = Particles::lattice(nr, nz, dx, 0.5 * dx, z0, rho0);
+        for i in 0..p.len() {
+            p.mass[i] = rho0 * dx * dx * std::f64::consts::TAU * p.x[i];
         }
         p
     }
@@ -181,6 +221,8 @@ struct Rates {
     de: f64,
     de_visc: f64,
     grad_v: [[f64; 2]; 2],
+    /// Out-of-plane strain rate: 0 in plane strain, v_r/r in axisymmetry.
+    d_out: f64,
 }
 
 /// What the pair loop needs of each particle, computed once per evaluation.
@@ -189,6 +231,7 @@ struct Pre {
     s: [f64; 3],
     r: [f64; 3],
     c: f64,
+    mu: f64,
     vol: f64,
 }
 
@@ -256,7 +299,16 @@ impl Simulation {
             p.s.len(),
             p.plastic_strain.len(),
             p.fix_vy.len(),
+            p.fix_vx.len(),
         ];
+        if settings.geometry == Geometry::Axisymmetric {
+            if let Some(i) = (0..n).find(|&i| p.x[i].is_nan() || p.x[i] <= 0.0) {
+                return Err(SphError::Parameter(format!(
+                    "particle {i} at r = {} m: an axisymmetric particle needs r > 0 (rings sit off the axis)",
+                    p.x[i]
+                )));
+            }
+        }
         if lens.iter().any(|&l| l != n) {
             return Err(SphError::Parameter("particle arrays of different lengths".into()));
         }
@@ -330,12 +382,13 @@ impl Simulation {
 
     /// The particles plus ghost copies across a periodic edge (ghosts last).
     fn with_ghosts(&self, p: &Particles) -> Particles {
-        let Some((y0, ly)) = self.settings.periodic_y else {
-            return p.clone();
-        };
         let reach = self.kernel.support();
         let mut out = p.clone();
+        let (y0, ly) = self.settings.periodic_y.unwrap_or((0.0, f64::INFINITY));
         for i in 0..p.len() {
+            if ly.is_infinite() {
+                break;
+            }
             let shift = if p.y[i] < y0 + reach {
                 ly
             } else if p.y[i] >= y0 + ly - reach {
@@ -353,8 +406,39 @@ impl Simulation {
             out.s.push(p.s[i]);
             out.plastic_strain.push(p.plastic_strain[i]);
             out.fix_vy.push(p.fix_vy[i]);
+            out.fix_vx.push(p.fix_vx[i]);
+        }
+        if self.settings.geometry == Geometry::Axisymmetric {
+            // Mirror ghosts across the axis: r -> -r, v_r and S_rz change sign.
+            let reach = self.kernel.support();
+            for i in 0..p.len() {
+                if p.x[i] >= reach {
+                    continue;
+                }
+                out.x.push(-p.x[i]);
+                out.y.push(p.y[i]);
+                out.vx.push(-p.vx[i]);
+                out.vy.push(p.vy[i]);
+                out.mass.push(p.mass[i]);
+                out.rho.push(p.rho[i]);
+                out.e.push(p.e[i]);
+                out.s.push([p.s[i][0], p.s[i][1], -p.s[i][2]]);
+                out.plastic_strain.push(p.plastic_strain[i]);
+                out.fix_vy.push(p.fix_vy[i]);
+                out.fix_vx.push(p.fix_vx[i]);
+            }
         }
         out
+    }
+
+    /// The planar mass of particle i: its mass in plane strain, M/(2 pi r) in
+    /// axisymmetry (|r| for the mirror ghosts).
+    #[inline]
+    fn planar_mass(&self, p: &Particles, i: usize) -> f64 {
+        match self.settings.geometry {
+            Geometry::PlaneStrain => p.mass[i],
+            Geometry::Axisymmetric => p.mass[i] / (std::f64::consts::TAU * p.x[i].abs().max(1e-3 * self.kernel.h())),
+        }
     }
 
     /// Rates of the first `n` particles of `p` (the rest are ghosts).
@@ -371,7 +455,8 @@ impl Simulation {
                 s: [sigma[0] / r2, sigma[1] / r2, sigma[2] / r2],
                 r: self.artificial(sigma, p.rho[i]),
                 c: m.wave_speed(p.rho[i]),
-                vol: p.mass[i] / p.rho[i],
+                mu: self.planar_mass(p, i),
+                vol: self.planar_mass(p, i) / p.rho[i],
             }
         });
         let (alpha, beta, h) = (self.settings.alpha, self.settings.beta, self.kernel.h());
@@ -390,12 +475,13 @@ impl Simulation {
                 let dw = self.kernel.dw_dr(dist) / dist;
                 let (gx, gy) = (dw * dx, dw * dy);
                 let (vx, vy) = (p.vx[i] - p.vx[j], p.vy[i] - p.vy[j]);
-                let mj = p.mass[j];
+                let mj = pre[j].mu;
                 let Pre {
                     s: sj,
                     r: rj,
                     c: cj,
                     vol,
+                    ..
                 } = pre[j];
                 let vdotx = vx * dx + vy * dy;
                 let pi = if vdotx < 0.0 {
@@ -427,8 +513,25 @@ impl Simulation {
                 r.grad_v[1][0] -= vol * vy * gx;
                 r.grad_v[1][1] -= vol * vy * gy;
             }
+            if self.settings.geometry == Geometry::Axisymmetric {
+                // Hoop sources; particles sit off the axis (r > 0) by construction.
+                let rr = p.x[i].max(1e-3 * h);
+                let rho = p.rho[i];
+                let pr = m.eos.pressure(rho, p.e[i]);
+                let (srr, srz) = (p.s[i][0] - pr, p.s[i][2]);
+                let stt = -(p.s[i][0] + p.s[i][1]) - pr;
+                let hoop = p.vx[i] / rr;
+                r.d_out = hoop;
+                r.drho -= rho * hoop;
+                r.ax += (srr - stt) / (rho * rr);
+                r.ay += srz / (rho * rr);
+                r.de += stt * hoop / rho;
+            }
             if p.fix_vy[i] {
                 r.ay = 0.0;
+            }
+            if p.fix_vx[i] {
+                r.ax = 0.0;
             }
             r
         };
@@ -444,10 +547,10 @@ impl Simulation {
         for (i, r) in rates.iter().enumerate() {
             out.x[i] += dt * v_for_x.vx[i];
             out.y[i] += dt * v_for_x.vy[i];
-            out.vx[i] += dt * r.ax;
+            out.vx[i] = if base.fix_vx[i] { 0.0 } else { base.vx[i] + dt * r.ax };
             out.vy[i] = if base.fix_vy[i] { 0.0 } else { base.vy[i] + dt * r.ay };
             out.rho[i] += dt * r.drho;
-            let (s, dep) = strength::update(&base.s[i], &r.grad_v, 0.0, dt, m.shear_modulus, m.yield_stress);
+            let (s, dep) = strength::update(&base.s[i], &r.grad_v, r.d_out, dt, m.shear_modulus, m.yield_stress);
             out.s[i] = s;
             out.plastic_strain[i] += dep;
             // The elastic energy the return removes is dissipated: Y0 dep per volume.
@@ -510,6 +613,76 @@ mod tests {
             shear_modulus: 25.9e9,
             yield_stress: f64::INFINITY,
         }
+    }
+
+    fn axisymmetric() -> Settings {
+        Settings {
+            alpha: 0.0,
+            beta: 0.0,
+            artificial_stress: 0.0,
+            geometry: Geometry::Axisymmetric,
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn axisymmetric_operators_give_the_hoop_terms_up_to_the_axis() {
+        // Uniform radial expansion v_r = a r: div v = 2a (a from dv_r/dr, a from
+        // the hoop rate v_r/r), at every ring, the innermost included (mirror
+        // ghosts complete its kernel).
+        let dx = 1e-3;
+        let mut p = Particles::rings(20, 21, dx, 0.0, 2710.0);
+        let a = 1e3;
+        for i in 0..p.len() {
+            p.vx[i] = a * p.x[i];
+        }
+        let sim = Simulation::new(p, dx, solid(), axisymmetric()).unwrap();
+        let ext = sim.with_ghosts(&sim.particles);
+        let nb = Neighbours::build(&ext.x, &ext.y, sim.kernel.support(), 1);
+        let r = sim.rates(&ext, &nb, sim.particles.len());
+        for ring in 0..15 {
+            let c = 10 * 20 + ring;
+            assert!((r[c].d_out / a - 1.0).abs() < 1e-12, "hoop rate at ring {ring}");
+            assert!(
+                (r[c].grad_v[0][0] / a - 1.0).abs() < 0.03,
+                "dv_r/dr at ring {ring}: {}",
+                r[c].grad_v[0][0]
+            );
+            assert!(
+                (r[c].drho / (-2.0 * 2710.0 * a) - 1.0).abs() < 0.02,
+                "drho at ring {ring}: {}",
+                r[c].drho
+            );
+            assert!(r[c].ax.abs() < 1e-9 && r[c].ay.abs() < 1e-9);
+        }
+        // A uniform deviator S_rr = s, S_zz = 0 (so S_tt = -s): the divergence in
+        // cylindrical coordinates is (sigma_rr - sigma_tt)/r = 2 s / r.
+        let mut p = Particles::rings(20, 21, dx, 0.0, 2710.0);
+        let s = 1e8;
+        for i in 0..p.len() {
+            p.s[i] = [s, 0.0, 0.0];
+        }
+        let sim = Simulation::new(p, dx, solid(), axisymmetric()).unwrap();
+        let ext = sim.with_ghosts(&sim.particles);
+        let nb = Neighbours::build(&ext.x, &ext.y, sim.kernel.support(), 1);
+        let r = sim.rates(&ext, &nb, sim.particles.len());
+        for ring in 3..15 {
+            let c = 10 * 20 + ring;
+            let want = 2.0 * s / (2710.0 * sim.particles.x[c]);
+            assert!(
+                (r[c].ax / want - 1.0).abs() < 0.01,
+                "a_r at ring {ring}: {} vs {want}",
+                r[c].ax
+            );
+            assert!(r[c].ay.abs() < 1e-6 * want);
+        }
+        assert!(Simulation::new(
+            Particles::lattice(3, 3, dx, 0.0, 0.0, 2710.0),
+            dx,
+            solid(),
+            axisymmetric()
+        )
+        .is_err());
     }
 
     #[test]
