@@ -107,3 +107,140 @@ fn bad_inputs_are_refused_with_the_parameter_named() {
         .to_string();
     assert!(err.contains("smoothing length"), "{err}");
 }
+
+mod common;
+
+#[test]
+fn a_slow_penetration_conserves_energy_and_a_bad_scene_is_refused() {
+    // 300 m/s into aluminium-1 at 0.8 mm: projectile, target kinetic and
+    // internal energy together stay within 2% of the impact energy (measured
+    // 0.5%), and the projectile stops.
+    use penfit::sph::penetration::{aluminium, Penetration};
+    let scene = Penetration {
+        material: aluminium(0.4e9),
+        mass: 3.6e-3,
+        diameter: 6.4e-3,
+        speed: 300.0,
+        spacing: 0.8e-3,
+        target_radius: 0.02,
+        target_depth: 0.04,
+        max_time: 200e-6,
+    };
+    let out = scene.run(2, &|_, _| {}).unwrap();
+    assert!(out.stopped);
+    assert!(
+        out.energy_error().abs() < 0.02,
+        "energy balance {:+.3}",
+        out.energy_error()
+    );
+    let depth = out.history.last().unwrap().depth;
+    assert!(depth > 1e-3 && depth < 4e-3, "depth {depth}");
+    // Depth never decreases while the projectile moves in.
+    assert!(out.history.windows(2).all(|w| w[1].depth >= w[0].depth - 1e-12));
+    let coarse = Penetration {
+        spacing: 2e-3,
+        ..scene.clone()
+    };
+    assert!(coarse
+        .run(1, &|_, _| {})
+        .unwrap_err()
+        .to_string()
+        .contains("quarter of the projectile diameter"));
+}
+
+#[test]
+fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
+    // Shaw (2012) Table 3, SPH column: 3.6 g, 6.4 mm flat nose into aluminium-1
+    // at 1.0 km/s stops at 20 mm. At the coarse 0.8 mm spacing in a 20 x 40 mm
+    // target penfit gets 17.1 mm (0.4 mm gives 19.6 mm): within 20% here.
+    let dir = tempfile::tempdir().unwrap();
+    let run = |extra: &[&str]| {
+        common::penfit()
+            .args([
+                "sph",
+                "run",
+                "--target",
+                "aluminium-1",
+                "--mass",
+                "3.6g",
+                "--diameter",
+                "6.4mm",
+                "--speed",
+                "1km/s",
+            ])
+            .args([
+                "--target-radius",
+                "20mm",
+                "--target-depth",
+                "40mm",
+                "--name",
+                "al1",
+                "--quiet",
+                "--out",
+            ])
+            .arg(dir.path())
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let out = run(&[]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    let depth: f64 = text
+        .split("final depth ")
+        .nth(1)
+        .unwrap()
+        .split(" mm")
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(
+        (depth / 20.0 - 1.0).abs() < 0.2,
+        "final depth {depth} mm against the paper's SPH 20 mm"
+    );
+    assert!(
+        text.contains("energy balance") && text.contains("particle-steps/s"),
+        "{text}"
+    );
+    let shots = dir.path().join("al1_shots.csv");
+    let hist = dir.path().join("al1_histories.csv");
+    let check = common::penfit()
+        .args(["data", "check"])
+        .arg(&shots)
+        .arg(&hist)
+        .output()
+        .unwrap();
+    assert!(check.status.success(), "{}", String::from_utf8_lossy(&check.stdout));
+    let fit = common::penfit()
+        .args(["fit", "shots"])
+        .arg(&shots)
+        .arg(&hist)
+        .output()
+        .unwrap();
+    assert!(fit.status.success(), "{}", String::from_utf8_lossy(&fit.stderr));
+    // A second run refuses to replace the shot, before spending the run's time.
+    let again = run(&[]);
+    assert!(!again.status.success());
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
+    // Bad input names the flag and what it expected.
+    let bad = common::penfit()
+        .args([
+            "sph",
+            "run",
+            "--target",
+            "aluminium-1",
+            "--mass",
+            "3.6g",
+            "--diameter",
+            "6.4mm",
+            "--speed=-1km/s",
+        ])
+        .args(["--name", "x", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(err.contains("impact speed (m/s)"), "{err}");
+}

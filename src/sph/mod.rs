@@ -7,6 +7,7 @@
 pub mod eos;
 pub mod kernel;
 pub mod neighbours;
+pub mod penetration;
 pub mod solid;
 pub mod strength;
 
@@ -16,4 +17,7 @@ pub enum SphError {
     /// A parameter outside its domain; the message names it, its value and unit.
     #[error("{0}")]
     Parameter(String),
+    /// The integration broke down (a state stopped being finite).
+    #[error("SPH run unstable: {0}")]
+    Unstable(String),
 }

@@ -223,6 +223,36 @@ struct Rates {
     grad_v: [[f64; 2]; 2],
     /// Out-of-plane strain rate: 0 in plane strain, v_r/r in axisymmetry.
     d_out: f64,
+    /// The part of ay from the punch's wall ghosts.
+    ay_wall: f64,
+}
+
+/// A ghost particle: a copy shifted by dy across the periodic edge, the
+/// mirror image across the axis, or across the punch's face.
+#[derive(Debug, Clone, Copy)]
+enum Ghost {
+    Shift(f64),
+    Mirror,
+    Wall,
+}
+
+/// A rigid flat punch (the projectile's nose) moving along y, in contact
+/// through mirror ghosts of the particles beneath its face: they push back
+/// when compressed, let go when the material moves away (no sticking), and
+/// keep particles from passing the face. No friction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Punch {
+    /// Mass (kg).
+    pub mass: f64,
+    /// Radius (m).
+    pub radius: f64,
+    /// Height of the face (m).
+    pub face: f64,
+    /// Velocity along y (m/s; negative moves down into a target below).
+    pub velocity: f64,
+    /// Its deceleration over the last step (m/s^2, positive when slowing a
+    /// downward punch).
+    pub deceleration: f64,
 }
 
 /// What the pair loop needs of each particle, computed once per evaluation.
@@ -268,6 +298,11 @@ pub struct Simulation {
     pub time: f64,
     /// Steps taken.
     pub steps: usize,
+    /// A rigid punch in contact with the particles, if any.
+    pub punch: Option<Punch>,
+    /// Particles reflected back across the punch's face (a sign of too coarse
+    /// a step or spacing if it grows).
+    pub reflections: usize,
     viscous: f64,
     plastic: f64,
 }
@@ -327,6 +362,8 @@ impl Simulation {
             settings,
             time: 0.0,
             steps: 0,
+            punch: None,
+            reflections: 0,
             viscous: 0.0,
             plastic: 0.0,
         })
@@ -380,55 +417,83 @@ impl Simulation {
         ]
     }
 
-    /// The particles plus ghost copies across a periodic edge (ghosts last).
-    fn with_ghosts(&self, p: &Particles) -> Particles {
+    /// Which particles get ghosts, and how: a shift across the periodic edge
+    /// (dy), a mirror across the axis, or a mirror across the punch's face.
+    /// Chosen once per step, so both evaluations of the step see the same ghosts.
+    fn ghost_map(&self, p: &Particles) -> Vec<(usize, Ghost)> {
         let reach = self.kernel.support();
-        let mut out = p.clone();
-        let (y0, ly) = self.settings.periodic_y.unwrap_or((0.0, f64::INFINITY));
-        for i in 0..p.len() {
-            if ly.is_infinite() {
-                break;
+        let mut map = Vec::new();
+        if let Some((y0, ly)) = self.settings.periodic_y {
+            for i in 0..p.len() {
+                if p.y[i] < y0 + reach {
+                    map.push((i, Ghost::Shift(ly)));
+                } else if p.y[i] >= y0 + ly - reach {
+                    map.push((i, Ghost::Shift(-ly)));
+                }
             }
-            let shift = if p.y[i] < y0 + reach {
-                ly
-            } else if p.y[i] >= y0 + ly - reach {
-                -ly
-            } else {
-                continue;
+        }
+        if self.settings.geometry == Geometry::Axisymmetric {
+            map.extend((0..p.len()).filter(|&i| p.x[i] < reach).map(|i| (i, Ghost::Mirror)));
+        }
+        if let Some(punch) = &self.punch {
+            // Below the face and within reach of it (a little above too, for a
+            // particle the step carried just past the face).
+            map.extend(
+                (0..p.len())
+                    .filter(|&i| {
+                        p.x[i] < punch.radius && p.y[i] > punch.face - reach && p.y[i] < punch.face + 0.5 * reach
+                    })
+                    .map(|i| (i, Ghost::Wall)),
+            );
+        }
+        map
+    }
+
+    /// The particles plus their ghosts (last), from `map`; `punch` is the
+    /// punch's (face, velocity) in this state.
+    fn with_ghosts(&self, p: &Particles, map: &[(usize, Ghost)], punch: (f64, f64)) -> Particles {
+        let mut out = p.clone();
+        for &(i, g) in map {
+            let (x, y, vx, vy, s2) = match g {
+                Ghost::Shift(dy) => (p.x[i], p.y[i] + dy, p.vx[i], p.vy[i], p.s[i][2]),
+                // Mirror across the axis: r -> -r, v_r and S_rz change sign.
+                Ghost::Mirror => (-p.x[i], p.y[i], -p.vx[i], p.vy[i], -p.s[i][2]),
+                // Mirror across the moving face: z -> 2 face - z, the normal
+                // velocity reflected about the face's (free slip), S_rz sign.
+                Ghost::Wall => (
+                    p.x[i],
+                    2.0 * punch.0 - p.y[i],
+                    p.vx[i],
+                    2.0 * punch.1 - p.vy[i],
+                    -p.s[i][2],
+                ),
             };
-            out.x.push(p.x[i]);
-            out.y.push(p.y[i] + shift);
-            out.vx.push(p.vx[i]);
-            out.vy.push(p.vy[i]);
+            out.x.push(x);
+            out.y.push(y);
+            out.vx.push(vx);
+            out.vy.push(vy);
             out.mass.push(p.mass[i]);
             out.rho.push(p.rho[i]);
             out.e.push(p.e[i]);
-            out.s.push(p.s[i]);
+            out.s.push([p.s[i][0], p.s[i][1], s2]);
             out.plastic_strain.push(p.plastic_strain[i]);
             out.fix_vy.push(p.fix_vy[i]);
             out.fix_vx.push(p.fix_vx[i]);
         }
-        if self.settings.geometry == Geometry::Axisymmetric {
-            // Mirror ghosts across the axis: r -> -r, v_r and S_rz change sign.
-            let reach = self.kernel.support();
-            for i in 0..p.len() {
-                if p.x[i] >= reach {
-                    continue;
-                }
-                out.x.push(-p.x[i]);
-                out.y.push(p.y[i]);
-                out.vx.push(-p.vx[i]);
-                out.vy.push(p.vy[i]);
-                out.mass.push(p.mass[i]);
-                out.rho.push(p.rho[i]);
-                out.e.push(p.e[i]);
-                out.s.push([p.s[i][0], p.s[i][1], -p.s[i][2]]);
-                out.plastic_strain.push(p.plastic_strain[i]);
-                out.fix_vy.push(p.fix_vy[i]);
-                out.fix_vx.push(p.fix_vx[i]);
-            }
-        }
         out
+    }
+
+    /// The punch's acceleration from the wall ghosts' push on the particles:
+    /// -(sum of M_i a_wall,i)/M_p (0 without a punch).
+    fn punch_acceleration(&self, rates: &[Rates]) -> f64 {
+        self.punch.map_or(0.0, |punch| {
+            -rates
+                .iter()
+                .zip(&self.particles.mass)
+                .map(|(r, m)| m * r.ay_wall)
+                .sum::<f64>()
+                / punch.mass
+        })
     }
 
     /// The planar mass of particle i: its mass in plane strain, M/(2 pi r) in
@@ -442,7 +507,7 @@ impl Simulation {
     }
 
     /// Rates of the first `n` particles of `p` (the rest are ghosts).
-    fn rates(&self, p: &Particles, nb: &Neighbours, n: usize) -> Vec<Rates> {
+    fn rates(&self, p: &Particles, nb: &Neighbours, n: usize, walls: &[bool]) -> Vec<Rates> {
         let all = p.len();
         let m = &self.material;
         // Per particle: sigma/rho^2, the artificial stress, sound speed and volume.
@@ -460,6 +525,7 @@ impl Simulation {
             }
         });
         let (alpha, beta, h) = (self.settings.alpha, self.settings.beta, self.kernel.h());
+        let axi = self.settings.geometry == Geometry::Axisymmetric;
         let one = |i: usize| -> Rates {
             let mut r = Rates::default();
             let Pre {
@@ -503,29 +569,46 @@ impl Simulation {
                 let (fx, fy) = (txx * gx + txy * gy, txy * gx + tyy * gy);
                 r.ax += mj * fx;
                 r.ay += mj * fy;
+                if walls.get(j).copied().unwrap_or(false) {
+                    r.ay_wall += mj * fy;
+                }
                 let vg = vx * gx + vy * gy;
                 r.drho += mj * vg;
-                r.de -= 0.5 * mj * (vx * fx + vy * fy);
-                r.de_visc += 0.5 * mj * pi * vg;
+                // The exact partner of the momentum equation: the pair's work
+                // (v_i - (r_j/r_i) v_j) . F, half to each particle; r_j/r_i = 1 in
+                // plane strain (|r| for the axis mirrors).
+                let ratio = if axi { p.x[j].abs() / p.x[i] } else { 1.0 };
+                let (wx, wy) = (p.vx[i] - ratio * p.vx[j], p.vy[i] - ratio * p.vy[j]);
+                r.de -= 0.5 * mj * (wx * fx + wy * fy);
+                // The viscous part of that work (force -Pi grad W), booked apart.
+                r.de_visc += 0.5 * mj * pi * (wx * gx + wy * gy);
+
                 // grad v_i = sum_j (m_j / rho_j) (v_j - v_i) (x) grad_i W_ij.
                 r.grad_v[0][0] -= vol * vx * gx;
                 r.grad_v[0][1] -= vol * vx * gy;
                 r.grad_v[1][0] -= vol * vy * gx;
                 r.grad_v[1][1] -= vol * vy * gy;
             }
-            if self.settings.geometry == Geometry::Axisymmetric {
+            if axi {
                 // Hoop sources; particles sit off the axis (r > 0) by construction.
                 let rr = p.x[i].max(1e-3 * h);
                 let rho = p.rho[i];
                 let pr = m.eos.pressure(rho, p.e[i]);
                 let (srr, srz) = (p.s[i][0] - pr, p.s[i][2]);
                 let stt = -(p.s[i][0] + p.s[i][1]) - pr;
-                let hoop = p.vx[i] / rr;
+                // Within h of the axis, v_r/r -> dv_r/dr (v_r is odd in r) and the
+                // hoop force fades (sigma_rr = sigma_tt on the axis): a blend by
+                // w = r/h keeps 1/r from amplifying noise there.
+                let w = (rr / h).min(1.0);
+                let hoop = w * p.vx[i] / rr + (1.0 - w) * r.grad_v[0][0];
                 r.d_out = hoop;
                 r.drho -= rho * hoop;
-                r.ax += (srr - stt) / (rho * rr);
-                r.ay += srz / (rho * rr);
-                r.de += stt * hoop / rho;
+                r.ax += w * (srr - stt) / (rho * rr);
+                r.ay += w * srz / (rho * rr);
+                // The hoop forces' work leaves the internal energy, so the total
+                // is conserved; with the pair term's r_j/r_i this sums to the hoop
+                // stress power sigma_tt v_r / (rho r) in the continuum.
+                r.de -= w * (p.vx[i] * (srr - stt) + p.vy[i] * srz) / (rho * rr);
             }
             if p.fix_vy[i] {
                 r.ay = 0.0;
@@ -568,12 +651,28 @@ impl Simulation {
     /// One step of dt (s): midpoint predictor-corrector, neighbours found once.
     pub fn step(&mut self, dt: f64) {
         let n = self.particles.len();
-        let ext = self.with_ghosts(&self.particles);
+        let map = self.ghost_map(&self.particles);
+        let walls: Vec<bool> = (0..n)
+            .map(|_| false)
+            .chain(map.iter().map(|(_, g)| matches!(g, Ghost::Wall)))
+            .collect();
+        let punch0 = self.punch.map_or((0.0, 0.0), |p| (p.face, p.velocity));
+        let ext = self.with_ghosts(&self.particles, &map, punch0);
         let nb = Neighbours::build(&ext.x, &ext.y, self.kernel.support(), self.settings.threads);
-        let r0 = self.rates(&ext, &nb, n);
+        let r0 = self.rates(&ext, &nb, n, &walls);
         let (half, _) = self.advance(&self.particles, &r0, &self.particles, 0.5 * dt);
-        // The ghosts are the same particles as before, so the neighbour list holds.
-        let r1 = self.rates(&self.with_ghosts(&half), &nb, n);
+        // The punch by the same midpoint rule: its force is the reaction to the
+        // wall ghosts' push on the particles (momentum is conserved).
+        let a0 = self.punch_acceleration(&r0);
+        let punch_half = (punch0.0 + 0.5 * dt * punch0.1, punch0.1 + 0.5 * dt * a0);
+        // The same ghosts and neighbour list serve the half step.
+        let r1 = self.rates(&self.with_ghosts(&half, &map, punch_half), &nb, n, &walls);
+        let a1 = self.punch_acceleration(&r1);
+        if let Some(p) = &mut self.punch {
+            p.face += dt * punch_half.1;
+            p.velocity += dt * a1;
+            p.deceleration = a1;
+        }
         let (next, plastic) = self.advance(&self.particles, &r1, &half, dt);
         self.viscous += dt
             * r1.iter()
@@ -582,6 +681,28 @@ impl Simulation {
                 .sum::<f64>();
         self.plastic += plastic;
         self.particles = next;
+        if let Some(punch) = &mut self.punch {
+            // A particle the step carried past the face is put back across it
+            // and shares the face's normal velocity, the momentum it gains
+            // taken from the punch (an inelastic contact): it must not pass.
+            let p = &mut self.particles;
+            for i in 0..p.len() {
+                if p.x[i] < punch.radius && p.y[i] > punch.face {
+                    if p.y[i] - punch.face < punch.radius - p.x[i] {
+                        // Nearer the face: back below it, sharing its normal velocity.
+                        p.y[i] = 2.0 * punch.face - p.y[i];
+                        let common = (punch.mass * punch.velocity + p.mass[i] * p.vy[i]) / (punch.mass + p.mass[i]);
+                        p.vy[i] = common;
+                        punch.velocity = common;
+                    } else {
+                        // Nearer the side: back outside the shank, at rest radially.
+                        p.x[i] = 2.0 * punch.radius - p.x[i];
+                        p.vx[i] = p.vx[i].max(0.0);
+                    }
+                    self.reflections += 1;
+                }
+            }
+        }
         self.time += dt;
         self.steps += 1;
     }
@@ -637,9 +758,9 @@ mod tests {
             p.vx[i] = a * p.x[i];
         }
         let sim = Simulation::new(p, dx, solid(), axisymmetric()).unwrap();
-        let ext = sim.with_ghosts(&sim.particles);
+        let ext = sim.with_ghosts(&sim.particles, &sim.ghost_map(&sim.particles), (0.0, 0.0));
         let nb = Neighbours::build(&ext.x, &ext.y, sim.kernel.support(), 1);
-        let r = sim.rates(&ext, &nb, sim.particles.len());
+        let r = sim.rates(&ext, &nb, sim.particles.len(), &[]);
         for ring in 0..15 {
             let c = 10 * 20 + ring;
             assert!((r[c].d_out / a - 1.0).abs() < 1e-12, "hoop rate at ring {ring}");
@@ -663,9 +784,9 @@ mod tests {
             p.s[i] = [s, 0.0, 0.0];
         }
         let sim = Simulation::new(p, dx, solid(), axisymmetric()).unwrap();
-        let ext = sim.with_ghosts(&sim.particles);
+        let ext = sim.with_ghosts(&sim.particles, &sim.ghost_map(&sim.particles), (0.0, 0.0));
         let nb = Neighbours::build(&ext.x, &ext.y, sim.kernel.support(), 1);
-        let r = sim.rates(&ext, &nb, sim.particles.len());
+        let r = sim.rates(&ext, &nb, sim.particles.len(), &[]);
         for ring in 3..15 {
             let c = 10 * 20 + ring;
             let want = 2.0 * s / (2710.0 * sim.particles.x[c]);
@@ -709,7 +830,7 @@ mod tests {
         )
         .unwrap();
         let nb = Neighbours::build(&sim.particles.x, &sim.particles.y, sim.kernel.support(), 1);
-        let r = sim.rates(&sim.particles, &nb, sim.particles.len());
+        let r = sim.rates(&sim.particles, &nb, sim.particles.len(), &[]);
         let c = 10 * 21 + 10;
         let g = r[c].grad_v;
         assert!(

@@ -4,7 +4,9 @@ mod data;
 mod fit;
 mod mc;
 mod predict;
+mod progress;
 mod report;
+mod sph;
 
 use std::process::ExitCode;
 
@@ -36,6 +38,9 @@ enum Command {
     Mc(mc::Args),
     /// The main job: refit, choose the law, Monte Carlo, report (HTML and Markdown) on the shipped data.
     Report(report::Args),
+    /// Simulate a penetration with SPH (axisymmetric target, rigid flat nose).
+    #[command(subcommand)]
+    Sph(sph::Command),
 }
 
 fn main() -> ExitCode {
@@ -47,6 +52,7 @@ fn main() -> ExitCode {
         Command::Refit(args) => fit::run_refit(args).map(|()| 0),
         Command::Mc(args) => mc::run(args).map(|()| 0),
         Command::Report(args) => report::run(args).map(|()| 0),
+        Command::Sph(command) => sph::run(command).map(|()| 0),
     };
     match result {
         Ok(code) => ExitCode::from(code),

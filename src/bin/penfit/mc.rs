@@ -1,6 +1,5 @@
 //! `penfit mc`: Monte Carlo bands of Lf and tf, with Sobol indices on request.
 
-use std::io::IsTerminal;
 use std::path::PathBuf;
 
 use anyhow::{anyhow, bail, Result};
@@ -151,29 +150,6 @@ pub fn build(args: &Args) -> Result<(McInputs, McOptions)> {
     Ok((inputs, options))
 }
 
-fn progress_bar(quiet: bool) -> impl Fn(usize, usize) + Sync {
-    let show = !quiet && std::io::stderr().is_terminal();
-    let start = std::time::Instant::now();
-    move |done: usize, total: usize| {
-        if !show {
-            return;
-        }
-        let frac = done as f64 / total as f64;
-        let filled = (frac * 30.0) as usize;
-        let eta = start.elapsed().as_secs_f64() * (1.0 - frac) / frac.max(1e-9);
-        eprint!(
-            "\rMonte Carlo [{}{}] {:3.0}% ETA {:.1}s ",
-            "#".repeat(filled),
-            " ".repeat(30 - filled),
-            frac * 100.0,
-            eta
-        );
-        if done == total {
-            eprintln!();
-        }
-    }
-}
-
 fn mm(x: f64) -> serde_json::Value {
     if x.is_finite() {
         json!(x * 1e3)
@@ -246,7 +222,8 @@ pub fn print(r: &McResult, json_out: bool) {
 
 pub fn run(args: Args) -> Result<()> {
     let (inputs, options) = build(&args)?;
-    let bar = progress_bar(args.quiet || args.json);
+    let bar = crate::progress::progress_bar("Monte Carlo", args.quiet || args.json);
+    let bar = move |done: usize, total: usize| bar(done as f64, total as f64);
     let r = propagate(&inputs, &options, &bar).map_err(anyhow::Error::msg)?;
     print(&r, args.json);
     if let Some(n) = args.sobol {

@@ -1,0 +1,307 @@
+//! A rigid flat-nosed projectile driven into an axisymmetric SPH target: the
+//! seed paper's numerical experiment (Shaw 2012, section 2) at a chosen
+//! resolution. The projectile is the solid's [`Punch`]: contact through mirror
+//! ghosts across its face, its deceleration the reaction to their push.
+//!
+//! Only the flat nose is modelled; curved noses need the profile's normal in
+//! the ghosts and are not built yet.
+
+use super::eos::Eos;
+use super::solid::{Energies, Geometry, Material, Particles, Punch, Settings, Simulation};
+use super::SphError;
+use crate::data::{Observation, Shot, ShotHistory, Source, Uncertainty};
+use crate::nose::{Flat, Nose};
+use crate::{Projectile, Target};
+
+/// One penetration scene (SI).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Penetration {
+    /// Target material.
+    pub material: Material,
+    /// Projectile mass (kg).
+    pub mass: f64,
+    /// Projectile diameter (m).
+    pub diameter: f64,
+    /// Impact speed (m/s).
+    pub speed: f64,
+    /// Particle spacing (m).
+    pub spacing: f64,
+    /// Target radius (m).
+    pub target_radius: f64,
+    /// Target thickness (m).
+    pub target_depth: f64,
+    /// Stop after this time (s) if the projectile is still moving.
+    pub max_time: f64,
+}
+
+/// One recorded instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Time since impact (s).
+    pub time: f64,
+    /// Depth of the nose face below the original surface (m).
+    pub depth: f64,
+    /// Projectile speed (m/s), positive into the target.
+    pub velocity: f64,
+    /// Deceleration (m/s^2).
+    pub deceleration: f64,
+}
+
+/// The outcome of a run.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// The history, one sample every few steps and the last.
+    pub history: Vec<Sample>,
+    /// Whether the projectile came to rest (else `max_time` ended the run).
+    pub stopped: bool,
+    /// Steps taken.
+    pub steps: usize,
+    /// Particles in the target.
+    pub particles: usize,
+    /// The target's energies at the end (J).
+    pub energies: Energies,
+    /// The projectile's kinetic energy at impact and at the end (J).
+    pub projectile_kinetic: (f64, f64),
+    /// Particles reflected back across the face.
+    pub reflections: usize,
+    /// The target's final state.
+    pub target: Particles,
+}
+
+impl Outcome {
+    /// The relative energy error: (final total - initial)/initial, target and
+    /// projectile together.
+    pub fn energy_error(&self) -> f64 {
+        let total = self.energies.kinetic + self.energies.internal + self.projectile_kinetic.1;
+        total / self.projectile_kinetic.0 - 1.0
+    }
+}
+
+impl Penetration {
+    /// The scene for a rigid flat-nosed projectile of mass m (kg) and diameter D
+    /// (m) at speed v0 (m/s) into `target`, whose elastic constants and yield
+    /// stress come from the target and whose equation of state is the given
+    /// Mie-Gruneisen (c0 m/s, s, Gamma0) at the target's density. The target
+    /// cylinder and the time limit are set from the spacing and the scene.
+    ///
+    /// # Errors
+    /// As [`Penetration::validate`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn flat(
+        target: &Target,
+        (c0, s, gamma0): (f64, f64, f64),
+        mass: f64,
+        diameter: f64,
+        speed: f64,
+        spacing: f64,
+        target_radius: f64,
+        target_depth: f64,
+    ) -> Result<Self, SphError> {
+        let p = Penetration {
+            material: Material {
+                eos: Eos::MieGruneisen {
+                    rho0: target.density(),
+                    c0,
+                    s,
+                    gamma0,
+                },
+                shear_modulus: target.youngs_modulus() / (2.0 * (1.0 + target.poisson_ratio())),
+                yield_stress: target.yield_stress(),
+            },
+            mass,
+            diameter,
+            speed,
+            spacing,
+            target_radius,
+            target_depth,
+            // Ten times the time to cross the target at the impact speed.
+            max_time: 10.0 * target_depth / speed.max(1e-9),
+        };
+        p.validate()?;
+        Ok(p)
+    }
+
+    /// The run as a shot in the loader's form: its history (t, depth, velocity,
+    /// deceleration) and its final depth and stop time, stated to half a
+    /// particle spacing.
+    ///
+    /// # Errors
+    /// [`SphError::Parameter`] if the projectile cannot be built.
+    pub fn to_shot(&self, outcome: &Outcome, target: &Target, id: &str, file: &str) -> Result<Shot, SphError> {
+        let projectile = Projectile::new(self.mass, self.diameter, Nose::Flat(Flat), 0.0)
+            .map_err(|e| SphError::Parameter(e.to_string()))?;
+        let h = &outcome.history;
+        let last = h.last().copied().unwrap_or(Sample {
+            time: 0.0,
+            depth: 0.0,
+            velocity: self.speed,
+            deceleration: 0.0,
+        });
+        Ok(Shot {
+            id: id.to_string(),
+            source: Source::Sph,
+            target: target.clone(),
+            projectile,
+            impact_velocity: self.speed,
+            history: Some(ShotHistory {
+                time: h.iter().map(|s| s.time).collect(),
+                depth: h.iter().map(|s| s.depth).collect(),
+                velocity: Some(h.iter().map(|s| s.velocity.max(0.0)).collect()),
+                deceleration: Some(h.iter().map(|s| s.deceleration).collect()),
+            }),
+            final_depth: outcome.stopped.then_some(Observation {
+                value: last.depth,
+                uncertainty: Uncertainty::StandardDeviation(0.5 * self.spacing),
+            }),
+            stop_time: outcome.stopped.then_some(Observation {
+                value: last.time,
+                uncertainty: Uncertainty::Unknown,
+            }),
+            depth_noise: None,
+            file: file.to_string(),
+        })
+    }
+
+    /// Checks the scene.
+    ///
+    /// # Errors
+    /// [`SphError::Parameter`] naming the bad quantity and its unit.
+    pub fn validate(&self) -> Result<(), SphError> {
+        let positive = |what: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(SphError::Parameter(format!(
+                    "{what} = {v}: expected a positive, finite value"
+                )))
+            }
+        };
+        positive("projectile mass (kg)", self.mass)?;
+        positive("projectile diameter (m)", self.diameter)?;
+        positive("impact speed (m/s)", self.speed)?;
+        positive("particle spacing (m)", self.spacing)?;
+        positive("target radius (m)", self.target_radius)?;
+        positive("target depth (m)", self.target_depth)?;
+        positive("maximum time (s)", self.max_time)?;
+        if self.spacing > 0.25 * self.diameter {
+            return Err(SphError::Parameter(format!(
+                "particle spacing {} m: expected at most a quarter of the projectile diameter ({} m), so two rings lie under the nose",
+                self.spacing,
+                0.25 * self.diameter
+            )));
+        }
+        if self.target_radius < self.diameter {
+            return Err(SphError::Parameter(format!(
+                "target radius {} m: expected at least the projectile diameter {} m",
+                self.target_radius, self.diameter
+            )));
+        }
+        self.material.validate()
+    }
+
+    /// Runs the scene; `progress(time, max_time)` is called every few steps.
+    ///
+    /// # Errors
+    /// As [`Penetration::validate`], and [`SphError::Unstable`] if a particle's
+    /// state stops being finite (the run is then meaningless).
+    pub fn run(&self, threads: usize, progress: &dyn Fn(f64, f64)) -> Result<Outcome, SphError> {
+        self.validate()?;
+        let dx = self.spacing;
+        let nr = (self.target_radius / dx).round() as usize;
+        let nz = (self.target_depth / dx).round() as usize;
+        // Layers from z = -(nz - 1/2) dx up to the surface layer at z = -dx/2;
+        // the original surface is z = 0.
+        let rho0 = self.material.eos.rho0();
+        let mut target = Particles::rings(nr, nz, dx, -(nz as f64 - 0.5) * dx, rho0);
+        for i in 0..target.len() {
+            // The bottom layer rests on a rigid support.
+            if target.y[i] < -(nz as f64 - 1.0) * dx {
+                target.fix_vy[i] = true;
+            }
+        }
+        let settings = Settings {
+            geometry: Geometry::Axisymmetric,
+            threads,
+            ..Default::default()
+        };
+        let mut sim = Simulation::new(target, dx, self.material, settings)?;
+        sim.punch = Some(Punch {
+            mass: self.mass,
+            radius: 0.5 * self.diameter,
+            face: 0.0,
+            velocity: -self.speed,
+            deceleration: 0.0,
+        });
+        let mut history = vec![Sample {
+            time: 0.0,
+            depth: 0.0,
+            velocity: self.speed,
+            deceleration: 0.0,
+        }];
+        let every = 10;
+        let mut stopped = false;
+        while sim.time < self.max_time {
+            let punch = sim.punch.unwrap_or_else(|| unreachable!("the punch was set above"));
+            // The projectile crosses at most a tenth of a spacing per step.
+            let dt = sim.stable_step().min(0.1 * dx / punch.velocity.abs().max(1e-9));
+            sim.step(dt);
+            let punch = sim.punch.unwrap_or_else(|| unreachable!("the punch was set above"));
+            if let Some(i) = (0..sim.particles.len()).find(|&i| {
+                let p = &sim.particles;
+                !(p.vx[i].is_finite() && p.vy[i].is_finite() && p.rho[i] > 0.0 && p.e[i].is_finite())
+            }) {
+                return Err(SphError::Unstable(format!(
+                    "particle {i} lost a finite state at step {}, t = {:.3} us; refine the spacing or lower the CFL number",
+                    sim.steps,
+                    sim.time * 1e6
+                )));
+            }
+            let done = punch.velocity >= 0.0;
+            if sim.steps % every == 0 || done {
+                history.push(Sample {
+                    time: sim.time,
+                    depth: -punch.face,
+                    velocity: -punch.velocity,
+                    deceleration: punch.deceleration,
+                });
+                progress(sim.time, self.max_time);
+            }
+            if done {
+                stopped = true;
+                break;
+            }
+        }
+        let punch = sim.punch.unwrap_or_else(|| unreachable!("the punch was set above"));
+        Ok(Outcome {
+            history,
+            stopped,
+            steps: sim.steps,
+            particles: sim.particles.len(),
+            energies: sim.energies(),
+            projectile_kinetic: (
+                0.5 * self.mass * self.speed * self.speed,
+                0.5 * self.mass * punch.velocity * punch.velocity,
+            ),
+            reflections: sim.reflections,
+            target: sim.particles,
+        })
+    }
+}
+
+/// Aluminium of Shaw (2012) Table 1 (E 68.9 GPa, nu 0.33, rho 2710 kg/m^3,
+/// Y0 0.4 GPa for aluminium-1 and 0.8 GPa for aluminium-2) with the
+/// Mie-Gruneisen constants of 6061 aluminium (Meyers 1994, Table 5.2: c0 5350
+/// m/s, s 1.34, Gamma0 2.0).
+pub fn aluminium(yield_stress: f64) -> Material {
+    let (e, nu) = (68.9e9, 0.33);
+    Material {
+        eos: Eos::MieGruneisen {
+            rho0: 2710.0,
+            c0: 5350.0,
+            s: 1.34,
+            gamma0: 2.0,
+        },
+        shear_modulus: e / (2.0 * (1.0 + nu)),
+        yield_stress,
+    }
+}
