@@ -763,7 +763,13 @@ mod tests {
         let r = sim.rates(&ext, &nb, sim.particles.len(), &[]);
         for ring in 0..15 {
             let c = 10 * 20 + ring;
-            assert!((r[c].d_out / a - 1.0).abs() < 1e-12, "hoop rate at ring {ring}");
+            // v_r/r exactly off the axis; within h of it, blended with dv_r/dr.
+            let tol = if sim.particles.x[c] >= sim.h() { 1e-12 } else { 0.03 };
+            assert!(
+                (r[c].d_out / a - 1.0).abs() < tol,
+                "hoop rate at ring {ring}: {}",
+                r[c].d_out
+            );
             assert!(
                 (r[c].grad_v[0][0] / a - 1.0).abs() < 0.03,
                 "dv_r/dr at ring {ring}: {}",
