@@ -1,8 +1,18 @@
-//! Smoothed particle hydrodynamics for the target (issue 6), built up in
-//! tested pieces: the kernel, the cell-list neighbour search, the equations of
-//! state, the elastic-perfectly-plastic deviator, and a plane-strain solid
-//! solver that these validate (elastic wave speed, energy balance). The
-//! axisymmetric penetration solver with a rigid projectile is not built yet.
+//! Smoothed particle hydrodynamics for the target (issue 6), in tested pieces:
+//!
+//! - [`kernel`]: the cubic-spline kernel;
+//! - [`neighbours`]: the cell-list neighbour search, parallel over particles;
+//! - [`eos`]: linear and Mie-Gruneisen equations of state;
+//! - [`strength`]: the Jaumann-rate deviator with von Mises radial return,
+//!   the hoop rate included;
+//! - [`solid`]: the SPH solid in plane strain or axisymmetry (artificial
+//!   viscosity and stress, midpoint predictor-corrector, CFL step, mirror
+//!   ghosts at the axis and at a rigid punch's face);
+//! - [`penetration`]: a rigid flat-nosed projectile into an axisymmetric
+//!   target, written out as a shot the loader reads.
+//!
+//! Not built yet: curved noses in the contact, non-reflecting boundaries, the
+//! kinetic-energy correction for the viscosity, sweeps split into shards.
 
 pub mod eos;
 pub mod kernel;
