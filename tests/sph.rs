@@ -244,3 +244,71 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
     let err = String::from_utf8_lossy(&bad.stderr);
     assert!(err.contains("impact speed (m/s)"), "{err}");
 }
+
+#[test]
+fn a_sharded_sweep_merges_into_one_data_set_with_no_loss_or_duplication() {
+    // Two targets x two speeds split into two shards, one by --shard and one
+    // from a Slurm array's environment; the merge holds each pair once.
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = |shard: Option<&str>, slurm: Option<&str>| {
+        let mut c = common::penfit();
+        c.args([
+            "sph",
+            "sweep",
+            "--targets",
+            "aluminium-1,aluminium-2",
+            "--speeds",
+            "0.3,0.4km/s",
+        ])
+        .args([
+            "--mass",
+            "3.6g",
+            "--diameter",
+            "6.4mm",
+            "--target-radius",
+            "20mm",
+            "--target-depth",
+            "40mm",
+        ])
+        .args(["--quiet", "--out"])
+        .arg(dir.path());
+        if let Some(s) = shard {
+            c.args(["--shard", s]);
+        }
+        if let Some(id) = slurm {
+            c.env("SLURM_ARRAY_TASK_ID", id)
+                .env("SLURM_ARRAY_TASK_MIN", "1")
+                .env("SLURM_ARRAY_TASK_COUNT", "2");
+        }
+        let out = c.output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        String::from_utf8_lossy(&out.stdout).to_string()
+    };
+    assert!(sweep(Some("1/2"), None).contains("shard 1/2: 2 of 4 jobs"));
+    assert!(sweep(None, Some("2")).contains("shard 2/2: 2 of 4 jobs"));
+    let merge = || {
+        common::penfit()
+            .args(["sph", "merge"])
+            .arg(dir.path())
+            .args(["--name", "all"])
+            .output()
+            .unwrap()
+    };
+    let out = merge();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("merged 4 shots"));
+    let rows = common::csv_rows(dir.path().join("all_shots.csv").to_str().unwrap());
+    let mut ids: Vec<String> = rows.iter().map(|r| r["shot_id"].clone()).collect();
+    ids.sort();
+    assert_eq!(
+        ids,
+        [
+            "aluminium-1-300ms",
+            "aluminium-1-400ms",
+            "aluminium-2-300ms",
+            "aluminium-2-400ms"
+        ]
+    );
+    // The merged set is not replaced without --force.
+    assert!(!merge().status.success());
+}

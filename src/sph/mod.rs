@@ -9,10 +9,11 @@
 //!   viscosity and stress, midpoint predictor-corrector, CFL step, mirror
 //!   ghosts at the axis and at a rigid punch's face);
 //! - [`penetration`]: a rigid flat-nosed projectile into an axisymmetric
-//!   target, written out as a shot the loader reads.
+//!   target, written out as a shot the loader reads;
+//! - [`sweep`]: sweeps over targets and speeds split into shards (Slurm arrays).
 //!
 //! Not built yet: curved noses in the contact, non-reflecting boundaries, the
-//! kinetic-energy correction for the viscosity, sweeps split into shards.
+//! kinetic-energy correction for the viscosity.
 
 pub mod eos;
 pub mod kernel;
@@ -20,6 +21,7 @@ pub mod neighbours;
 pub mod penetration;
 pub mod solid;
 pub mod strength;
+pub mod sweep;
 
 /// An SPH input that cannot be used.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

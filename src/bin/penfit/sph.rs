@@ -5,8 +5,10 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Result};
 use clap::{Args as ClapArgs, Subcommand};
-use penfit::data::{write_dataset, Dataset, Format};
+use penfit::data::{load, write_dataset, Dataset, Format, LoadOptions};
+use penfit::scene_spec::parse_speeds;
 use penfit::sph::penetration::Penetration;
+use penfit::sph::sweep;
 use penfit::units::{parse_quantity, Quantity};
 use penfit::TargetLibrary;
 
@@ -14,6 +16,11 @@ use penfit::TargetLibrary;
 pub enum Command {
     /// Simulate one shot and write its history (t, depth, velocity, deceleration).
     Run(RunArgs),
+    /// Simulate every (target, speed) pair of a sweep, or one shard of it
+    /// (--shard K/N, or the Slurm array's task id), one shot file per pair.
+    Sweep(SweepArgs),
+    /// Merge the shot files of a sweep's directory into one data set.
+    Merge(MergeArgs),
 }
 
 #[derive(ClapArgs)]
@@ -25,18 +32,60 @@ pub struct RunArgs {
     /// Target preset (data/targets.csv) or one from --targets.
     #[arg(long)]
     target: String,
+    /// Impact speed, e.g. 1km/s.
+    #[arg(long)]
+    speed: String,
+    /// File stem and shot id.
+    #[arg(long)]
+    name: String,
+    #[command(flatten)]
+    scene: SceneArgs,
+}
+
+#[derive(ClapArgs)]
+#[command(
+    after_help = "A Slurm job array runs one shard per task, e.g. with #SBATCH --array=1-8:\n  \
+penfit sph sweep --targets aluminium-1,aluminium-2 --speeds 0.5:2.5:0.5km/s --mass 3.6g --diameter 6.4mm \
+--resolution paper --out sweep\nthen, once all tasks are done: penfit sph merge sweep --name sweep"
+)]
+pub struct SweepArgs {
+    /// Target presets, comma-separated.
+    #[arg(long, value_delimiter = ',')]
+    targets: Vec<String>,
+    /// Impact speeds: 1km/s, 0.5,1,1.5km/s or 0.5:2.5:0.5km/s.
+    #[arg(long)]
+    speeds: String,
+    /// This job's shard K of N (1-based); default: the Slurm array task, else all.
+    #[arg(long)]
+    shard: Option<String>,
+    #[command(flatten)]
+    scene: SceneArgs,
+}
+
+#[derive(ClapArgs)]
+pub struct MergeArgs {
+    /// The sweep's output directory.
+    dir: PathBuf,
+    /// Stem of the merged files (written into the same directory).
+    #[arg(long)]
+    name: String,
+    /// Replace existing merged files.
+    #[arg(long)]
+    force: bool,
+}
+
+/// What every SPH scene needs besides its target and speed.
+#[derive(ClapArgs)]
+pub struct SceneArgs {
     /// Extra target presets file.
     #[arg(long)]
-    targets: Option<PathBuf>,
+    targets_file: Option<PathBuf>,
     /// Projectile mass, e.g. 3.6g.
     #[arg(long)]
     mass: String,
     /// Projectile diameter, e.g. 6.4mm (flat nose).
     #[arg(long)]
     diameter: String,
-    /// Impact speed, e.g. 1km/s.
-    #[arg(long)]
-    speed: String,
     /// `coarse` (0.8 mm spacing, for tests) or `paper` (0.25 mm: about 70,000
     /// target particles in the default 40 x 110 mm cylinder, like the paper's 71,000).
     #[arg(long, default_value = "coarse")]
@@ -62,9 +111,6 @@ pub struct RunArgs {
     /// Output directory.
     #[arg(long, default_value = "data/sph")]
     out: PathBuf,
-    /// File stem and shot id.
-    #[arg(long)]
-    name: String,
     /// Replace existing output files.
     #[arg(long)]
     force: bool,
@@ -81,12 +127,39 @@ fn quantity(flag: &str, text: &str, q: Quantity) -> Result<f64> {
 }
 
 pub fn run(command: Command) -> Result<()> {
-    let Command::Run(a) = command;
+    match command {
+        Command::Run(a) => {
+            let speed = quantity("speed", &a.speed, Quantity::Velocity)?;
+            shoot(&a.scene, &a.target, speed, &a.name)
+        }
+        Command::Sweep(a) => {
+            let speeds = parse_speeds(&a.speeds).map_err(|e| anyhow::anyhow!("--speeds: {e}"))?;
+            if a.targets.is_empty() {
+                bail!("--targets: expected one or more target presets, comma-separated");
+            }
+            let all = sweep::jobs(&a.targets, &speeds);
+            let (k, n) = match &a.shard {
+                Some(t) => sweep::parse_shard(t)?,
+                None => sweep::shard_from_slurm(|v| std::env::var(v).ok())?.unwrap_or((1, 1)),
+            };
+            let mine = sweep::shard(&all, k, n)?;
+            println!("shard {k}/{n}: {} of {} jobs", mine.len(), all.len());
+            for job in mine {
+                shoot(&a.scene, &job.target, job.speed, &job.id())?;
+            }
+            Ok(())
+        }
+        Command::Merge(a) => merge(&a),
+    }
+}
+
+/// One shot: simulate, print the bookkeeping, write the shot files.
+fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()> {
     let mut targets = TargetLibrary::shipped();
-    if let Some(p) = &a.targets {
+    if let Some(p) = &a.targets_file {
         targets.extend(TargetLibrary::from_file(p)?);
     }
-    let target = targets.get(&a.target)?.clone();
+    let target = targets.get(target_name)?.clone();
     let spacing = match (&a.spacing, a.resolution.as_str()) {
         (Some(s), _) => quantity("spacing", s, Quantity::Length)?,
         (None, "coarse") => 0.8e-3,
@@ -98,7 +171,7 @@ pub fn run(command: Command) -> Result<()> {
         (quantity("c0", &a.c0, Quantity::Velocity)?, a.slope, a.gamma),
         quantity("mass", &a.mass, Quantity::Mass)?,
         quantity("diameter", &a.diameter, Quantity::Length)?,
-        quantity("speed", &a.speed, Quantity::Velocity)?,
+        speed,
         spacing,
         quantity("target-radius", &a.target_radius, Quantity::Length)?,
         quantity("target-depth", &a.target_depth, Quantity::Length)?,
@@ -108,8 +181,8 @@ pub fn run(command: Command) -> Result<()> {
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     // Refuse to overwrite before spending the run's time.
     for p in [
-        a.out.join(format!("{}_shots.csv", a.name)),
-        a.out.join(format!("{}_histories.csv", a.name)),
+        a.out.join(format!("{name}_shots.csv")),
+        a.out.join(format!("{name}_histories.csv")),
     ] {
         if p.exists() && !a.force {
             bail!("{} exists; pass --force to replace it", p.display());
@@ -121,8 +194,7 @@ pub fn run(command: Command) -> Result<()> {
     let wall = start.elapsed().as_secs_f64();
     let last = outcome.history.last().map_or(0.0, |s| s.depth);
     println!(
-        "{}: {} particles, {} steps in {:.1} s ({:.2e} particle-steps/s); final depth {:.2} mm{}; energy balance {:+.2}%; {} contact corrections",
-        a.name,
+        "{name}: {} particles, {} steps in {:.1} s ({:.2e} particle-steps/s); final depth {:.2} mm{}; energy balance {:+.2}%; {} contact corrections",
         outcome.particles,
         outcome.steps,
         wall,
@@ -138,13 +210,45 @@ pub fn run(command: Command) -> Result<()> {
         outcome.projectile_kinetic.0, outcome.projectile_kinetic.1, e.kinetic, e.internal, e.viscous, e.plastic
     );
     std::fs::create_dir_all(&a.out)?;
-    let shot = scene.to_shot(&outcome, &target, &a.name, &format!("penfit sph run ({})", a.name))?;
+    let shot = scene.to_shot(&outcome, &target, name, &format!("penfit sph run ({name})"))?;
     let data = Dataset {
         shots: vec![shot],
         files: vec![],
     };
-    for p in write_dataset(&data, &a.out, &a.name, Format::Csv, a.force).map_err(anyhow::Error::msg)? {
+    for p in write_dataset(&data, &a.out, name, Format::Csv, a.force).map_err(anyhow::Error::msg)? {
         println!("wrote {}", p.display());
     }
+    Ok(())
+}
+
+/// Loads every shot file in the directory (the loader refuses duplicate ids)
+/// and writes them as one data set.
+fn merge(a: &MergeArgs) -> Result<()> {
+    let mine = [format!("{}_shots.csv", a.name), format!("{}_histories.csv", a.name)];
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&a.dir)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", a.dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+            (name.ends_with("_shots.csv") || name.ends_with("_histories.csv")) && !mine.iter().any(|m| m == name)
+        })
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        bail!("{}: no *_shots.csv or *_histories.csv files to merge", a.dir.display());
+    }
+    let (data, problems) = load(&files, &LoadOptions::default()).map_err(|problems| {
+        anyhow::anyhow!(
+            "{}",
+            problems.iter().map(ToString::to_string).collect::<Vec<_>>().join("\n")
+        )
+    })?;
+    for p in &problems {
+        eprintln!("{p}");
+    }
+    for p in write_dataset(&data, &a.dir, &a.name, Format::Csv, a.force).map_err(anyhow::Error::msg)? {
+        println!("wrote {}", p.display());
+    }
+    println!("merged {} shots from {} files", data.shots.len(), files.len());
     Ok(())
 }
