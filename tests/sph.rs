@@ -312,3 +312,22 @@ fn a_sharded_sweep_merges_into_one_data_set_with_no_loss_or_duplication() {
     // The merged set is not replaced without --force.
     assert!(!merge().status.success());
 }
+
+#[test]
+fn a_slow_driven_flat_punch_reaches_the_cavity_expansion_stress() {
+    // Shaw (2012) Table 2: aluminium-1's quasi-static interface stress is
+    // A0 Y0 = 1.45-1.48 GPa (SPH), 1.4535 GPa from Bishop's cavity expansion.
+    // A flat punch driven at 100 m/s (inertia adds rho v^2 ~ 2%) to 2.5
+    // diameters at the coarse 0.8 mm spacing: the mean stress over the last 40%
+    // of the depth is within 5% of 1.4535 GPa (measured 1.421 GPa).
+    use penfit::sph::penetration::{aluminium, indent};
+    let s = indent(aluminium(0.4e9), 6.4e-3, 100.0, 0.8e-3, 0.02, 0.04, 0.016, 2).unwrap();
+    let late: Vec<f64> = s.iter().filter(|(d, _)| *d > 0.6 * 0.016).map(|(_, p)| *p).collect();
+    let mean = late.iter().sum::<f64>() / late.len() as f64;
+    eprintln!("interface stress {:.3} GPa over {} samples", mean / 1e9, late.len());
+    assert!(
+        (mean / 1.4535e9 - 1.0).abs() < 0.05,
+        "interface stress {:.3} GPa",
+        mean / 1e9
+    );
+}

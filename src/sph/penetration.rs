@@ -162,6 +162,53 @@ impl Penetration {
         })
     }
 
+    /// The target cylinder (rings on a rigid support, original surface at z = 0)
+    /// and the projectile as a punch whose face touches it.
+    fn simulation(&self, threads: usize) -> Result<Simulation, SphError> {
+        let dx = self.spacing;
+        let nr = (self.target_radius / dx).round() as usize;
+        let nz = (self.target_depth / dx).round() as usize;
+        // Layers from z = -(nz - 1/2) dx up to the surface layer at z = -dx/2.
+        let rho0 = self.material.eos.rho0();
+        let mut target = Particles::rings(nr, nz, dx, -(nz as f64 - 0.5) * dx, rho0);
+        for i in 0..target.len() {
+            // The bottom layer rests on a rigid support.
+            if target.y[i] < -(nz as f64 - 1.0) * dx {
+                target.fix_vy[i] = true;
+            }
+        }
+        let settings = Settings {
+            geometry: Geometry::Axisymmetric,
+            threads,
+            ..Default::default()
+        };
+        let mut sim = Simulation::new(target, dx, self.material, settings)?;
+        sim.punch = Some(Punch {
+            mass: self.mass,
+            radius: 0.5 * self.diameter,
+            face: 0.0,
+            velocity: -self.speed,
+            deceleration: 0.0,
+            force: 0.0,
+        });
+        Ok(sim)
+    }
+
+    /// An error if any particle's state stopped being finite.
+    fn check_finite(&self, sim: &Simulation) -> Result<(), SphError> {
+        let p = &sim.particles;
+        match (0..p.len())
+            .find(|&i| !(p.vx[i].is_finite() && p.vy[i].is_finite() && p.rho[i] > 0.0 && p.e[i].is_finite()))
+        {
+            Some(i) => Err(SphError::Unstable(format!(
+                "particle {i} lost a finite state at step {}, t = {:.3} us; refine the spacing or lower the CFL number",
+                sim.steps,
+                sim.time * 1e6
+            ))),
+            None => Ok(()),
+        }
+    }
+
     /// Checks the scene.
     ///
     /// # Errors
@@ -207,31 +254,7 @@ impl Penetration {
     pub fn run(&self, threads: usize, progress: &dyn Fn(f64, f64)) -> Result<Outcome, SphError> {
         self.validate()?;
         let dx = self.spacing;
-        let nr = (self.target_radius / dx).round() as usize;
-        let nz = (self.target_depth / dx).round() as usize;
-        // Layers from z = -(nz - 1/2) dx up to the surface layer at z = -dx/2;
-        // the original surface is z = 0.
-        let rho0 = self.material.eos.rho0();
-        let mut target = Particles::rings(nr, nz, dx, -(nz as f64 - 0.5) * dx, rho0);
-        for i in 0..target.len() {
-            // The bottom layer rests on a rigid support.
-            if target.y[i] < -(nz as f64 - 1.0) * dx {
-                target.fix_vy[i] = true;
-            }
-        }
-        let settings = Settings {
-            geometry: Geometry::Axisymmetric,
-            threads,
-            ..Default::default()
-        };
-        let mut sim = Simulation::new(target, dx, self.material, settings)?;
-        sim.punch = Some(Punch {
-            mass: self.mass,
-            radius: 0.5 * self.diameter,
-            face: 0.0,
-            velocity: -self.speed,
-            deceleration: 0.0,
-        });
+        let mut sim = self.simulation(threads)?;
         let mut history = vec![Sample {
             time: 0.0,
             depth: 0.0,
@@ -246,16 +269,7 @@ impl Penetration {
             let dt = sim.stable_step().min(0.1 * dx / punch.velocity.abs().max(1e-9));
             sim.step(dt);
             let punch = sim.punch.unwrap_or_else(|| unreachable!("the punch was set above"));
-            if let Some(i) = (0..sim.particles.len()).find(|&i| {
-                let p = &sim.particles;
-                !(p.vx[i].is_finite() && p.vy[i].is_finite() && p.rho[i] > 0.0 && p.e[i].is_finite())
-            }) {
-                return Err(SphError::Unstable(format!(
-                    "particle {i} lost a finite state at step {}, t = {:.3} us; refine the spacing or lower the CFL number",
-                    sim.steps,
-                    sim.time * 1e6
-                )));
-            }
+            self.check_finite(&sim)?;
             let done = punch.velocity >= 0.0;
             if sim.steps % every == 0 || done {
                 history.push(Sample {
@@ -286,6 +300,54 @@ impl Penetration {
             target: sim.particles,
         })
     }
+}
+
+/// A flat punch of diameter D (m) driven at constant speed v (m/s) into an
+/// axisymmetric target of the given material, spacing, radius and thickness
+/// (m), to `to_depth` (m): the interface stress F/(pi D^2/4) (Pa) against the
+/// depth (m), one pair every few steps. Slowly driven deep enough, it tends to
+/// the quasi-static cavity-expansion stress A0 Y0 (Shaw 2012, Table 2).
+///
+/// # Errors
+/// As [`Penetration::run`].
+#[allow(clippy::too_many_arguments)]
+pub fn indent(
+    material: Material,
+    diameter: f64,
+    speed: f64,
+    spacing: f64,
+    target_radius: f64,
+    target_depth: f64,
+    to_depth: f64,
+    threads: usize,
+) -> Result<Vec<(f64, f64)>, SphError> {
+    let scene = Penetration {
+        material,
+        mass: 1.0,
+        diameter,
+        speed,
+        spacing,
+        target_radius,
+        target_depth,
+        max_time: to_depth / speed,
+    };
+    scene.validate()?;
+    let mut sim = scene.simulation(threads)?;
+    if let Some(p) = &mut sim.punch {
+        p.mass = f64::INFINITY;
+    }
+    let area = std::f64::consts::PI * diameter * diameter / 4.0;
+    let mut out = Vec::new();
+    while sim.time < scene.max_time {
+        let dt = sim.stable_step().min(0.1 * spacing / speed);
+        sim.step(dt);
+        scene.check_finite(&sim)?;
+        if sim.steps % 10 == 0 {
+            let p = sim.punch.unwrap_or_else(|| unreachable!("the punch was set"));
+            out.push((-p.face, p.force / area));
+        }
+    }
+    Ok(out)
 }
 
 /// Aluminium of Shaw (2012) Table 1 (E 68.9 GPa, nu 0.33, rho 2710 kg/m^3,

@@ -253,6 +253,10 @@ pub struct Punch {
     /// Its deceleration over the last step (m/s^2, positive when slowing a
     /// downward punch).
     pub deceleration: f64,
+    /// The particles' push on it over the last step (N, along +y): with an
+    /// infinite mass the punch is driven at constant velocity and this is the
+    /// force needed to drive it.
+    pub force: f64,
 }
 
 /// What the pair loop needs of each particle, computed once per evaluation.
@@ -486,14 +490,13 @@ impl Simulation {
     /// The punch's acceleration from the wall ghosts' push on the particles:
     /// -(sum of M_i a_wall,i)/M_p (0 without a punch).
     fn punch_acceleration(&self, rates: &[Rates]) -> f64 {
-        self.punch.map_or(0.0, |punch| {
-            -rates
-                .iter()
-                .zip(&self.particles.mass)
-                .map(|(r, m)| m * r.ay_wall)
-                .sum::<f64>()
-                / punch.mass
-        })
+        self.punch
+            .map_or(0.0, |punch| Self::punch_force(&self.particles, rates) / punch.mass)
+    }
+
+    /// The force on the punch, -(sum of M_i a_wall,i) (N, along +y).
+    fn punch_force(p: &Particles, rates: &[Rates]) -> f64 {
+        -rates.iter().zip(&p.mass).map(|(r, m)| m * r.ay_wall).sum::<f64>()
     }
 
     /// The planar mass of particle i: its mass in plane strain, M/(2 pi r) in
@@ -668,7 +671,9 @@ impl Simulation {
         // The same ghosts and neighbour list serve the half step.
         let r1 = self.rates(&self.with_ghosts(&half, &map, punch_half), &nb, n, &walls);
         let a1 = self.punch_acceleration(&r1);
+        let force = Self::punch_force(&self.particles, &r1);
         if let Some(p) = &mut self.punch {
+            p.force = force;
             p.face += dt * punch_half.1;
             p.velocity += dt * a1;
             p.deceleration = a1;
@@ -691,7 +696,12 @@ impl Simulation {
                     if p.y[i] - punch.face < punch.radius - p.x[i] {
                         // Nearer the face: back below it, sharing its normal velocity.
                         p.y[i] = 2.0 * punch.face - p.y[i];
-                        let common = (punch.mass * punch.velocity + p.mass[i] * p.vy[i]) / (punch.mass + p.mass[i]);
+                        let common = if punch.mass.is_finite() {
+                            (punch.mass * punch.velocity + p.mass[i] * p.vy[i]) / (punch.mass + p.mass[i])
+                        } else {
+                            // A driven punch keeps its velocity.
+                            punch.velocity
+                        };
                         p.vy[i] = common;
                         punch.velocity = common;
                     } else {
