@@ -305,8 +305,9 @@ impl Penetration {
 /// A flat punch of diameter D (m) driven at constant speed v (m/s) into an
 /// axisymmetric target of the given material, spacing, radius and thickness
 /// (m), to `to_depth` (m): the interface stress F/(pi D^2/4) (Pa) against the
-/// depth (m), one pair every few steps. Slowly driven deep enough, it tends to
-/// the quasi-static cavity-expansion stress A0 Y0 (Shaw 2012, Table 2).
+/// depth (m), one pair every few steps. Slowly driven deep enough into a large
+/// enough target, it should tend to the quasi-static cavity-expansion stress
+/// A0 Y0 (Shaw 2012, Table 2); that is not yet shown (README, SPH section).
 ///
 /// # Errors
 /// As [`Penetration::run`].
