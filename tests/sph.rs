@@ -125,6 +125,7 @@ fn a_slow_penetration_conserves_energy_and_a_bad_scene_is_refused() {
         target_radius: 0.02,
         target_depth: 0.04,
         max_time: 200e-6,
+        cfl: 0.3,
     };
     let out = scene.run(2, &|_, _| {}).unwrap();
     assert!(out.stopped);

@@ -32,6 +32,8 @@ pub struct Penetration {
     pub target_depth: f64,
     /// Stop after this time (s) if the projectile is still moving.
     pub max_time: f64,
+    /// Courant number of the step (0.3 by default).
+    pub cfl: f64,
 }
 
 /// One recorded instant.
@@ -116,6 +118,7 @@ impl Penetration {
             target_depth,
             // Ten times the time to cross the target at the impact speed.
             max_time: 10.0 * target_depth / speed.max(1e-9),
+            cfl: Settings::default().cfl,
         };
         p.validate()?;
         Ok(p)
@@ -180,6 +183,7 @@ impl Penetration {
         let settings = Settings {
             geometry: Geometry::Axisymmetric,
             threads,
+            cfl: self.cfl,
             ..Default::default()
         };
         let mut sim = Simulation::new(target, dx, self.material, settings)?;
@@ -331,6 +335,7 @@ pub fn indent(
         target_radius,
         target_depth,
         max_time: to_depth / speed,
+        cfl: Settings::default().cfl,
     };
     scene.validate()?;
     let mut sim = scene.simulation(threads)?;

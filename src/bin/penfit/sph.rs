@@ -114,6 +114,9 @@ pub struct SceneArgs {
     /// Replace existing output files.
     #[arg(long)]
     force: bool,
+    /// Courant number of the time step, in (0, 1].
+    #[arg(long, default_value_t = 0.3)]
+    cfl: f64,
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
@@ -166,7 +169,7 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
         (None, "paper") => 0.25e-3,
         (None, other) => bail!("--resolution {other}: expected coarse or paper (or give --spacing)"),
     };
-    let scene = Penetration::flat(
+    let mut scene = Penetration::flat(
         &target,
         (quantity("c0", &a.c0, Quantity::Velocity)?, a.slope, a.gamma),
         quantity("mass", &a.mass, Quantity::Mass)?,
@@ -176,6 +179,7 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
         quantity("target-radius", &a.target_radius, Quantity::Length)?,
         quantity("target-depth", &a.target_depth, Quantity::Length)?,
     )?;
+    scene.cfl = a.cfl;
     let threads = a
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
