@@ -149,6 +149,22 @@ fn a_slow_penetration_conserves_energy_and_a_bad_scene_is_refused() {
         .contains("quarter of the projectile diameter"));
 }
 
+/// `penfit sph run` for the paper's 3.6 g, 6.4 mm flat nose into aluminium-1.
+fn sph_run_al1() -> std::process::Command {
+    let mut c = common::penfit();
+    c.args([
+        "sph",
+        "run",
+        "--target",
+        "aluminium-1",
+        "--mass",
+        "3.6g",
+        "--diameter",
+        "6.4mm",
+    ]);
+    c
+}
+
 #[test]
 fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
     // Shaw (2012) Table 3, SPH column: 3.6 g, 6.4 mm flat nose into aluminium-1
@@ -156,19 +172,8 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
     // target penfit gets 17.1 mm (0.4 mm gives 19.6 mm): within 20% here.
     let dir = tempfile::tempdir().unwrap();
     let run = |extra: &[&str]| {
-        common::penfit()
-            .args([
-                "sph",
-                "run",
-                "--target",
-                "aluminium-1",
-                "--mass",
-                "3.6g",
-                "--diameter",
-                "6.4mm",
-                "--speed",
-                "1km/s",
-            ])
+        sph_run_al1()
+            .args(["--speed", "1km/s"])
             .args([
                 "--target-radius",
                 "20mm",
@@ -225,18 +230,8 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
     assert!(!again.status.success());
     assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
     // Bad input names the flag and what it expected.
-    let bad = common::penfit()
-        .args([
-            "sph",
-            "run",
-            "--target",
-            "aluminium-1",
-            "--mass",
-            "3.6g",
-            "--diameter",
-            "6.4mm",
-            "--speed=-1km/s",
-        ])
+    let bad = sph_run_al1()
+        .arg("--speed=-1km/s")
         .args(["--name", "x", "--out"])
         .arg(dir.path())
         .output()
