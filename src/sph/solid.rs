@@ -199,7 +199,7 @@ impl Particles {
     }
 }
 
-/// Energies (J per metre of depth, plane strain).
+/// Energies: J per metre of depth in plane strain, J in axisymmetry.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Energies {
     /// Sum of m v^2 / 2.
@@ -262,6 +262,8 @@ pub struct Punch {
 /// What the pair loop needs of each particle, computed once per evaluation.
 #[derive(Debug, Clone, Copy)]
 struct Pre {
+    /// Pressure (Pa).
+    p: f64,
     s: [f64; 3],
     r: [f64; 3],
     c: f64,
@@ -520,6 +522,7 @@ impl Simulation {
             let sigma = [p.s[i][0] - pr, p.s[i][1] - pr, p.s[i][2]];
             let r2 = p.rho[i] * p.rho[i];
             Pre {
+                p: pr,
                 s: [sigma[0] / r2, sigma[1] / r2, sigma[2] / r2],
                 r: self.artificial(sigma, p.rho[i]),
                 c: m.wave_speed(p.rho[i]),
@@ -596,7 +599,7 @@ impl Simulation {
                 // Hoop sources; particles sit off the axis (r > 0) by construction.
                 let rr = p.x[i].max(1e-3 * h);
                 let rho = p.rho[i];
-                let pr = m.eos.pressure(rho, p.e[i]);
+                let pr = pre[i].p;
                 let (srr, srz) = (p.s[i][0] - pr, p.s[i][2]);
                 let stt = -(p.s[i][0] + p.s[i][1]) - pr;
                 // Within h of the axis, v_r/r -> dv_r/dr (v_r is odd in r) and the
