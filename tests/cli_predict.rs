@@ -222,3 +222,33 @@ fn outside_the_fitted_range_warns() {
     assert_eq!(code, 0);
     assert!(err.contains("outside its fitted range 0.500-2.500 km/s"), "{err}");
 }
+
+#[test]
+fn a_closed_stdout_ends_the_run_quietly_instead_of_panicking() {
+    // `penfit predict ... | head -1`: the reader is gone before penfit writes.
+    // Rust ignores SIGPIPE, so without penfit restoring its default every
+    // println! would panic with "failed printing to stdout".
+    let mut args = FLAT.to_vec();
+    args.extend(["--speeds", "0.1:2.5:0.001km/s", "--b0", "quartic"]);
+    let mut child = common::penfit()
+        .args(&args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    #[cfg(unix)]
+    {
+        use std::os::unix::process::ExitStatusExt;
+        // Ended by SIGPIPE like any Unix filter (or, had it finished writing
+        // before the pipe closed, successfully).
+        assert!(
+            out.status.signal() == Some(libc::SIGPIPE) || out.status.success(),
+            "{:?}",
+            out.status
+        );
+    }
+}

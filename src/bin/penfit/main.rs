@@ -44,6 +44,15 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    // Rust ignores SIGPIPE, so printing to a closed pipe (`penfit ... | head`)
+    // would panic; a command-line tool should end quietly instead, as `cat` does.
+    // Every output file is written atomically, so no partial file is left.
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to its default, before any thread
+    // starts, has no other effect on the program.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Predict(args) => predict::run(args).map(|()| 0),
