@@ -126,6 +126,7 @@ fn a_slow_penetration_conserves_energy_and_a_bad_scene_is_refused() {
         target_depth: 0.04,
         max_time: 200e-6,
         cfl: 0.3,
+        viscosity: (1.0, 2.0),
     };
     let out = scene.run(2, &|_, _| {}).unwrap();
     assert!(out.stopped);
@@ -137,7 +138,14 @@ fn a_slow_penetration_conserves_energy_and_a_bad_scene_is_refused() {
     let depth = out.history.last().unwrap().depth;
     assert!(depth > 1e-3 && depth < 4e-3, "depth {depth}");
     // Depth never decreases while the projectile moves in.
-    assert!(out.history.windows(2).all(|w| w[1].depth >= w[0].depth - 1e-12));
+    assert!(out.history.windows(2).all(|w| w[1].depth >= w[0].depth));
+    // The contact's inelastic corrections take a small share of the momentum;
+    // the rest comes from the face's pressure.
+    assert!(
+        (0.0..0.05).contains(&out.correction_share),
+        "corrections took {:.3} of the momentum",
+        out.correction_share
+    );
     let coarse = Penetration {
         spacing: 2e-3,
         ..scene.clone()
@@ -206,7 +214,7 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
         "final depth {depth} mm against the paper's SPH 20 mm"
     );
     assert!(
-        text.contains("energy balance") && text.contains("particle-steps/s"),
+        text.contains("energy balance") && text.contains("particle-steps/s") && text.contains("of the impact momentum"),
         "{text}"
     );
     let shots = dir.path().join("al1_shots.csv");
@@ -225,6 +233,43 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
         .output()
         .unwrap();
     assert!(fit.status.success(), "{}", String::from_utf8_lossy(&fit.stderr));
+    // The at-rest interface stress A0 Y0 from the same history, with A0 fitted
+    // beside b0. Table 2 of the paper has 1.45-1.48 GPa; penfit's SPH overshoots
+    // (README, SPH section), so this asserts only that the fit runs and gives a
+    // stress of the right order, 1-3 GPa.
+    let fit_a0 = common::penfit()
+        .args(["fit", "shots", "--fit-a0"])
+        .arg(&shots)
+        .arg(&hist)
+        .output()
+        .unwrap();
+    assert!(fit_a0.status.success(), "{}", String::from_utf8_lossy(&fit_a0.stderr));
+    let table = String::from_utf8_lossy(&fit_a0.stdout).to_string();
+    let a0: f64 = table
+        .lines()
+        .find(|l| l.starts_with("al1"))
+        .and_then(|l| l.split_whitespace().find(|w| w.contains("+-")))
+        .and_then(|w| w.split("+-").next())
+        .and_then(|w| w.parse().ok())
+        .unwrap_or_else(|| panic!("no fitted A0 in\n{table}"));
+    let stress = a0 * 0.4;
+    assert!((1.0..3.0).contains(&stress), "A0 Y0 = {stress} GPa");
+    // The final state: one snapshot row per target particle (20 x 40 mm at 0.8
+    // mm is 25 x 50 rings), and the crater chart.
+    let snap = std::fs::read_to_string(dir.path().join("al1_snapshot.csv")).unwrap();
+    let mut lines = snap.lines();
+    assert_eq!(lines.next().unwrap(), penfit::sph::snapshot::HEADER);
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 25 * 50);
+    assert!(rows.iter().flatten().all(|v| v.is_finite()));
+    // The material under the nose has flowed plastically; the far field has not.
+    let max_strain = rows.iter().map(|r| r[11]).fold(0.0, f64::max);
+    assert!(max_strain > 0.5, "largest plastic strain {max_strain}");
+    assert!(rows.iter().any(|r| r[11] == 0.0));
+    let svg = std::fs::read_to_string(dir.path().join("al1_crater.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("projectile") && svg.contains("radius r (mm)"));
     // A second run refuses to replace the shot, before spending the run's time.
     let again = run(&[]);
     assert!(!again.status.success());
@@ -239,6 +284,15 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
     assert!(!bad.status.success());
     let err = String::from_utf8_lossy(&bad.stderr);
     assert!(err.contains("impact speed (m/s)"), "{err}");
+    let bad = sph_run_al1()
+        .args(["--speed", "1km/s", "--alpha=-0.5", "--name", "x", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(err.contains("artificial viscosity alpha"), "{err}");
+    assert!(!dir.path().join("x_shots.csv").exists());
 }
 
 #[test]

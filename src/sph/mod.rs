@@ -11,6 +11,7 @@
 //! - [`penetration`]: a rigid flat-nosed projectile into an axisymmetric
 //!   target, written out as a shot the loader reads;
 //! - [`sweep`]: sweeps over targets and speeds split into shards (Slurm arrays).
+//! - [`snapshot`]: the final state as CSV and the crater as an SVG chart.
 //!
 //! Not built yet: curved noses in the contact, non-reflecting boundaries, the
 //! kinetic-energy correction for the viscosity.
@@ -19,6 +20,7 @@ pub mod eos;
 pub mod kernel;
 pub mod neighbours;
 pub mod penetration;
+pub mod snapshot;
 pub mod solid;
 pub mod strength;
 pub mod sweep;

@@ -34,6 +34,9 @@ pub struct Penetration {
     pub max_time: f64,
     /// Courant number of the step (0.3 by default).
     pub cfl: f64,
+    /// Monaghan artificial viscosity's linear and quadratic coefficients
+    /// (alpha, beta); (1, 2) by default.
+    pub viscosity: (f64, f64),
 }
 
 /// One recorded instant.
@@ -66,6 +69,9 @@ pub struct Outcome {
     pub projectile_kinetic: (f64, f64),
     /// Particles reflected back across the face.
     pub reflections: usize,
+    /// The share of the impact momentum those corrections took from the
+    /// projectile (the rest came from the contact's pressure).
+    pub correction_share: f64,
     /// The target's final state.
     pub target: Particles,
 }
@@ -119,6 +125,7 @@ impl Penetration {
             // Ten times the time to cross the target at the impact speed.
             max_time: 10.0 * target_depth / speed.max(1e-9),
             cfl: Settings::default().cfl,
+            viscosity: (Settings::default().alpha, Settings::default().beta),
         };
         p.validate()?;
         Ok(p)
@@ -184,6 +191,8 @@ impl Penetration {
             geometry: Geometry::Axisymmetric,
             threads,
             cfl: self.cfl,
+            alpha: self.viscosity.0,
+            beta: self.viscosity.1,
             ..Default::default()
         };
         let mut sim = Simulation::new(target, dx, self.material, settings)?;
@@ -247,6 +256,19 @@ impl Penetration {
                 self.target_radius, self.diameter
             )));
         }
+        if !(self.cfl > 0.0 && self.cfl <= 1.0) {
+            return Err(SphError::Parameter(format!(
+                "CFL number {}: expected a value in (0, 1]",
+                self.cfl
+            )));
+        }
+        for (what, v) in [("alpha", self.viscosity.0), ("beta", self.viscosity.1)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(SphError::Parameter(format!(
+                    "artificial viscosity {what} = {v}: expected a finite value >= 0"
+                )));
+            }
+        }
         self.material.validate()
     }
 
@@ -276,9 +298,13 @@ impl Penetration {
             self.check_finite(&sim)?;
             let done = punch.velocity >= 0.0;
             if sim.steps % every == 0 || done {
+                // On the step where the speed crosses zero the face may already
+                // have moved back by a hair; the depth reached is the deepest one
+                // so far, and the history stays monotone as the loader demands.
+                let deepest = history.last().map_or(0.0, |s| s.depth);
                 history.push(Sample {
                     time: sim.time,
-                    depth: -punch.face,
+                    depth: (-punch.face).max(deepest),
                     velocity: -punch.velocity,
                     deceleration: punch.deceleration,
                 });
@@ -301,6 +327,7 @@ impl Penetration {
                 0.5 * self.mass * punch.velocity * punch.velocity,
             ),
             reflections: sim.reflections,
+            correction_share: sim.correction_impulse / (self.mass * self.speed),
             target: sim.particles,
         })
     }
@@ -336,6 +363,7 @@ pub fn indent(
         target_depth,
         max_time: to_depth / speed,
         cfl: Settings::default().cfl,
+        viscosity: (Settings::default().alpha, Settings::default().beta),
     };
     scene.validate()?;
     let mut sim = scene.simulation(threads)?;

@@ -309,6 +309,9 @@ pub struct Simulation {
     /// Particles reflected back across the punch's face (a sign of too coarse
     /// a step or spacing if it grows).
     pub reflections: usize,
+    /// The momentum (kg m/s) those corrections took out of the punch's motion,
+    /// positive when they slowed it (a free punch only).
+    pub correction_impulse: f64,
     viscous: f64,
     plastic: f64,
 }
@@ -327,6 +330,13 @@ impl Simulation {
                 "CFL number {}: expected a value in (0, 1]",
                 settings.cfl
             )));
+        }
+        for (what, v) in [("alpha", settings.alpha), ("beta", settings.beta)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(SphError::Parameter(format!(
+                    "artificial viscosity {what} = {v}: expected a finite value >= 0"
+                )));
+            }
         }
         let p = &particles;
         let n = p.len();
@@ -370,6 +380,7 @@ impl Simulation {
             steps: 0,
             punch: None,
             reflections: 0,
+            correction_impulse: 0.0,
             viscous: 0.0,
             plastic: 0.0,
         })
@@ -706,6 +717,9 @@ impl Simulation {
                             punch.velocity
                         };
                         p.vy[i] = common;
+                        if punch.mass.is_finite() {
+                            self.correction_impulse += punch.mass * (common - punch.velocity);
+                        }
                         punch.velocity = common;
                     } else {
                         // Nearer the side: back outside the shank, at rest radially.

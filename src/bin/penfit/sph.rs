@@ -6,9 +6,10 @@ use std::path::PathBuf;
 use anyhow::{bail, Result};
 use clap::{Args as ClapArgs, Subcommand};
 use penfit::data::{load, write_dataset, Dataset, Format, LoadOptions};
+use penfit::io::atomic_write;
 use penfit::scene_spec::parse_speeds;
 use penfit::sph::penetration::Penetration;
-use penfit::sph::sweep;
+use penfit::sph::{snapshot, sweep};
 use penfit::units::{parse_quantity, Quantity};
 use penfit::TargetLibrary;
 
@@ -117,6 +118,12 @@ pub struct SceneArgs {
     /// Courant number of the time step, in (0, 1].
     #[arg(long, default_value_t = 0.3)]
     cfl: f64,
+    /// Artificial viscosity's linear coefficient alpha (Monaghan).
+    #[arg(long, default_value_t = 1.0)]
+    alpha: f64,
+    /// Artificial viscosity's quadratic coefficient beta (Monaghan).
+    #[arg(long, default_value_t = 2.0)]
+    beta: f64,
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
@@ -180,13 +187,19 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
         quantity("target-depth", &a.target_depth, Quantity::Length)?,
     )?;
     scene.cfl = a.cfl;
+    scene.viscosity = (a.alpha, a.beta);
+    scene.validate()?;
     let threads = a
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     // Refuse to overwrite before spending the run's time.
+    let snapshot_path = a.out.join(format!("{name}_snapshot.csv"));
+    let crater_path = a.out.join(format!("{name}_crater.svg"));
     for p in [
         a.out.join(format!("{name}_shots.csv")),
         a.out.join(format!("{name}_histories.csv")),
+        snapshot_path.clone(),
+        crater_path.clone(),
     ] {
         if p.exists() && !a.force {
             bail!("{} exists; pass --force to replace it", p.display());
@@ -197,8 +210,28 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
     let outcome = scene.run(threads, &bar)?;
     let wall = start.elapsed().as_secs_f64();
     let last = outcome.history.last().map_or(0.0, |s| s.depth);
+    // Every file first, then the summary: a closed stdout cannot cost the run.
+    std::fs::create_dir_all(&a.out)?;
+    let shot = scene.to_shot(&outcome, &target, name, &format!("penfit sph run ({name})"))?;
+    let data = Dataset {
+        shots: vec![shot],
+        files: vec![],
+    };
+    let mut written = write_dataset(&data, &a.out, name, Format::Csv, a.force).map_err(anyhow::Error::msg)?;
+    let csv = snapshot::csv(&outcome.target, &scene.material);
+    atomic_write(&snapshot_path, csv.as_bytes(), a.force).map_err(anyhow::Error::msg)?;
+    written.push(snapshot_path);
+    let title = format!(
+        "{name}: {} at {:.0} m/s, final state ({:.2} mm spacing)",
+        target.name(),
+        speed,
+        scene.spacing * 1e3
+    );
+    let chart = snapshot::crater_chart(&outcome.target, last, scene.diameter, &title);
+    atomic_write(&crater_path, chart.render().as_bytes(), a.force).map_err(anyhow::Error::msg)?;
+    written.push(crater_path);
     println!(
-        "{name}: {} particles, {} steps in {:.1} s ({:.2e} particle-steps/s); final depth {:.2} mm{}; energy balance {:+.2}%; {} contact corrections",
+        "{name}: {} particles, {} steps in {:.1} s ({:.2e} particle-steps/s); final depth {:.2} mm{}; energy balance {:+.2}%; {} contact corrections ({:.1}% of the impact momentum)",
         outcome.particles,
         outcome.steps,
         wall,
@@ -206,20 +239,15 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
         last * 1e3,
         if outcome.stopped { "" } else { " (still moving at the time limit)" },
         outcome.energy_error() * 100.0,
-        outcome.reflections
+        outcome.reflections,
+        outcome.correction_share * 100.0
     );
     let e = &outcome.energies;
     println!(
         "energy (J): projectile {:.1} -> {:.1}; target kinetic {:.1}, internal {:.1}; dissipated into internal energy by the artificial viscosity {:.1} and by plastic work {:.1}",
         outcome.projectile_kinetic.0, outcome.projectile_kinetic.1, e.kinetic, e.internal, e.viscous, e.plastic
     );
-    std::fs::create_dir_all(&a.out)?;
-    let shot = scene.to_shot(&outcome, &target, name, &format!("penfit sph run ({name})"))?;
-    let data = Dataset {
-        shots: vec![shot],
-        files: vec![],
-    };
-    for p in write_dataset(&data, &a.out, name, Format::Csv, a.force).map_err(anyhow::Error::msg)? {
+    for p in &written {
         println!("wrote {}", p.display());
     }
     Ok(())
