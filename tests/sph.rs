@@ -127,6 +127,7 @@ fn a_slow_penetration_conserves_energy_and_a_bad_scene_is_refused() {
         max_time: 200e-6,
         cfl: 0.3,
         viscosity: (1.0, 2.0),
+        absorbing: true,
     };
     let out = scene.run(2, &|_, _| {}).unwrap();
     assert!(out.stopped);
@@ -377,4 +378,38 @@ fn a_driven_punch_keeps_its_speed_and_is_pushed_back() {
     assert!((last_depth - 0.004).abs() < 0.1e-3, "depth {last_depth}");
     let mean = s.iter().map(|(_, p)| p).sum::<f64>() / s.len() as f64;
     assert!(mean > 0.2e9 && mean < 5e9, "mean interface stress {mean:e} Pa");
+}
+
+#[test]
+fn absorbing_ends_let_a_plane_wave_leave_and_book_its_energy() {
+    // The strip's two pulses reach its ends after about 24 us. With free ends
+    // they reflect and stay; with Lysmer-Kuhlemeyer dashpots on the end columns
+    // (exact at normal incidence in the continuum) they leave, and what leaves is
+    // booked as absorbed so kinetic + internal + absorbed is conserved.
+    use penfit::sph::solid::Absorb;
+    let remaining = |absorbing: bool| {
+        let (mut sim, dx) = strip();
+        if absorbing {
+            let p = &mut sim.particles;
+            for i in 0..p.len() {
+                if p.x[i] < 0.5 * dx || p.x[i] > 298.5 * dx {
+                    p.absorb[i] = Absorb::NormalX;
+                }
+            }
+        }
+        let start = sim.energies();
+        sim.run_until(45e-6);
+        let end = sim.energies();
+        let total = start.kinetic + start.internal;
+        let balance = (end.kinetic + end.internal + end.absorbed) / total - 1.0;
+        assert!(balance.abs() < 2e-3, "balance {balance:e}");
+        (end.kinetic + end.internal - end.viscous) / total
+    };
+    let free = remaining(false);
+    let absorbed = remaining(true);
+    eprintln!("energy left in the strip: free ends {free:.4}, absorbing ends {absorbed:.4}");
+    // Measured: 0.838 of the energy, viscous heat aside, stays with free ends
+    // and 0.0007 with absorbing ones.
+    assert!(free > 0.75, "free ends keep the waves: {free}");
+    assert!(absorbed < 0.01, "absorbing ends keep {absorbed} of the energy");
 }

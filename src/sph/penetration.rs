@@ -7,7 +7,7 @@
 //! the ghosts and are not built yet.
 
 use super::eos::Eos;
-use super::solid::{Energies, Geometry, Material, Particles, Punch, Settings, Simulation};
+use super::solid::{Absorb, Energies, Geometry, Material, Particles, Punch, Settings, Simulation};
 use super::SphError;
 use crate::data::{Observation, Shot, ShotHistory, Source, Uncertainty};
 use crate::nose::{Flat, Nose};
@@ -37,6 +37,11 @@ pub struct Penetration {
     /// Monaghan artificial viscosity's linear and quadratic coefficients
     /// (alpha, beta); (1, 2) by default.
     pub viscosity: (f64, f64),
+    /// The target's outer side and bottom absorb outgoing waves (viscous
+    /// dashpots, [`Absorb`]), standing in for a semi-infinite target; if false
+    /// the side is free and the bottom rests on a rigid support, which
+    /// reflects. True by default.
+    pub absorbing: bool,
 }
 
 /// One recorded instant.
@@ -80,7 +85,7 @@ impl Outcome {
     /// The relative energy error: (final total - initial)/initial, target and
     /// projectile together.
     pub fn energy_error(&self) -> f64 {
-        let total = self.energies.kinetic + self.energies.internal + self.projectile_kinetic.1;
+        let total = self.energies.kinetic + self.energies.internal + self.energies.absorbed + self.projectile_kinetic.1;
         total / self.projectile_kinetic.0 - 1.0
     }
 }
@@ -126,6 +131,7 @@ impl Penetration {
             max_time: 10.0 * target_depth / speed.max(1e-9),
             cfl: Settings::default().cfl,
             viscosity: (Settings::default().alpha, Settings::default().beta),
+            absorbing: true,
         };
         p.validate()?;
         Ok(p)
@@ -182,8 +188,18 @@ impl Penetration {
         let rho0 = self.material.eos.rho0();
         let mut target = Particles::rings(nr, nz, dx, -(nz as f64 - 0.5) * dx, rho0);
         for i in 0..target.len() {
-            // The bottom layer rests on a rigid support.
-            if target.y[i] < -(nz as f64 - 1.0) * dx {
+            let bottom = target.y[i] < -(nz as f64 - 1.0) * dx;
+            let side = target.x[i] > (nr as f64 - 1.0) * dx;
+            if self.absorbing {
+                // The outermost ring and the lowest layer absorb (the corner
+                // ring takes the bottom's normal).
+                if bottom {
+                    target.absorb[i] = Absorb::NormalY;
+                } else if side {
+                    target.absorb[i] = Absorb::NormalX;
+                }
+            } else if bottom {
+                // The bottom layer rests on a rigid support.
                 target.fix_vy[i] = true;
             }
         }
@@ -364,6 +380,7 @@ pub fn indent(
         max_time: to_depth / speed,
         cfl: Settings::default().cfl,
         viscosity: (Settings::default().alpha, Settings::default().beta),
+        absorbing: true,
     };
     scene.validate()?;
     let mut sim = scene.simulation(threads)?;

@@ -149,6 +149,27 @@ pub struct Particles {
     pub fix_vy: Vec<bool>,
     /// Particles whose x velocity is held at zero.
     pub fix_vx: Vec<bool>,
+    /// Particles on an absorbing (non-reflecting) boundary, and its normal.
+    pub absorb: Vec<Absorb>,
+}
+
+/// A particle's place on a non-reflecting boundary: none, or a boundary whose
+/// outward normal lies along x (r) or y (z).
+///
+/// The boundary is Lysmer and Kuhlemeyer's (1969) viscous one: dashpots with
+/// the impedances rho c_L (normal) and rho c_S (tangential), which absorb a
+/// plane wave at normal incidence exactly in the continuum. A boundary
+/// particle carries the traction of the layer of thickness dx it stands for,
+/// so its acceleration gains -(c_L v_n n + c_S v_t)/dx.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Absorb {
+    /// An ordinary particle.
+    #[default]
+    No,
+    /// On a boundary with its normal along x.
+    NormalX,
+    /// On a boundary with its normal along y.
+    NormalY,
 }
 
 impl Particles {
@@ -166,6 +187,7 @@ impl Particles {
             plastic_strain: vec![0.0; n],
             fix_vy: vec![false; n],
             fix_vx: vec![false; n],
+            absorb: vec![Absorb::No; n],
             ..Default::default()
         };
         for j in 0..ny {
@@ -210,6 +232,9 @@ pub struct Energies {
     pub viscous: f64,
     /// Dissipated by plastic flow so far (included in `internal`).
     pub plastic: f64,
+    /// Carried out through the absorbing boundaries so far (gone from the
+    /// model: kinetic + internal + absorbed is what is conserved).
+    pub absorbed: f64,
 }
 
 /// Rates of one particle.
@@ -225,6 +250,8 @@ struct Rates {
     d_out: f64,
     /// The part of ay from the punch's wall ghosts.
     ay_wall: f64,
+    /// Power per unit mass taken out by an absorbing boundary (W/kg, >= 0).
+    absorbed: f64,
 }
 
 /// A ghost particle: a copy shifted by dy across the periodic edge, the
@@ -234,6 +261,10 @@ enum Ghost {
     Shift(f64),
     Mirror,
     Wall,
+    /// Mirrored across both the axis and the face: the corner's ghost, without
+    /// which a particle on the axis under the face lacks a quadrant of its
+    /// neighbours and is squeezed unevenly.
+    MirrorWall,
 }
 
 /// A rigid flat punch (the projectile's nose) moving along y, in contact
@@ -300,6 +331,7 @@ pub struct Simulation {
     pub settings: Settings,
     kernel: CubicSpline,
     w_dx: f64,
+    dx: f64,
     /// Time (s).
     pub time: f64,
     /// Steps taken.
@@ -314,6 +346,7 @@ pub struct Simulation {
     pub correction_impulse: f64,
     viscous: f64,
     plastic: f64,
+    absorbed: f64,
 }
 
 impl Simulation {
@@ -351,6 +384,7 @@ impl Simulation {
             p.plastic_strain.len(),
             p.fix_vy.len(),
             p.fix_vx.len(),
+            p.absorb.len(),
         ];
         if settings.geometry == Geometry::Axisymmetric {
             if let Some(i) = (0..n).find(|&i| p.x[i].is_nan() || p.x[i] <= 0.0) {
@@ -372,6 +406,7 @@ impl Simulation {
         }
         Ok(Simulation {
             w_dx: kernel.w(dx),
+            dx,
             kernel,
             particles,
             material,
@@ -383,6 +418,7 @@ impl Simulation {
             correction_impulse: 0.0,
             viscous: 0.0,
             plastic: 0.0,
+            absorbed: 0.0,
         })
     }
 
@@ -410,6 +446,7 @@ impl Simulation {
             internal: (0..p.len()).map(|i| p.mass[i] * p.e[i]).sum(),
             viscous: self.viscous,
             plastic: self.plastic,
+            absorbed: self.absorbed,
         }
     }
 
@@ -455,13 +492,15 @@ impl Simulation {
         if let Some(punch) = &self.punch {
             // Below the face and within reach of it (a little above too, for a
             // particle the step carried just past the face).
-            map.extend(
-                (0..p.len())
-                    .filter(|&i| {
-                        p.x[i] < punch.radius && p.y[i] > punch.face - reach && p.y[i] < punch.face + 0.5 * reach
-                    })
-                    .map(|i| (i, Ghost::Wall)),
-            );
+            let axi = self.settings.geometry == Geometry::Axisymmetric;
+            for i in 0..p.len() {
+                if p.x[i] < punch.radius && p.y[i] > punch.face - reach && p.y[i] < punch.face + 0.5 * reach {
+                    map.push((i, Ghost::Wall));
+                    if axi && p.x[i] < reach {
+                        map.push((i, Ghost::MirrorWall));
+                    }
+                }
+            }
         }
         map
     }
@@ -484,6 +523,14 @@ impl Simulation {
                     2.0 * punch.1 - p.vy[i],
                     -p.s[i][2],
                 ),
+                // Both mirrors: S_rz changes sign twice.
+                Ghost::MirrorWall => (
+                    -p.x[i],
+                    2.0 * punch.0 - p.y[i],
+                    -p.vx[i],
+                    2.0 * punch.1 - p.vy[i],
+                    p.s[i][2],
+                ),
             };
             out.x.push(x);
             out.y.push(y);
@@ -496,6 +543,7 @@ impl Simulation {
             out.plastic_strain.push(p.plastic_strain[i]);
             out.fix_vy.push(p.fix_vy[i]);
             out.fix_vx.push(p.fix_vx[i]);
+            out.absorb.push(Absorb::No);
         }
         out
     }
@@ -627,6 +675,21 @@ impl Simulation {
                 // stress power sigma_tt v_r / (rho r) in the continuum.
                 r.de -= w * (p.vx[i] * (srr - stt) + p.vy[i] * srz) / (rho * rr);
             }
+            if p.absorb[i] != Absorb::No {
+                // Dashpots at the particle's state velocity; c from the
+                // reference density (the impedance of the undisturbed solid).
+                let rho0 = m.eos.rho0();
+                let (cl, cs) = (m.wave_speed(rho0), (m.shear_modulus / rho0).sqrt());
+                let (cx, cy) = if p.absorb[i] == Absorb::NormalX {
+                    (cl, cs)
+                } else {
+                    (cs, cl)
+                };
+                let (ax, ay) = (-cx * p.vx[i] / self.dx, -cy * p.vy[i] / self.dx);
+                r.ax += ax;
+                r.ay += ay;
+                r.absorbed = -(ax * p.vx[i] + ay * p.vy[i]);
+            }
             if p.fix_vy[i] {
                 r.ay = 0.0;
             }
@@ -671,7 +734,7 @@ impl Simulation {
         let map = self.ghost_map(&self.particles);
         let walls: Vec<bool> = (0..n)
             .map(|_| false)
-            .chain(map.iter().map(|(_, g)| matches!(g, Ghost::Wall)))
+            .chain(map.iter().map(|(_, g)| matches!(g, Ghost::Wall | Ghost::MirrorWall)))
             .collect();
         let punch0 = self.punch.map_or((0.0, 0.0), |p| (p.face, p.velocity));
         let ext = self.with_ghosts(&self.particles, &map, punch0);
@@ -699,6 +762,11 @@ impl Simulation {
                 .map(|(r, m)| m * r.de_visc)
                 .sum::<f64>();
         self.plastic += plastic;
+        self.absorbed += dt
+            * r1.iter()
+                .zip(&self.particles.mass)
+                .map(|(r, m)| m * r.absorbed)
+                .sum::<f64>();
         self.particles = next;
         if let Some(punch) = &mut self.punch {
             // A particle the step carried past the face is put back across it

@@ -124,6 +124,10 @@ pub struct SceneArgs {
     /// Artificial viscosity's quadratic coefficient beta (Monaghan).
     #[arg(long, default_value_t = 2.0)]
     beta: f64,
+    /// A free side and a rigid support under the target instead of the
+    /// default absorbing (non-reflecting) side and bottom.
+    #[arg(long)]
+    reflecting: bool,
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
@@ -188,6 +192,7 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
     )?;
     scene.cfl = a.cfl;
     scene.viscosity = (a.alpha, a.beta);
+    scene.absorbing = !a.reflecting;
     scene.validate()?;
     let threads = a
         .threads
@@ -244,8 +249,14 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
     );
     let e = &outcome.energies;
     println!(
-        "energy (J): projectile {:.1} -> {:.1}; target kinetic {:.1}, internal {:.1}; dissipated into internal energy by the artificial viscosity {:.1} and by plastic work {:.1}",
-        outcome.projectile_kinetic.0, outcome.projectile_kinetic.1, e.kinetic, e.internal, e.viscous, e.plastic
+        "energy (J): projectile {:.1} -> {:.1}; target kinetic {:.1}, internal {:.1}; dissipated into internal energy by the artificial viscosity {:.1} and by plastic work {:.1}; carried out through the absorbing boundary {:.1}",
+        outcome.projectile_kinetic.0,
+        outcome.projectile_kinetic.1,
+        e.kinetic,
+        e.internal,
+        e.viscous,
+        e.plastic,
+        e.absorbed
     );
     for p in &written {
         println!("wrote {}", p.display());
