@@ -31,7 +31,7 @@ fn the_main_job_writes_html_markdown_and_plots() {
     assert!(!html.contains("https://") && !html.contains("<script"));
     // Every plot has axes with units, a legend and data.
     let svgs: Vec<&str> = html.split("<svg").skip(1).collect();
-    assert_eq!(svgs.len(), 10);
+    assert_eq!(svgs.len(), 11);
     for s in &svgs {
         assert!(
             s.contains("(km/s)") || s.contains("(us)") || s.contains("relative error"),
@@ -48,24 +48,28 @@ fn the_main_job_writes_html_markdown_and_plots() {
         "Speed against error",
         "Confidence bands against the experiments",
         "Provenance and notes",
+        "A target not in the paper: copper-ofhc, from penfit's own SPH",
     ] {
         assert!(html.contains(heading) && md.contains(heading), "{heading}");
     }
     // Provenance: seed, version and the input files' hashes.
     assert!(md.contains("seed 20120322") && md.contains(env!("CARGO_PKG_VERSION")));
-    let sha: String = {
-        use sha2::Digest;
-        sha2::Sha256::digest(std::fs::read(repo("data/forrestal1988/shots.csv")).unwrap())
-            .iter()
-            .map(|b| format!("{b:02x}"))
-            .collect()
-    };
-    assert!(md.contains(&sha));
+    for file in ["data/forrestal1988/shots.csv", "data/sph/copper-ofhc_histories.csv"] {
+        let sha: String = {
+            use sha2::Digest;
+            sha2::Sha256::digest(std::fs::read(repo(file)).unwrap())
+                .iter()
+                .map(|b| format!("{b:02x}"))
+                .collect()
+        };
+        assert!(md.contains(&sha), "{file}");
+    }
     for f in [
         "b0-aluminium-1.svg",
         "lf-aluminium-1.svg",
         "depth-time-residuals.svg",
         "speed-error.svg",
+        "b0-copper-ofhc-sph.svg",
     ] {
         assert!(dir.path().join("plots").join(f).exists(), "{f}");
         assert!(md.contains(&format!("plots/{f}")));

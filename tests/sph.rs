@@ -294,6 +294,34 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
     let err = String::from_utf8_lossy(&bad.stderr);
     assert!(err.contains("artificial viscosity alpha"), "{err}");
     assert!(!dir.path().join("x_shots.csv").exists());
+    // A target of the user's own with no shock constants needs them as flags.
+    let targets = dir.path().join("mine.csv");
+    std::fs::write(
+        &targets,
+        "name,density_kg_m3,youngs_modulus_gpa,poisson_ratio,yield_stress_gpa\nsteel-x,7850,200,0.29,0.79\n",
+    )
+    .unwrap();
+    let bad = common::penfit()
+        .args(["sph", "run", "--target", "steel-x", "--targets-file"])
+        .arg(&targets)
+        .args([
+            "--mass",
+            "3.6g",
+            "--diameter",
+            "6.4mm",
+            "--speed",
+            "1km/s",
+            "--name",
+            "x",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(err.contains("steel-x") && err.contains("--c0"), "{err}");
+    assert!(!dir.path().join("x_shots.csv").exists());
 }
 
 #[test]

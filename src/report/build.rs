@@ -36,6 +36,9 @@ impl Default for ReportOptions {
     }
 }
 
+/// How data/sph/copper-ofhc_* were made (README, SPH section).
+const COPPER_HOW: &str = "The 3.6 g, 6.4 mm flat-nosed projectile of Shaw's Table 3 into OFHC copper (data/targets.csv; Mie-Gruneisen constants in data/sph_eos.csv) at 0.5 to 2.5 km/s, 0.4 mm spacing in a 20 x 40 mm absorbing-walled target: `penfit sph sweep --targets copper-ofhc --speeds 0.5:1.5:0.5km/s --mass 3.6g --diameter 6.4mm --spacing 0.4mm --target-radius 20mm --target-depth 40mm --out cu`, the same with `--speeds 2:2.5:0.5km/s --cfl 0.15` (at CFL 0.3 the 2 km/s run went unstable), then `penfit sph merge cu --name copper-ofhc`. The 2.5 km/s shot stops 7 mm above the target's bottom. The loader warns that each history's initial slope is 15-24% below the impact speed: the flat face's impact shock slows the projectile within the first microsecond, which the rigid model does not describe.";
+
 const COLORS: [&str; 6] = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#7f7f7f"];
 
 fn grid(from: f64, to: f64, n: usize) -> Vec<f64> {
@@ -89,6 +92,58 @@ fn mc_series(mc: &crate::mc::McResult) -> Vec<Series> {
 ///
 /// # Errors
 /// A message if the shipped data cannot be read or a step of the chain fails.
+/// The law comparison as a table: each form's scores and parameters, the
+/// chosen one marked.
+pub(super) fn comparison_table(comparison: &crate::fit::Comparison, best: &crate::fit::LawFit) -> Table {
+    let mut cmp = Table {
+        header: [
+            "form",
+            "p",
+            "AIC",
+            "AICc",
+            "BIC",
+            "LOO-CV",
+            "parameters (95% intervals)",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows: vec![],
+    };
+    for s in &comparison.scores {
+        match &s.fit {
+            Ok(f) => cmp.rows.push(vec![
+                format!(
+                    "{}{}",
+                    f.form.label(),
+                    if f.form == best.form { " (chosen)" } else { "" }
+                ),
+                f.p().to_string(),
+                format!("{:.2}", f.aic()),
+                format!("{:.2}", f.aicc()),
+                format!("{:.2}", f.bic()),
+                format!("{:.3}", f.loo),
+                f.names
+                    .iter()
+                    .zip(&f.parameters)
+                    .zip(&f.intervals)
+                    .map(|((n, v), (a, b))| format!("{n} = {v:.4} [{a:.4}, {b:.4}]"))
+                    .collect::<Vec<_>>()
+                    .join("; "),
+            ]),
+            Err(e) => cmp.rows.push(vec![
+                s.form.label(),
+                s.form.parameters().to_string(),
+                "-".into(),
+                "-".into(),
+                "-".into(),
+                "-".into(),
+                format!("not fitted: {e}"),
+            ]),
+        }
+    }
+    cmp
+}
+
 pub fn build(options: &ReportOptions) -> Result<(Report, Vec<crate::data::FileInfo>), String> {
     let d = &options.data_dir;
     let lo = LoadOptions::default();
@@ -110,7 +165,7 @@ pub fn build(options: &ReportOptions) -> Result<(Report, Vec<crate::data::FileIn
         &lo,
     )
     .map_err(fail("synthetic data"))?;
-    let files: Vec<_> = sph.files.iter().chain(&exp.files).chain(&syn.files).cloned().collect();
+    let mut files: Vec<_> = sph.files.iter().chain(&exp.files).chain(&syn.files).cloned().collect();
     let laws = LawLibrary::shipped();
     let mut report = Report {
         title: "penfit report: b0 refit, confidence bands and model comparison".into(),
@@ -194,52 +249,7 @@ pub fn build(options: &ReportOptions) -> Result<(Report, Vec<crate::data::FileIn
             log_y: false,
             series,
         };
-        let mut cmp = Table {
-            header: [
-                "form",
-                "p",
-                "AIC",
-                "AICc",
-                "BIC",
-                "LOO-CV",
-                "parameters (95% intervals)",
-            ]
-            .map(String::from)
-            .to_vec(),
-            rows: vec![],
-        };
-        for s in &r.comparison.scores {
-            match &s.fit {
-                Ok(f) => cmp.rows.push(vec![
-                    format!(
-                        "{}{}",
-                        f.form.label(),
-                        if f.form == best.form { " (chosen)" } else { "" }
-                    ),
-                    f.p().to_string(),
-                    format!("{:.2}", f.aic()),
-                    format!("{:.2}", f.aicc()),
-                    format!("{:.2}", f.bic()),
-                    format!("{:.3}", f.loo),
-                    f.names
-                        .iter()
-                        .zip(&f.parameters)
-                        .zip(&f.intervals)
-                        .map(|((n, v), (a, b))| format!("{n} = {v:.4} [{a:.4}, {b:.4}]"))
-                        .collect::<Vec<_>>()
-                        .join("; "),
-                ]),
-                Err(e) => cmp.rows.push(vec![
-                    s.form.label(),
-                    s.form.parameters().to_string(),
-                    "-".into(),
-                    "-".into(),
-                    "-".into(),
-                    "-".into(),
-                    format!("not fitted: {e}"),
-                ]),
-            }
-        }
+        let cmp = comparison_table(&r.comparison, &best);
         let quartic = laws.resolve("quartic", Some(target_name)).map_err(|e| e.to_string())?;
         let checks = crate::fit::check_against(&best, &quartic.law, &r.points.iter().map(|p| p.v0).collect::<Vec<_>>());
         let inside = checks.iter().filter(|c| c.inside()).count();
@@ -610,6 +620,9 @@ pub fn build(options: &ReportOptions) -> Result<(Report, Vec<crate::data::FileIn
             format!("{:.4}", f.residual_rms * 1e3),
         ]);
     }
+    let (copper, copper_files) = super::new_target::section(d, "copper-ofhc", "copper-ofhc", COPPER_HOW)?;
+    files.extend(copper_files);
+    report.sections.push(copper);
     report.sections.push(Section {
         heading: "Depth-time fits and their residuals".into(),
         text: vec!["Three synthetic aluminium-1 histories (data/synthetic, depth noise sd 0.05 mm, every 5th sample drawn) with the fitted closed-form L(t); below, all residuals. They scatter evenly about zero with the stated noise, and the fitted b0 recovers the truth (data/synthetic/truth.toml).".into()],

@@ -7,6 +7,7 @@
 
 mod build;
 mod comparison;
+mod new_target;
 mod speed;
 pub mod svg;
 mod write;

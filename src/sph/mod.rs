@@ -11,6 +11,7 @@
 //! - [`penetration`]: a rigid flat-nosed projectile into an axisymmetric
 //!   target, written out as a shot the loader reads;
 //! - [`sweep`]: sweeps over targets and speeds split into shards (Slurm arrays).
+//! - [`shock_library`]: Mie-Gruneisen constants by target name (data/sph_eos.csv);
 //! - [`snapshot`]: the final state as CSV and the crater as an SVG chart.
 //!
 //! Not built yet: curved noses in the contact, non-reflecting boundaries, the
@@ -20,6 +21,7 @@ pub mod eos;
 pub mod kernel;
 pub mod neighbours;
 pub mod penetration;
+pub mod shock_library;
 pub mod snapshot;
 pub mod solid;
 pub mod strength;

@@ -9,6 +9,7 @@ use penfit::data::{load, write_dataset, Dataset, Format, LoadOptions};
 use penfit::io::atomic_write;
 use penfit::scene_spec::parse_speeds;
 use penfit::sph::penetration::Penetration;
+use penfit::sph::shock_library::ShockLibrary;
 use penfit::sph::{snapshot, sweep};
 use penfit::units::{parse_quantity, Quantity};
 use penfit::TargetLibrary;
@@ -100,15 +101,16 @@ pub struct SceneArgs {
     /// Target cylinder thickness.
     #[arg(long, default_value = "110mm")]
     target_depth: String,
-    /// Mie-Gruneisen bulk sound speed c0 (default: 6061 aluminium, Meyers 1994).
-    #[arg(long, default_value = "5350m/s")]
-    c0: String,
-    /// Mie-Gruneisen Us-up slope s.
-    #[arg(long, default_value_t = 1.34)]
-    slope: f64,
-    /// Mie-Gruneisen Gamma0.
-    #[arg(long, default_value_t = 2.0)]
-    gamma: f64,
+    /// Mie-Gruneisen bulk sound speed c0, e.g. 5350m/s (default: the target's
+    /// row in data/sph_eos.csv).
+    #[arg(long)]
+    c0: Option<String>,
+    /// Mie-Gruneisen Us-up slope s (default: data/sph_eos.csv).
+    #[arg(long)]
+    slope: Option<f64>,
+    /// Mie-Gruneisen Gamma0 (default: data/sph_eos.csv).
+    #[arg(long)]
+    gamma: Option<f64>,
     /// Output directory.
     #[arg(long, default_value = "data/sph")]
     out: PathBuf,
@@ -180,9 +182,29 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
         (None, "paper") => 0.25e-3,
         (None, other) => bail!("--resolution {other}: expected coarse or paper (or give --spacing)"),
     };
+    // The shock constants: each flag overrides the target's shipped row; a
+    // target without one needs all three flags.
+    let shipped = ShockLibrary::shipped().get(target.name());
+    let c0 = match (&a.c0, shipped) {
+        (Some(t), _) => quantity("c0", t, Quantity::Velocity)?,
+        (None, Some(s)) => s.c0,
+        (None, None) => bail!(
+            "target '{}' has no Mie-Gruneisen constants in data/sph_eos.csv (it has {}); pass --c0, --slope and --gamma",
+            target.name(),
+            ShockLibrary::shipped().names()
+        ),
+    };
+    let (slope, gamma) = match (a.slope, a.gamma, shipped) {
+        (Some(s), Some(g), _) => (s, g),
+        (s, g, Some(row)) => (s.unwrap_or(row.s), g.unwrap_or(row.gamma0)),
+        _ => bail!(
+            "target '{}' has no Mie-Gruneisen constants in data/sph_eos.csv; pass --slope and --gamma with --c0",
+            target.name()
+        ),
+    };
     let mut scene = Penetration::flat(
         &target,
-        (quantity("c0", &a.c0, Quantity::Velocity)?, a.slope, a.gamma),
+        (c0, slope, gamma),
         quantity("mass", &a.mass, Quantity::Mass)?,
         quantity("diameter", &a.diameter, Quantity::Length)?,
         speed,
