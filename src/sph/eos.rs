@@ -102,6 +102,35 @@ impl Eos {
         }
     }
 
+    /// The isentropic bulk sound speed squared, dp/drho at constant entropy =
+    /// dp/drho|_e + (p/rho^2) dp/de (m^2/s^2), at density rho and specific
+    /// energy e. A hot particle is stiffer than the reference state: its thermal
+    /// pressure Gamma0 rho0 e adds (p/rho^2) Gamma0 rho0, so a step limited by
+    /// the reference speed alone is too long for it. Never below 0.
+    pub fn sound_speed_squared(&self, rho: f64, e: f64) -> f64 {
+        match *self {
+            Eos::Linear { rho0, bulk_modulus } => bulk_modulus / rho0,
+            Eos::MieGruneisen { rho0, c0, s, gamma0 } => {
+                let eta = 1.0 - rho0 / rho;
+                let k = rho0 * c0 * c0;
+                // The Hugoniot term and its derivative in eta, as in `pressure`.
+                let (ph, dph) = if eta > 0.0 {
+                    let d = 1.0 - s * eta;
+                    if d > 0.05 {
+                        (k * eta / (d * d), k * (1.0 + s * eta) / (d * d * d))
+                    } else {
+                        (k * eta / 0.0025, k / 0.0025)
+                    }
+                } else {
+                    (k * eta, k)
+                };
+                let dp_drho_e = rho0 / (rho * rho) * (dph * (1.0 - 0.5 * gamma0 * eta) - 0.5 * gamma0 * ph);
+                let p = self.pressure(rho, e);
+                (dp_drho_e + p / (rho * rho) * gamma0 * rho0).max(0.0)
+            }
+        }
+    }
+
     /// The Hugoniot pressure and specific energy at eta = 1 - rho0/rho (Mie-Gruneisen:
     /// e_H = p_H eta / (2 rho0), the Rankine-Hugoniot energy jump from rest).
     pub fn hugoniot(&self, rho: f64) -> (f64, f64) {
@@ -144,6 +173,25 @@ mod tests {
         // Tension is linear in eta, and a huge compression stays finite.
         assert!(AL.pressure(2600.0, 0.0) < 0.0);
         assert!(AL.pressure(1e6, 0.0).is_finite());
+    }
+
+    #[test]
+    fn the_sound_speed_is_the_isentropic_derivative_of_the_pressure() {
+        // At rest it is c0.
+        assert!((AL.sound_speed_squared(2703.0, 0.0).sqrt() / 5350.0 - 1.0).abs() < 1e-12);
+        // Along an isentrope de = p/rho^2 drho, so c^2 = dp/drho there: a
+        // central difference along it, compressed, expanded and hot.
+        for (rho, e) in [(3200.0, 2e5), (2500.0, 1e4), (1200.0, 4e7), (2800.0, 1e6)] {
+            let c2 = AL.sound_speed_squared(rho, e);
+            let h = 1e-3 * rho;
+            let p0 = AL.pressure(rho, e);
+            let de = p0 / (rho * rho) * h;
+            let slope = (AL.pressure(rho + h, e + de) - AL.pressure(rho - h, e - de)) / (2.0 * h);
+            assert!((slope / c2 - 1.0).abs() < 1e-3, "rho {rho}, e {e}: {slope} against {c2}");
+        }
+        // A particle heated to 40 MJ/kg (seen near a punch's face before the
+        // step took this into account) is far stiffer than the reference.
+        assert!(AL.sound_speed_squared(1200.0, 4e7).sqrt() > 2.0 * 5350.0);
     }
 
     #[test]

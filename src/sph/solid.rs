@@ -72,9 +72,13 @@ impl Material {
         Ok(())
     }
 
-    /// The longitudinal (P-wave) speed at density rho, sqrt((K + 4G/3)/rho) (m/s).
-    pub fn wave_speed(&self, rho: f64) -> f64 {
-        ((self.eos.bulk_modulus() + 4.0 / 3.0 * self.shear_modulus) / rho).sqrt()
+    /// The longitudinal (P-wave) speed at density rho and specific energy e,
+    /// sqrt(c_bulk^2 + 4G/(3 rho)) (m/s), with the EOS's isentropic bulk speed
+    /// at that state, but never below the reference bulk modulus's K/rho (so a
+    /// particle in tension does not lengthen the step).
+    pub fn wave_speed(&self, rho: f64, e: f64) -> f64 {
+        let bulk = self.eos.sound_speed_squared(rho, e).max(self.eos.bulk_modulus() / rho);
+        (bulk + 4.0 / 3.0 * self.shear_modulus / rho).sqrt()
     }
 }
 
@@ -431,7 +435,7 @@ impl Simulation {
     pub fn stable_step(&self) -> f64 {
         let p = &self.particles;
         let fastest = (0..p.len())
-            .map(|i| self.material.wave_speed(p.rho[i]) + p.vx[i].hypot(p.vy[i]))
+            .map(|i| self.material.wave_speed(p.rho[i], p.e[i]) + p.vx[i].hypot(p.vy[i]))
             .fold(0.0, f64::max);
         self.settings.cfl * self.kernel.h() / fastest
     }
@@ -584,7 +588,7 @@ impl Simulation {
                 p: pr,
                 s: [sigma[0] / r2, sigma[1] / r2, sigma[2] / r2],
                 r: self.artificial(sigma, p.rho[i]),
-                c: m.wave_speed(p.rho[i]),
+                c: m.wave_speed(p.rho[i], p.e[i]),
                 mu: self.planar_mass(p, i),
                 vol: self.planar_mass(p, i) / p.rho[i],
             }
@@ -679,7 +683,7 @@ impl Simulation {
                 // Dashpots at the particle's state velocity; c from the
                 // reference density (the impedance of the undisturbed solid).
                 let rho0 = m.eos.rho0();
-                let (cl, cs) = (m.wave_speed(rho0), (m.shear_modulus / rho0).sqrt());
+                let (cl, cs) = (m.wave_speed(rho0, 0.0), (m.shear_modulus / rho0).sqrt());
                 let (cx, cy) = if p.absorb[i] == Absorb::NormalX {
                     (cl, cs)
                 } else {
