@@ -187,7 +187,10 @@ mod tests {
             let p0 = AL.pressure(rho, e);
             let de = p0 / (rho * rho) * h;
             let slope = (AL.pressure(rho + h, e + de) - AL.pressure(rho - h, e - de)) / (2.0 * h);
-            assert!((slope / c2 - 1.0).abs() < 1e-3, "rho {rho}, e {e}: {slope} against {c2}");
+            assert!(
+                (slope / c2 - 1.0).abs() < 1e-3,
+                "rho {rho}, e {e}: {slope} against {c2}"
+            );
         }
         // A particle heated to 40 MJ/kg (seen near a punch's face before the
         // step took this into account) is far stiffer than the reference.
