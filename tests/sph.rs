@@ -442,3 +442,28 @@ fn absorbing_ends_let_a_plane_wave_leave_and_book_its_energy() {
     assert!(free > 0.75, "free ends keep the waves: {free}");
     assert!(absorbed < 0.01, "absorbing ends keep {absorbed} of the energy");
 }
+
+#[test]
+fn pair_sums_conserve_momentum_and_do_not_depend_on_the_thread_count() {
+    // Each pair is evaluated once and its force given to both particles with
+    // opposite signs, so the strip's x momentum (no walls, periodic across)
+    // is conserved to rounding; the sums go through fixed blocks, so one thread
+    // and three give the same bits.
+    let run = |threads: usize| {
+        let (mut sim, _) = strip();
+        sim.settings.threads = threads;
+        let p0: f64 = (0..sim.particles.len())
+            .map(|i| sim.particles.mass[i] * sim.particles.vx[i])
+            .sum();
+        sim.run_until(3e-6);
+        let p1: f64 = (0..sim.particles.len())
+            .map(|i| sim.particles.mass[i] * sim.particles.vx[i])
+            .sum();
+        (p0, p1, sim.particles.vx.clone(), sim.particles.e.clone())
+    };
+    let (p0, p1, vx1, e1) = run(1);
+    assert!((p1 - p0).abs() < 1e-10 * p0.abs(), "momentum {p0:e} -> {p1:e}");
+    let (_, _, vx3, e3) = run(3);
+    assert_eq!(vx1, vx3);
+    assert_eq!(e1, e3);
+}

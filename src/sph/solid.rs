@@ -258,6 +258,28 @@ struct Rates {
     absorbed: f64,
 }
 
+impl Rates {
+    /// Adds another particle's partial sums (the hoop and boundary terms are
+    /// added afterwards, per particle).
+    fn add(&mut self, o: &Rates) {
+        self.drho += o.drho;
+        self.ax += o.ax;
+        self.ay += o.ay;
+        self.de += o.de;
+        self.de_visc += o.de_visc;
+        for a in 0..2 {
+            for b in 0..2 {
+                self.grad_v[a][b] += o.grad_v[a][b];
+            }
+        }
+        self.ay_wall += o.ay_wall;
+    }
+}
+
+/// How many interleaved sets of particles the pair sums are split into, each
+/// with its own buffer (fixed, so results do not depend on the thread count).
+const CHUNKS: usize = 4;
+
 /// A ghost particle: a copy shifted by dy across the periodic edge, the
 /// mirror image across the axis, or across the punch's face.
 #[derive(Debug, Clone, Copy)]
@@ -595,13 +617,26 @@ impl Simulation {
         });
         let (alpha, beta, h) = (self.settings.alpha, self.settings.beta, self.kernel.h());
         let axi = self.settings.geometry == Geometry::Axisymmetric;
-        let one = |i: usize| -> Rates {
-            let mut r = Rates::default();
+        // Each pair once: particle i takes its share and, when j is a real
+        // particle (not a ghost), j takes the mirror share; the ghosts' own
+        // rates are never needed. The particles are split into CHUNKS fixed
+        // contiguous blocks, each summed into its own buffer and the buffers
+        // added in order, so the result does not depend on the thread count.
+        let pairs = |i: usize, acc: &mut [Rates]| {
             let Pre {
-                s: si, r: ri, c: ci, ..
+                s: si,
+                r: ri,
+                c: ci,
+                mu: mi,
+                vol: vol_i,
+                ..
             } = pre[i];
             for &j in nb.of(i) {
                 let j = j as usize;
+                let real = j < n;
+                if real && j <= i {
+                    continue;
+                }
                 let (dx, dy) = (p.x[i] - p.x[j], p.y[i] - p.y[j]);
                 let dist = (dx * dx + dy * dy).sqrt();
                 if dist == 0.0 {
@@ -610,12 +645,12 @@ impl Simulation {
                 let dw = self.kernel.dw_dr(dist) / dist;
                 let (gx, gy) = (dw * dx, dw * dy);
                 let (vx, vy) = (p.vx[i] - p.vx[j], p.vy[i] - p.vy[j]);
-                let mj = pre[j].mu;
                 let Pre {
                     s: sj,
                     r: rj,
                     c: cj,
-                    vol,
+                    mu: mj,
+                    vol: vol_j,
                     ..
                 } = pre[j];
                 let vdotx = vx * dx + vy * dy;
@@ -635,29 +670,68 @@ impl Simulation {
                 let txx = si[0] + sj[0] - pi + f4 * (ri[0] + rj[0]);
                 let tyy = si[1] + sj[1] - pi + f4 * (ri[1] + rj[1]);
                 let txy = si[2] + sj[2] + f4 * (ri[2] + rj[2]);
+                // The pair force per unit mass product along grad_i W; j feels
+                // the opposite (grad_j W_ji = -grad_i W_ij).
                 let (fx, fy) = (txx * gx + txy * gy, txy * gx + tyy * gy);
-                r.ax += mj * fx;
-                r.ay += mj * fy;
-                if walls.get(j).copied().unwrap_or(false) {
-                    r.ay_wall += mj * fy;
-                }
                 let vg = vx * gx + vy * gy;
-                r.drho += mj * vg;
                 // The exact partner of the momentum equation: the pair's work
                 // (v_i - (r_j/r_i) v_j) . F, half to each particle; r_j/r_i = 1 in
                 // plane strain (|r| for the axis mirrors).
-                let ratio = if axi { p.x[j].abs() / p.x[i] } else { 1.0 };
+                let (xi, xj) = (p.x[i], p.x[j].abs());
+                let ratio = if axi { xj / xi } else { 1.0 };
                 let (wx, wy) = (p.vx[i] - ratio * p.vx[j], p.vy[i] - ratio * p.vy[j]);
-                r.de -= 0.5 * mj * (wx * fx + wy * fy);
-                // The viscous part of that work (force -Pi grad W), booked apart.
-                r.de_visc += 0.5 * mj * pi * (wx * gx + wy * gy);
-
-                // grad v_i = sum_j (m_j / rho_j) (v_j - v_i) (x) grad_i W_ij.
-                r.grad_v[0][0] -= vol * vx * gx;
-                r.grad_v[0][1] -= vol * vx * gy;
-                r.grad_v[1][0] -= vol * vy * gx;
-                r.grad_v[1][1] -= vol * vy * gy;
+                {
+                    let r = &mut acc[i];
+                    r.ax += mj * fx;
+                    r.ay += mj * fy;
+                    if walls.get(j).copied().unwrap_or(false) {
+                        r.ay_wall += mj * fy;
+                    }
+                    r.drho += mj * vg;
+                    r.de -= 0.5 * mj * (wx * fx + wy * fy);
+                    // The viscous part of that work (force -Pi grad W), booked apart.
+                    r.de_visc += 0.5 * mj * pi * (wx * gx + wy * gy);
+                    // grad v_i = sum_j (m_j / rho_j) (v_j - v_i) (x) grad_i W_ij.
+                    r.grad_v[0][0] -= vol_j * vx * gx;
+                    r.grad_v[0][1] -= vol_j * vx * gy;
+                    r.grad_v[1][0] -= vol_j * vy * gx;
+                    r.grad_v[1][1] -= vol_j * vy * gy;
+                }
+                if real {
+                    // j's share: the force -F, v_ji = -v_ij, grad_j W = -g, and
+                    // its own work (v_j - (r_i/r_j) v_i) . (-F).
+                    let ratio_j = if axi { xi / xj } else { 1.0 };
+                    let (ux, uy) = (p.vx[j] - ratio_j * p.vx[i], p.vy[j] - ratio_j * p.vy[i]);
+                    let r = &mut acc[j];
+                    r.ax -= mi * fx;
+                    r.ay -= mi * fy;
+                    r.drho += mi * vg;
+                    r.de += 0.5 * mi * (ux * fx + uy * fy);
+                    r.de_visc -= 0.5 * mi * pi * (ux * gx + uy * gy);
+                    r.grad_v[0][0] -= vol_i * vx * gx;
+                    r.grad_v[0][1] -= vol_i * vx * gy;
+                    r.grad_v[1][0] -= vol_i * vy * gx;
+                    r.grad_v[1][1] -= vol_i * vy * gy;
+                }
             }
+        };
+        let buffers: Vec<Vec<Rates>> = par_map(CHUNKS, threads.min(CHUNKS), |c| {
+            let mut acc = vec![Rates::default(); n];
+            let per = n.div_ceil(CHUNKS);
+            for i in (c * per)..((c + 1) * per).min(n) {
+                pairs(i, &mut acc);
+            }
+            acc
+        });
+        let mut summed = vec![Rates::default(); n];
+        for b in &buffers {
+            for (t, r) in summed.iter_mut().zip(b) {
+                t.add(r);
+            }
+        }
+        drop(buffers);
+        let post = |i: usize| -> Rates {
+            let mut r = summed[i];
             if axi {
                 // Hoop sources; particles sit off the axis (r > 0) by construction.
                 let rr = p.x[i].max(1e-3 * h);
@@ -702,7 +776,7 @@ impl Simulation {
             }
             r
         };
-        par_map(n, threads, one)
+        par_map(n, threads, post)
     }
 
     /// Advances base by dt with the given rates into a new state; returns it and
