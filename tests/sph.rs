@@ -179,7 +179,7 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
     // Shaw (2012) Table 3, SPH column: 3.6 g, 6.4 mm flat nose into aluminium-1
     // at 1.0 km/s stops at 20 mm. At the coarse 0.8 mm spacing (eight particles
     // across the nose) in a 20 x 40 mm absorbing-walled target penfit gets 15.9
-    // mm (0.64 mm: 16.8 mm; 0.4 mm: 19.1 mm): within 25% here.
+    // mm (0.64 mm: 16.8 mm; 0.4 mm: 18.7 mm): within 25% here.
     let dir = tempfile::tempdir().unwrap();
     let run = |extra: &[&str]| {
         sph_run_al1()
