@@ -272,19 +272,15 @@ impl Penetration {
                 self.target_radius, self.diameter
             )));
         }
-        if !(self.cfl > 0.0 && self.cfl <= 1.0) {
-            return Err(SphError::Parameter(format!(
-                "CFL number {}: expected a value in (0, 1]",
-                self.cfl
-            )));
+        // The numerical settings are checked here too, before any run's time
+        // is spent, by the same rules the simulation applies.
+        Settings {
+            cfl: self.cfl,
+            alpha: self.viscosity.0,
+            beta: self.viscosity.1,
+            ..Default::default()
         }
-        for (what, v) in [("alpha", self.viscosity.0), ("beta", self.viscosity.1)] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(SphError::Parameter(format!(
-                    "artificial viscosity {what} = {v}: expected a finite value >= 0"
-                )));
-            }
-        }
+        .validate()?;
         self.material.validate()
     }
 

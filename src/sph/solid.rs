@@ -103,6 +103,29 @@ pub struct Settings {
     pub geometry: Geometry,
 }
 
+impl Settings {
+    /// Checks the Courant number and the viscosity's coefficients.
+    ///
+    /// # Errors
+    /// [`SphError::Parameter`] naming the bad one and its domain.
+    pub fn validate(&self) -> Result<(), SphError> {
+        if !(self.cfl > 0.0 && self.cfl <= 1.0) {
+            return Err(SphError::Parameter(format!(
+                "CFL number {}: expected a value in (0, 1]",
+                self.cfl
+            )));
+        }
+        for (what, v) in [("alpha", self.alpha), ("beta", self.beta)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(SphError::Parameter(format!(
+                    "artificial viscosity {what} = {v}: expected a finite value >= 0"
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// The geometry of the 2D model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Geometry {
@@ -384,19 +407,7 @@ impl Simulation {
     pub fn new(particles: Particles, dx: f64, material: Material, settings: Settings) -> Result<Self, SphError> {
         material.validate()?;
         let kernel = CubicSpline::new(1.3 * dx)?;
-        if !(settings.cfl > 0.0 && settings.cfl <= 1.0) {
-            return Err(SphError::Parameter(format!(
-                "CFL number {}: expected a value in (0, 1]",
-                settings.cfl
-            )));
-        }
-        for (what, v) in [("alpha", settings.alpha), ("beta", settings.beta)] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(SphError::Parameter(format!(
-                    "artificial viscosity {what} = {v}: expected a finite value >= 0"
-                )));
-            }
-        }
+        settings.validate()?;
         let p = &particles;
         let n = p.len();
         let lens = [
