@@ -92,6 +92,28 @@ fn mc_series(mc: &crate::mc::McResult) -> Vec<Series> {
 ///
 /// # Errors
 /// A message if the shipped data cannot be read or a step of the chain fails.
+/// The fitted law's confidence band on b0 over `speeds` (m/s), drawn in km/s.
+pub(super) fn band_series(best: &crate::fit::LawFit, speeds: &[f64], color: &'static str) -> Series {
+    let band: Vec<(f64, f64)> = speeds.iter().map(|&v| best.band(v)).collect();
+    Series::Band {
+        name: format!("{} {:.0}% band", best.form.label(), best.level * 100.0),
+        color,
+        x: speeds.iter().map(|v| v / 1e3).collect(),
+        low: band.iter().map(|b| b.0).collect(),
+        high: band.iter().map(|b| b.1).collect(),
+    }
+}
+
+/// Each shot's fitted b0 against its speed (km/s), with its interval as a bar.
+pub(super) fn per_shot_points(r: &crate::fit::Refit, name: &str) -> Series {
+    Series::Points {
+        name: name.into(),
+        color: "#000000",
+        points: r.points.iter().map(|p| (p.v0 / 1e3, p.b0)).collect(),
+        errors: Some(r.shots.iter().map(|f| f.b0.best_interval()).collect()),
+    }
+}
+
 /// The law comparison as a table: each form's scores and parameters, the
 /// chosen one marked.
 pub(super) fn comparison_table(comparison: &crate::fit::Comparison, best: &crate::fit::LawFit) -> Table {
@@ -186,14 +208,7 @@ pub fn build(options: &ReportOptions) -> Result<(Report, Vec<crate::data::FileIn
             .clone();
         // --- b0 against v0 ---
         let mut series = Vec::new();
-        let band: Vec<(f64, f64)> = speeds_fine.iter().map(|&v| best.band(v)).collect();
-        series.push(Series::Band {
-            name: format!("{} {:.0}% band", best.form.label(), best.level * 100.0),
-            color: COLORS[0],
-            x: speeds_fine.iter().map(|v| v / 1e3).collect(),
-            low: band.iter().map(|b| b.0).collect(),
-            high: band.iter().map(|b| b.1).collect(),
-        });
+        series.push(band_series(&best, &speeds_fine, COLORS[0]));
         for (i, form) in [best.form, LawForm::Polynomial(1), LawForm::Bounded, LawForm::Constant]
             .iter()
             .enumerate()
@@ -235,12 +250,7 @@ pub fn build(options: &ReportOptions) -> Result<(Report, Vec<crate::data::FileIn
                 });
             }
         }
-        series.push(Series::Points {
-            name: "per-shot b0 (Table 3-4)".into(),
-            color: "#000000",
-            points: r.points.iter().map(|p| (p.v0 / 1e3, p.b0)).collect(),
-            errors: Some(r.shots.iter().map(|f| f.b0.best_interval()).collect()),
-        });
+        series.push(per_shot_points(&r, "per-shot b0 (Table 3-4)"));
         let b0_chart = Chart {
             title: format!("b0 against impact speed, {target_name}"),
             x_label: "impact speed v0 (km/s)".into(),

@@ -34,7 +34,6 @@ pub fn section(data: &Path, stem: &str, target: &str, how: &str) -> Result<(Sect
     let lo = r.points.iter().map(|p| p.v0).fold(f64::INFINITY, f64::min);
     let hi = r.points.iter().map(|p| p.v0).fold(0.0, f64::max);
     let speeds: Vec<f64> = (0..=40).map(|i| lo + (hi - lo) * f64::from(i) / 40.0).collect();
-    let band: Vec<(f64, f64)> = speeds.iter().map(|&v| best.band(v)).collect();
     let chart = Chart {
         title: format!("b0 against impact speed, {target} (penfit SPH)"),
         x_label: "impact speed v0 (km/s)".into(),
@@ -42,25 +41,14 @@ pub fn section(data: &Path, stem: &str, target: &str, how: &str) -> Result<(Sect
         log_x: false,
         log_y: false,
         series: vec![
-            Series::Band {
-                name: format!("{} {:.0}% band", best.form.label(), best.level * 100.0),
-                color: "#1f77b4",
-                x: speeds.iter().map(|v| v / 1e3).collect(),
-                low: band.iter().map(|b| b.0).collect(),
-                high: band.iter().map(|b| b.1).collect(),
-            },
+            super::build::band_series(&best, &speeds, "#1f77b4"),
             Series::Line {
                 name: format!("fitted {} (chosen)", best.form.label()),
                 color: "#1f77b4",
                 points: speeds.iter().map(|&v| (v / 1e3, best.eval(v))).collect(),
                 dashed: false,
             },
-            Series::Points {
-                name: "per-shot b0 (SPH histories)".into(),
-                color: "#000000",
-                points: r.points.iter().map(|p| (p.v0 / 1e3, p.b0)).collect(),
-                errors: Some(r.shots.iter().map(|f| f.b0.best_interval()).collect()),
-            },
+            super::build::per_shot_points(&r, "per-shot b0 (SPH histories)"),
         ],
     };
     let mut shots = Table {
