@@ -221,30 +221,17 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
     );
     let shots = dir.path().join("al1_shots.csv");
     let hist = dir.path().join("al1_histories.csv");
-    let check = common::penfit()
-        .args(["data", "check"])
-        .arg(&shots)
-        .arg(&hist)
-        .output()
-        .unwrap();
+    // A penfit command on the shot's two files.
+    let on_shot = |args: &[&str]| common::penfit().args(args).arg(&shots).arg(&hist).output().unwrap();
+    let check = on_shot(&["data", "check"]);
     assert!(check.status.success(), "{}", String::from_utf8_lossy(&check.stdout));
-    let fit = common::penfit()
-        .args(["fit", "shots"])
-        .arg(&shots)
-        .arg(&hist)
-        .output()
-        .unwrap();
+    let fit = on_shot(&["fit", "shots"]);
     assert!(fit.status.success(), "{}", String::from_utf8_lossy(&fit.stderr));
     // The at-rest interface stress A0 Y0 from the same history, with A0 fitted
     // beside b0. Table 2 of the paper has 1.45-1.48 GPa; penfit's SPH overshoots
     // (README, SPH section), so this asserts only that the fit runs and gives a
     // stress of the right order, 1-3 GPa.
-    let fit_a0 = common::penfit()
-        .args(["fit", "shots", "--fit-a0"])
-        .arg(&shots)
-        .arg(&hist)
-        .output()
-        .unwrap();
+    let fit_a0 = on_shot(&["fit", "shots", "--fit-a0"]);
     assert!(fit_a0.status.success(), "{}", String::from_utf8_lossy(&fit_a0.stderr));
     let table = String::from_utf8_lossy(&fit_a0.stdout).to_string();
     let a0: f64 = table
