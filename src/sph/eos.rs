@@ -125,7 +125,8 @@ impl Eos {
                     (k * eta, k)
                 };
                 let dp_drho_e = rho0 / (rho * rho) * (dph * (1.0 - 0.5 * gamma0 * eta) - 0.5 * gamma0 * ph);
-                let p = self.pressure(rho, e);
+                // The pressure from the same Hugoniot term, as `pressure` forms it.
+                let p = ph * (1.0 - 0.5 * gamma0 * eta) + gamma0 * rho0 * e;
                 (dp_drho_e + p / (rho * rho) * gamma0 * rho0).max(0.0)
             }
         }
