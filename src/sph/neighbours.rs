@@ -26,8 +26,22 @@ impl Neighbours {
     }
 
     /// Finds every pair closer than `radius` among positions (x, y), using
-    /// `threads` workers.
+    /// `threads` workers: each particle lists all its neighbours.
     pub fn build(x: &[f64], y: &[f64], radius: f64, threads: usize) -> Self {
+        Self::search(x, y, radius, threads, x.len(), false)
+    }
+
+    /// Each pair once, listed by its lower index, for the first `owners`
+    /// particles only (the rest, such as ghosts, get empty lists but appear in
+    /// the owners' lists): what a pair loop that gives each pair's share to
+    /// both particles needs. Half the distance tests of [`Neighbours::build`],
+    /// and each list is `build`'s with the lower indices left out, in the same
+    /// order, so a loop that skipped those computes the same sums bit for bit.
+    pub fn build_forward(x: &[f64], y: &[f64], radius: f64, threads: usize, owners: usize) -> Self {
+        Self::search(x, y, radius, threads, owners.min(x.len()), true)
+    }
+
+    fn search(x: &[f64], y: &[f64], radius: f64, threads: usize, owners: usize, forward: bool) -> Self {
         let n = x.len();
         if n == 0 {
             return Neighbours {
@@ -75,8 +89,11 @@ impl Neighbours {
                     let c = dy * nx + dx;
                     for &j in &sorted[count[c]..count[c + 1]] {
                         let j = j as usize;
+                        if if forward { j <= i } else { j == i } {
+                            continue;
+                        }
                         let (ddx, ddy) = (x[i] - x[j], y[i] - y[j]);
-                        if j != i && ddx * ddx + ddy * ddy < r2 {
+                        if ddx * ddx + ddy * ddy < r2 {
                             out.push(j as u32);
                         }
                     }
@@ -84,13 +101,13 @@ impl Neighbours {
             }
         };
         let threads = threads.clamp(1, 64);
-        let per = n.div_ceil(threads);
+        let per = owners.div_ceil(threads).max(1);
         let parts: Vec<(Vec<usize>, Vec<u32>)> = std::thread::scope(|s| {
             let handles: Vec<_> = (0..threads)
                 .map(|t| {
                     let find = &find;
                     s.spawn(move || {
-                        let (lo, hi) = (t * per, ((t + 1) * per).min(n));
+                        let (lo, hi) = ((t * per).min(owners), ((t + 1) * per).min(owners));
                         let mut lens = Vec::with_capacity(hi.saturating_sub(lo));
                         let mut list = Vec::new();
                         for i in lo..hi {
@@ -117,6 +134,8 @@ impl Neighbours {
             }
             list.extend(part);
         }
+        // The particles beyond the owners have no list.
+        start.resize(n + 1, list.len());
         Neighbours { start, list }
     }
 }
@@ -151,5 +170,20 @@ mod tests {
             }
         }
         assert!(Neighbours::build(&[], &[], 1.0, 2).is_empty());
+        // The forward lists: build's lists for the owners, lower indices left
+        // out, in the same order; none beyond the owners.
+        let owners = 1100;
+        let full = Neighbours::build(&x, &y, radius, 1);
+        for threads in [1, 3] {
+            let fwd = Neighbours::build_forward(&x, &y, radius, threads, owners);
+            for i in 0..n {
+                let want: Vec<u32> = if i < owners {
+                    full.of(i).iter().copied().filter(|&j| j as usize > i).collect()
+                } else {
+                    vec![]
+                };
+                assert_eq!(fwd.of(i), &want[..], "particle {i}");
+            }
+        }
     }
 }

@@ -633,7 +633,8 @@ impl Simulation {
         // rates are never needed. The particles are split into CHUNKS fixed
         // contiguous blocks, each summed into its own buffer and the buffers
         // added in order, so the result does not depend on the thread count.
-        let pairs = |i: usize, acc: &mut [Rates]| {
+        // `acc` holds the rates of particles `base..`.
+        let pairs = |i: usize, acc: &mut [Rates], base: usize| {
             let Pre {
                 s: si,
                 r: ri,
@@ -692,7 +693,7 @@ impl Simulation {
                 let ratio = if axi { xj / xi } else { 1.0 };
                 let (wx, wy) = (p.vx[i] - ratio * p.vx[j], p.vy[i] - ratio * p.vy[j]);
                 {
-                    let r = &mut acc[i];
+                    let r = &mut acc[i - base];
                     r.ax += mj * fx;
                     r.ay += mj * fy;
                     if walls.get(j).copied().unwrap_or(false) {
@@ -713,7 +714,7 @@ impl Simulation {
                     // its own work (v_j - (r_i/r_j) v_i) . (-F).
                     let ratio_j = if axi { xi / xj } else { 1.0 };
                     let (ux, uy) = (p.vx[j] - ratio_j * p.vx[i], p.vy[j] - ratio_j * p.vy[i]);
-                    let r = &mut acc[j];
+                    let r = &mut acc[j - base];
                     r.ax -= mi * fx;
                     r.ay -= mi * fy;
                     r.drho += mi * vg;
@@ -726,17 +727,27 @@ impl Simulation {
                 }
             }
         };
-        let buffers: Vec<Vec<Rates>> = par_map(CHUNKS, threads.min(CHUNKS), |c| {
-            let mut acc = vec![Rates::default(); n];
-            let per = n.div_ceil(CHUNKS);
-            for i in (c * per)..((c + 1) * per).min(n) {
-                pairs(i, &mut acc);
+        // A block's buffer spans only the particles its pairs reach: from its
+        // first particle to the highest real partner (the lists are sorted by
+        // cell, so this is a band of a few rows past the block), not all n.
+        // Adding the blocks in order over their spans gives the same sums as
+        // adding full-length buffers whose other entries are zero.
+        let per = n.div_ceil(CHUNKS);
+        let buffers: Vec<(usize, Vec<Rates>)> = par_map(CHUNKS, threads.min(CHUNKS), |c| {
+            let (lo, hi) = ((c * per).min(n), ((c + 1) * per).min(n));
+            let reach = (lo..hi)
+                .flat_map(|i| nb.of(i).iter().map(|&j| j as usize).filter(|&j| j < n))
+                .max()
+                .map_or(hi, |j| (j + 1).max(hi));
+            let mut acc = vec![Rates::default(); reach - lo];
+            for i in lo..hi {
+                pairs(i, &mut acc, lo);
             }
-            acc
+            (lo, acc)
         });
         let mut summed = vec![Rates::default(); n];
-        for b in &buffers {
-            for (t, r) in summed.iter_mut().zip(b) {
+        for (lo, b) in &buffers {
+            for (t, r) in summed[*lo..].iter_mut().zip(b) {
                 t.add(r);
             }
         }
@@ -827,7 +838,7 @@ impl Simulation {
             .collect();
         let punch0 = self.punch.map_or((0.0, 0.0), |p| (p.face, p.velocity));
         let ext = self.with_ghosts(&self.particles, &map, punch0);
-        let nb = Neighbours::build(&ext.x, &ext.y, self.kernel.support(), self.settings.threads);
+        let nb = Neighbours::build_forward(&ext.x, &ext.y, self.kernel.support(), self.settings.threads, n);
         let r0 = self.rates(&ext, &nb, n, &walls);
         let (half, _) = self.advance(&self.particles, &r0, &self.particles, 0.5 * dt);
         // The punch by the same midpoint rule: its force is the reaction to the
