@@ -81,20 +81,29 @@ impl Neighbours {
             sorted[fill[c]] = i as u32;
             fill[c] += 1;
         }
+        // The positions in cell order, so a cell's candidates are read from
+        // contiguous memory.
+        let xs: Vec<f64> = sorted.iter().map(|&j| x[j as usize]).collect();
+        let ys: Vec<f64> = sorted.iter().map(|&j| y[j as usize]).collect();
         let r2 = radius * radius;
         let find = |i: usize, out: &mut Vec<u32>| {
             let (cx, cy) = cell_of(i);
+            let (xi, yi) = (x[i], y[i]);
             for dy in cy.saturating_sub(1)..=(cy + 1).min(ny - 1) {
                 for dx in cx.saturating_sub(1)..=(cx + 1).min(nx - 1) {
                     let c = dy * nx + dx;
-                    for &j in &sorted[count[c]..count[c + 1]] {
-                        let j = j as usize;
-                        if if forward { j <= i } else { j == i } {
-                            continue;
-                        }
-                        let (ddx, ddy) = (x[i] - x[j], y[i] - y[j]);
-                        if ddx * ddx + ddy * ddy < r2 {
-                            out.push(j as u32);
+                    let (lo, hi) = (count[c], count[c + 1]);
+                    // A cell lists its particles in increasing index (the
+                    // counting sort is stable): forward lists start past i.
+                    let from = if forward {
+                        lo + sorted[lo..hi].partition_point(|&j| j as usize <= i)
+                    } else {
+                        lo
+                    };
+                    for ((&j, &xj), &yj) in sorted[from..hi].iter().zip(&xs[from..hi]).zip(&ys[from..hi]) {
+                        let (ddx, ddy) = (xi - xj, yi - yj);
+                        if ddx * ddx + ddy * ddy < r2 && j as usize != i {
+                            out.push(j);
                         }
                     }
                 }

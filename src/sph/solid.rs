@@ -349,6 +349,8 @@ struct Pre {
     c: f64,
     mu: f64,
     vol: f64,
+    /// 1/|r| in axisymmetry (the pair work's r_j/r_i without a division per pair).
+    inv_r: f64,
 }
 
 /// `f(0), ..., f(n - 1)` computed by `threads` workers on contiguous ranges, in order.
@@ -624,8 +626,10 @@ impl Simulation {
                 c: m.wave_speed(p.rho[i], p.e[i]),
                 mu: self.planar_mass(p, i),
                 vol: self.planar_mass(p, i) / p.rho[i],
+                inv_r: 1.0 / p.x[i].abs(),
             }
         });
+        let inv_w_dx = 1.0 / self.w_dx;
         let (alpha, beta, h) = (self.settings.alpha, self.settings.beta, self.kernel.h());
         let axi = self.settings.geometry == Geometry::Axisymmetric;
         // Each pair once: particle i takes its share and, when j is a real
@@ -641,8 +645,13 @@ impl Simulation {
                 c: ci,
                 mu: mi,
                 vol: vol_i,
+                inv_r: inv_ri,
                 ..
             } = pre[i];
+            // i's own sums stay in registers through its list (a store to
+            // acc[j] could alias acc[i] for all the compiler knows) and are
+            // added to what earlier particles gave it once, at the end.
+            let mut own = Rates::default();
             for &j in nb.of(i) {
                 let j = j as usize;
                 let real = j < n;
@@ -663,19 +672,23 @@ impl Simulation {
                     c: cj,
                     mu: mj,
                     vol: vol_j,
+                    inv_r: inv_rj,
                     ..
                 } = pre[j];
                 let vdotx = vx * dx + vy * dy;
                 let pi = if vdotx < 0.0 {
-                    let mu = h * vdotx / (dist * dist + 0.01 * h * h);
+                    // Monaghan's (-alpha c mu + beta mu^2)/rho_bar with
+                    // mu = h v.x/(r^2 + 0.01 h^2), over one division.
+                    let hv = h * vdotx;
+                    let d2 = dist * dist + 0.01 * h * h;
                     let rho_bar = 0.5 * (p.rho[i] + p.rho[j]);
-                    (-alpha * 0.5 * (ci + cj) * mu + beta * mu * mu) / rho_bar
+                    (-alpha * 0.5 * (ci + cj) * hv * d2 + beta * hv * hv) / (d2 * d2 * rho_bar)
                 } else {
                     0.0
                 };
                 let tensile = ri != [0.0; 3] || rj != [0.0; 3];
                 let f4 = if tensile {
-                    (self.kernel.w(dist) / self.w_dx).powi(4)
+                    (self.kernel.w(dist) * inv_w_dx).powi(4)
                 } else {
                     0.0
                 };
@@ -690,10 +703,10 @@ impl Simulation {
                 // (v_i - (r_j/r_i) v_j) . F, half to each particle; r_j/r_i = 1 in
                 // plane strain (|r| for the axis mirrors).
                 let (xi, xj) = (p.x[i], p.x[j].abs());
-                let ratio = if axi { xj / xi } else { 1.0 };
+                let ratio = if axi { xj * inv_ri } else { 1.0 };
                 let (wx, wy) = (p.vx[i] - ratio * p.vx[j], p.vy[i] - ratio * p.vy[j]);
                 {
-                    let r = &mut acc[i - base];
+                    let r = &mut own;
                     r.ax += mj * fx;
                     r.ay += mj * fy;
                     if walls.get(j).copied().unwrap_or(false) {
@@ -712,7 +725,7 @@ impl Simulation {
                 if real {
                     // j's share: the force -F, v_ji = -v_ij, grad_j W = -g, and
                     // its own work (v_j - (r_i/r_j) v_i) . (-F).
-                    let ratio_j = if axi { xi / xj } else { 1.0 };
+                    let ratio_j = if axi { xi * inv_rj } else { 1.0 };
                     let (ux, uy) = (p.vx[j] - ratio_j * p.vx[i], p.vy[j] - ratio_j * p.vy[i]);
                     let r = &mut acc[j - base];
                     r.ax -= mi * fx;
@@ -726,6 +739,7 @@ impl Simulation {
                     r.grad_v[1][1] -= vol_i * vy * gy;
                 }
             }
+            acc[i - base].add(&own);
         };
         // A block's buffer spans only the particles its pairs reach: from its
         // first particle to the highest real partner (the lists are sorted by
