@@ -353,6 +353,32 @@ struct Pre {
     inv_r: f64,
 }
 
+/// Monaghan's (2000) artificial stress for stress sigma = (xx, yy, xy) (Pa)
+/// at density rho, divided by rho^2: -eps sigma_k/rho^2 on each tensile
+/// principal stress sigma_k, rotated back to x-y.
+///
+/// The principal axes come without trigonometry: with the principal angle
+/// theta = atan2(2 sxy, sxx - syy)/2, cos 2 theta = d/R and sin 2 theta = sxy/R
+/// (d = (sxx - syy)/2, R = |(d, sxy)|); theta = 0 when the stress is isotropic.
+fn artificial_stress(eps: f64, sigma: [f64; 3], rho: f64) -> [f64; 3] {
+    if eps == 0.0 {
+        return [0.0; 3];
+    }
+    let (sxx, syy, sxy) = (sigma[0], sigma[1], sigma[2]);
+    let (mean, d) = (0.5 * (sxx + syy), 0.5 * (sxx - syy));
+    let radius = (d * d + sxy * sxy).sqrt();
+    let (c2, s2) = if radius > 0.0 {
+        (d / radius, sxy / radius)
+    } else {
+        (1.0, 0.0)
+    };
+    let (cc, ss, cs) = (0.5 * (1.0 + c2), 0.5 * (1.0 - c2), 0.5 * s2);
+    let (p1, p2) = (mean + radius, mean - radius);
+    let r1 = if p1 > 0.0 { -eps * p1 / (rho * rho) } else { 0.0 };
+    let r2 = if p2 > 0.0 { -eps * p2 / (rho * rho) } else { 0.0 };
+    [cc * r1 + ss * r2, ss * r1 + cc * r2, cs * (r1 - r2)]
+}
+
 /// `f(0), ..., f(n - 1)` computed by `threads` workers on contiguous ranges, in order.
 fn par_map<T: Send, F: Fn(usize) -> T + Sync>(n: usize, threads: usize, f: F) -> Vec<T> {
     let per = n.div_ceil(threads.max(1)).max(1);
@@ -492,22 +518,7 @@ impl Simulation {
     /// The artificial stress of one particle (Gray et al. 2001): -eps sigma'/rho^2
     /// for each tensile principal stress sigma', rotated back to x, y.
     fn artificial(&self, sigma: [f64; 3], rho: f64) -> [f64; 3] {
-        let eps = self.settings.artificial_stress;
-        if eps == 0.0 {
-            return [0.0; 3];
-        }
-        let (sxx, syy, sxy) = (sigma[0], sigma[1], sigma[2]);
-        let theta = 0.5 * (2.0 * sxy).atan2(sxx - syy);
-        let (sn, cs) = theta.sin_cos();
-        let s1 = cs * cs * sxx + 2.0 * cs * sn * sxy + sn * sn * syy;
-        let s2 = sn * sn * sxx - 2.0 * cs * sn * sxy + cs * cs * syy;
-        let r1 = if s1 > 0.0 { -eps * s1 / (rho * rho) } else { 0.0 };
-        let r2 = if s2 > 0.0 { -eps * s2 / (rho * rho) } else { 0.0 };
-        [
-            cs * cs * r1 + sn * sn * r2,
-            sn * sn * r1 + cs * cs * r2,
-            cs * sn * (r1 - r2),
-        ]
+        artificial_stress(self.settings.artificial_stress, sigma, rho)
     }
 
     /// Which particles get ghosts, and how: a shift across the periodic edge
@@ -1019,6 +1030,42 @@ mod tests {
             axisymmetric()
         )
         .is_err());
+    }
+
+    #[test]
+    fn the_artificial_stress_equals_the_rotation_to_principal_axes() {
+        // Against the textbook form: rotate by theta = atan2(2 sxy, sxx - syy)/2,
+        // act on the tensile principal stresses, rotate back.
+        let textbook = |eps: f64, sg: [f64; 3], rho: f64| {
+            let (sxx, syy, sxy) = (sg[0], sg[1], sg[2]);
+            let (sn, cs) = (0.5 * (2.0 * sxy).atan2(sxx - syy)).sin_cos();
+            let s1 = cs * cs * sxx + 2.0 * cs * sn * sxy + sn * sn * syy;
+            let s2 = sn * sn * sxx - 2.0 * cs * sn * sxy + cs * cs * syy;
+            let r1 = if s1 > 0.0 { -eps * s1 / (rho * rho) } else { 0.0 };
+            let r2 = if s2 > 0.0 { -eps * s2 / (rho * rho) } else { 0.0 };
+            [
+                cs * cs * r1 + sn * sn * r2,
+                sn * sn * r1 + cs * cs * r2,
+                cs * sn * (r1 - r2),
+            ]
+        };
+        let values = [-3e9, -1e8, -1.0, 0.0, 2.5e7, 4e8, 1e9];
+        for &a in &values {
+            for &b in &values {
+                for &c in &values {
+                    let sg = [a, b, c];
+                    let got = artificial_stress(0.3, sg, 2710.0);
+                    let want = textbook(0.3, sg, 2710.0);
+                    // Both round the principal stresses to an ulp of the
+                    // largest component, which sets the scale of the error.
+                    let scale = 0.3 * sg.iter().fold(0.0_f64, |m, v| m.max(v.abs())) / (2710.0 * 2710.0);
+                    for k in 0..3 {
+                        assert!((got[k] - want[k]).abs() <= 1e-14 * scale, "{sg:?}: {got:?} vs {want:?}");
+                    }
+                }
+            }
+        }
+        assert_eq!(artificial_stress(0.0, [1e9, 1e9, 1e9], 2710.0), [0.0; 3]);
     }
 
     #[test]
