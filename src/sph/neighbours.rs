@@ -111,28 +111,33 @@ impl Neighbours {
         };
         let threads = threads.clamp(1, 64);
         let per = owners.div_ceil(threads).max(1);
+        let part = |t: usize| {
+            let (lo, hi) = ((t * per).min(owners), ((t + 1) * per).min(owners));
+            let mut lens = Vec::with_capacity(hi.saturating_sub(lo));
+            let mut list = Vec::new();
+            for i in lo..hi {
+                let before = list.len();
+                find(i, &mut list);
+                lens.push(list.len() - before);
+            }
+            (lens, list)
+        };
+        // The calling thread searches the first part itself: one spawn fewer.
         let parts: Vec<(Vec<usize>, Vec<u32>)> = std::thread::scope(|s| {
-            let handles: Vec<_> = (0..threads)
+            let handles: Vec<_> = (1..threads)
                 .map(|t| {
-                    let find = &find;
-                    s.spawn(move || {
-                        let (lo, hi) = ((t * per).min(owners), ((t + 1) * per).min(owners));
-                        let mut lens = Vec::with_capacity(hi.saturating_sub(lo));
-                        let mut list = Vec::new();
-                        for i in lo..hi {
-                            let before = list.len();
-                            find(i, &mut list);
-                            lens.push(list.len() - before);
-                        }
-                        (lens, list)
-                    })
+                    let part = &part;
+                    s.spawn(move || part(t))
                 })
                 .collect();
+            let mut parts = vec![part(0)];
             // A worker's panic is a bug: re-raise it rather than lose its particles.
-            handles
-                .into_iter()
-                .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
-                .collect()
+            parts.extend(
+                handles
+                    .into_iter()
+                    .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e))),
+            );
+            parts
         });
         let mut start = Vec::with_capacity(n + 1);
         start.push(0);

@@ -380,21 +380,27 @@ fn artificial_stress(eps: f64, sigma: [f64; 3], rho: f64) -> [f64; 3] {
 }
 
 /// `f(0), ..., f(n - 1)` computed by `threads` workers on contiguous ranges, in order.
+/// The calling thread takes the first range itself, so a call spawns one
+/// thread fewer (a spawn and join cost about 40 us here, several times a step).
 fn par_map<T: Send, F: Fn(usize) -> T + Sync>(n: usize, threads: usize, f: F) -> Vec<T> {
     let per = n.div_ceil(threads.max(1)).max(1);
+    if per >= n {
+        return (0..n).map(f).collect();
+    }
     std::thread::scope(|s| {
-        let handles: Vec<_> = (0..n)
+        let handles: Vec<_> = (per..n)
             .step_by(per)
             .map(|lo| {
                 let f = &f;
                 s.spawn(move || (lo..(lo + per).min(n)).map(f).collect::<Vec<T>>())
             })
             .collect();
+        let mut out: Vec<T> = (0..per).map(&f).collect();
         // A worker's panic is a bug: re-raise it rather than return fewer rates.
-        handles
-            .into_iter()
-            .flat_map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
-            .collect()
+        for h in handles {
+            out.extend(h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)));
+        }
+        out
     })
 }
 
