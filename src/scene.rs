@@ -195,7 +195,7 @@ impl PreparedScene {
     /// # Errors
     /// As [`PreparedScene::motion`], and the quadrature's errors for an
     /// instantaneous law.
-    #[inline]
+    #[inline(always)]
     pub fn depth(&self, v0: f64) -> Result<Option<f64>, PhysicsError> {
         if let FastB0::Quartic {
             c: [c0, c1, c2, c3, c4],
