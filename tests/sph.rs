@@ -92,6 +92,52 @@ fn the_energy_balance_closes_and_viscous_heating_is_booked() {
 }
 
 #[test]
+fn the_acceleration_correction_returns_the_smooth_viscous_loss_and_conserves() {
+    // The strip with the penetration runs' viscosity (alpha 1, beta 2), with
+    // and without Shaw and Reid's correction: the smooth pulse is what the
+    // correction spares, so far less is dissipated, while kinetic + internal
+    // energy and the momentum along the strip stay conserved.
+    let run = |kappa: f64| {
+        let (sim, dx) = strip();
+        let settings = Settings {
+            alpha: 1.0,
+            beta: 2.0,
+            acceleration_correction: kappa,
+            ..sim.settings
+        };
+        let mut sim = Simulation::new(sim.particles, dx, elastic(), settings).unwrap();
+        let momentum = |s: &Simulation| {
+            let p = &s.particles;
+            (0..p.len()).map(|i| p.mass[i] * p.vx[i]).sum::<f64>()
+        };
+        let (e0, p0) = (sim.energies(), momentum(&sim));
+        sim.run_until(10e-6);
+        let (e1, p1) = (sim.energies(), momentum(&sim));
+        let total = |e: &penfit::sph::solid::Energies| e.kinetic + e.internal;
+        let drift = (total(&e1) - total(&e0)).abs() / total(&e0);
+        assert!(drift < 1e-3, "kappa {kappa}: kinetic + internal drifts by {drift:e}");
+        assert!((p1 / p0 - 1.0).abs() < 1e-9, "kappa {kappa}: momentum {p0:e} -> {p1:e}");
+        e1.viscous / e0.kinetic
+    };
+    let (plain, corrected) = (run(0.0), run(1.0));
+    eprintln!("viscous loss: {plain:.4} of the pulse's energy plain, {corrected:.4} corrected");
+    assert!(plain > 0.01, "the plain viscosity must dissipate measurably: {plain}");
+    assert!(
+        corrected >= 0.0 && corrected < 0.5 * plain,
+        "corrected loss {corrected} against plain {plain}"
+    );
+    let bad = Settings {
+        acceleration_correction: 1.5,
+        ..Settings::default()
+    };
+    let err = bad.validate().unwrap_err().to_string();
+    assert!(
+        err.contains("acceleration correction") && err.contains("[0, 1]"),
+        "{err}"
+    );
+}
+
+#[test]
 fn bad_inputs_are_refused_with_the_parameter_named() {
     let p = Particles::lattice(3, 3, 1e-3, 0.0, 0.0, RHO);
     let mut m = elastic();
@@ -120,6 +166,7 @@ fn a_slow_penetration_conserves_energy_and_a_bad_scene_is_refused() {
         material: aluminium(0.4e9),
         mass: 3.6e-3,
         diameter: 6.4e-3,
+        nose: penfit::nose::Nose::Flat(penfit::nose::Flat),
         speed: 300.0,
         spacing: 0.8e-3,
         target_radius: 0.02,
@@ -127,6 +174,7 @@ fn a_slow_penetration_conserves_energy_and_a_bad_scene_is_refused() {
         max_time: 200e-6,
         cfl: 0.3,
         viscosity: (1.0, 2.0),
+        acceleration_correction: 0.0,
         absorbing: true,
     };
     let out = scene.run(2, &|_, _| {}).unwrap();
@@ -159,6 +207,70 @@ fn a_slow_penetration_conserves_energy_and_a_bad_scene_is_refused() {
 }
 
 /// `penfit sph run` for the paper's 3.6 g, 6.4 mm flat nose into aluminium-1.
+#[test]
+fn curved_noses_penetrate_deeper_than_a_flat_one_and_nothing_passes_them() {
+    // 600 m/s into aluminium-1 at 0.8 mm. The model's order at this speed
+    // (quartic b0): flat 9.9, hemisphere 11.4, ogive CRH 3 13.2 mm; the
+    // coarse SPH (measured 7.3, 12.1 and 12.6 mm) must keep flat < hemisphere
+    // and flat < ogive, stop, close its energy within 30% (measured +6.5%,
+    // -0.1% and -22.5%, the contact corrections' loss booked: the ogive's
+    // deficit is an open question, README), and leave no particle inside the
+    // projectile by more than half a spacing.
+    use penfit::nose::{Flat, Hemisphere, Nose, Ogive};
+    use penfit::sph::nose_surface::NoseSurface;
+    use penfit::sph::penetration::{aluminium, Penetration};
+    let shot = |nose: Nose| {
+        let scene = Penetration {
+            material: aluminium(0.4e9),
+            mass: 3.6e-3,
+            diameter: 6.4e-3,
+            nose: nose.clone(),
+            speed: 600.0,
+            spacing: 0.8e-3,
+            target_radius: 0.02,
+            target_depth: 0.04,
+            max_time: 200e-6,
+            cfl: 0.3,
+            viscosity: (1.0, 2.0),
+            acceleration_correction: 0.0,
+            absorbing: true,
+        };
+        let out = scene.run(2, &|_, _| {}).unwrap();
+        assert!(out.stopped, "{}", nose.describe());
+        assert!(
+            out.energy_error().abs() < 0.3,
+            "{}: energy {}",
+            nose.describe(),
+            out.energy_error()
+        );
+        let depth = out.history.last().unwrap().depth;
+        let surface = NoseSurface::new(&nose, 3.2e-3).unwrap();
+        let tip = -depth + 0.4e-3;
+        let p = &out.target;
+        let inside = (0..p.len()).filter(|&i| surface.inside(p.x[i], p.y[i] - tip)).count();
+        assert_eq!(
+            inside,
+            0,
+            "{}: {inside} particles inside the projectile",
+            nose.describe()
+        );
+        eprintln!(
+            "{}: {:.2} mm, energy {:+.3}",
+            nose.describe(),
+            depth * 1e3,
+            out.energy_error()
+        );
+        depth
+    };
+    let flat = shot(Nose::Flat(Flat));
+    let hemisphere = shot(Nose::Hemisphere(Hemisphere));
+    let ogive = shot(Nose::Ogive(Ogive::new(3.0).unwrap()));
+    assert!(
+        hemisphere > flat && ogive > flat,
+        "flat {flat}, hemisphere {hemisphere}, ogive {ogive}"
+    );
+}
+
 fn sph_run_al1() -> std::process::Command {
     let mut c = common::penfit();
     c.args([
@@ -310,6 +422,25 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
     let err = String::from_utf8_lossy(&bad.stderr);
     assert!(err.contains("steel-x") && err.contains("--c0"), "{err}");
     assert!(!dir.path().join("x_shots.csv").exists());
+    // Noses: a bad one and a profile file are refused before any run, and an
+    // acceleration correction outside [0, 1] too.
+    let profile = dir.path().join("nose.csv");
+    std::fs::write(&profile, "x_mm,r_mm\n0,0\n1,3.2\n").unwrap();
+    for (flag, value, want) in [
+        ("--nose", "cone:95deg", "half-angle"),
+        ("--nose", profile.to_str().unwrap(), "profile nose cannot be written"),
+        ("--acceleration-correction", "2", "acceleration correction"),
+    ] {
+        let bad = sph_run_al1()
+            .args(["--speed", "1km/s", flag, value, "--name", "x", "--out"])
+            .arg(dir.path())
+            .output()
+            .unwrap();
+        assert!(!bad.status.success(), "{flag} {value}");
+        let err = String::from_utf8_lossy(&bad.stderr);
+        assert!(err.contains(want), "{flag} {value}: {err}");
+        assert!(!dir.path().join("x_shots.csv").exists());
+    }
 }
 
 #[test]

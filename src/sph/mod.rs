@@ -20,6 +20,7 @@
 pub mod eos;
 pub mod kernel;
 pub mod neighbours;
+pub mod nose_surface;
 pub mod penetration;
 pub mod shock_library;
 pub mod snapshot;

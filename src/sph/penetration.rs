@@ -1,12 +1,12 @@
-//! A rigid flat-nosed projectile driven into an axisymmetric SPH target: the
-//! seed paper's numerical experiment (Shaw 2012, section 2) at a chosen
-//! resolution. The projectile is the solid's [`Punch`]: contact through mirror
-//! ghosts across its face, its deceleration the reaction to their push.
-//!
-//! Only the flat nose is modelled; curved noses need the profile's normal in
-//! the ghosts and are not built yet.
+//! A rigid projectile driven into an axisymmetric SPH target: the seed
+//! paper's numerical experiment (Shaw 2012, section 2) at a chosen resolution.
+//! The projectile is the solid's [`Punch`]: contact through mirror ghosts
+//! across its nose (a flat face, or any nose of the physics core through its
+//! [`NoseSurface`]), its deceleration the reaction to their push. Depths are
+//! the nose tip's.
 
 use super::eos::Eos;
+use super::nose_surface::NoseSurface;
 use super::solid::{Absorb, Energies, Geometry, Material, Particles, Punch, Settings, Simulation};
 use super::SphError;
 use crate::data::{Observation, Shot, ShotHistory, Source, Uncertainty};
@@ -22,6 +22,8 @@ pub struct Penetration {
     pub mass: f64,
     /// Projectile diameter (m).
     pub diameter: f64,
+    /// Its nose (flat unless set).
+    pub nose: Nose,
     /// Impact speed (m/s).
     pub speed: f64,
     /// Particle spacing (m).
@@ -37,6 +39,9 @@ pub struct Penetration {
     /// Monaghan artificial viscosity's linear and quadratic coefficients
     /// (alpha, beta); (1, 2) by default.
     pub viscosity: (f64, f64),
+    /// Shaw and Reid's acceleration correction of the viscosity, a fraction in
+    /// [0, 1] ([`Settings::acceleration_correction`]); 0 (none) by default.
+    pub acceleration_correction: f64,
     /// The target's outer side and bottom absorb outgoing waves (viscous
     /// dashpots, [`Absorb`]), standing in for a semi-infinite target; if false
     /// the side is free and the bottom rests on a rigid support, which
@@ -49,7 +54,7 @@ pub struct Penetration {
 pub struct Sample {
     /// Time since impact (s).
     pub time: f64,
-    /// Depth of the nose face below the original surface (m).
+    /// Depth of the nose tip (a flat nose's face) below the original surface (m).
     pub depth: f64,
     /// Projectile speed (m/s), positive into the target.
     pub velocity: f64,
@@ -83,9 +88,11 @@ pub struct Outcome {
 
 impl Outcome {
     /// The relative energy error: (final total - initial)/initial, target and
-    /// projectile together.
+    /// projectile together, with what left through the absorbing walls and
+    /// what the contact corrections took counted in the total.
     pub fn energy_error(&self) -> f64 {
-        let total = self.energies.kinetic + self.energies.internal + self.energies.absorbed + self.projectile_kinetic.1;
+        let e = &self.energies;
+        let total = e.kinetic + e.internal + e.absorbed + e.contact + self.projectile_kinetic.1;
         total / self.projectile_kinetic.0 - 1.0
     }
 }
@@ -123,6 +130,7 @@ impl Penetration {
             },
             mass,
             diameter,
+            nose: Nose::Flat(Flat),
             speed,
             spacing,
             target_radius,
@@ -131,6 +139,7 @@ impl Penetration {
             max_time: 10.0 * target_depth / speed.max(1e-9),
             cfl: Settings::default().cfl,
             viscosity: (Settings::default().alpha, Settings::default().beta),
+            acceleration_correction: 0.0,
             absorbing: true,
         };
         p.validate()?;
@@ -144,7 +153,7 @@ impl Penetration {
     /// # Errors
     /// [`SphError::Parameter`] if the projectile cannot be built.
     pub fn to_shot(&self, outcome: &Outcome, target: &Target, id: &str, file: &str) -> Result<Shot, SphError> {
-        let projectile = Projectile::new(self.mass, self.diameter, Nose::Flat(Flat), 0.0)
+        let projectile = Projectile::new(self.mass, self.diameter, self.nose.clone(), 0.0)
             .map_err(|e| SphError::Parameter(e.to_string()))?;
         let h = &outcome.history;
         let last = h.last().copied().unwrap_or(Sample {
@@ -209,9 +218,13 @@ impl Penetration {
             cfl: self.cfl,
             alpha: self.viscosity.0,
             beta: self.viscosity.1,
+            acceleration_correction: self.acceleration_correction,
             ..Default::default()
         };
         let mut sim = Simulation::new(target, dx, self.material, settings)?;
+        if !matches!(self.nose, Nose::Flat(_)) {
+            sim.nose = Some(NoseSurface::new(&self.nose, 0.5 * self.diameter)?);
+        }
         sim.punch = Some(Punch {
             mass: self.mass,
             radius: 0.5 * self.diameter,
@@ -278,6 +291,7 @@ impl Penetration {
             cfl: self.cfl,
             alpha: self.viscosity.0,
             beta: self.viscosity.1,
+            acceleration_correction: self.acceleration_correction,
             ..Default::default()
         }
         .validate()?;
@@ -369,6 +383,7 @@ pub fn indent(
         material,
         mass: 1.0,
         diameter,
+        nose: Nose::Flat(Flat),
         speed,
         spacing,
         target_radius,
@@ -376,6 +391,7 @@ pub fn indent(
         max_time: to_depth / speed,
         cfl: Settings::default().cfl,
         viscosity: (Settings::default().alpha, Settings::default().beta),
+        acceleration_correction: 0.0,
         absorbing: true,
     };
     scene.validate()?;

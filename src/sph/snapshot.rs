@@ -10,6 +10,7 @@
 
 use std::fmt::Write as _;
 
+use super::nose_surface::NoseSurface;
 use super::solid::{Material, Particles};
 use super::strength::von_mises;
 use crate::report::svg::{Chart, Series};
@@ -58,9 +59,16 @@ const BANDS: [(f64, f64, &str, &str); 5] = [
 
 /// The crater as a chart: the particles within three projectile diameters of
 /// the axis and down to three diameters below the nose, banded by plastic
-/// strain, and the flat-nosed projectile's outline (face at `depth` m below
-/// the surface, diameter `diameter` m). Radius and depth in mm.
-pub fn crater_chart(particles: &Particles, depth: f64, diameter: f64, title: &str) -> Chart {
+/// strain, and the projectile's outline (nose tip at `depth` m below the
+/// surface, diameter `diameter` m; the nose's profile if given, else a flat
+/// face). Radius and depth in mm.
+pub fn crater_chart(
+    particles: &Particles,
+    depth: f64,
+    diameter: f64,
+    nose: Option<&NoseSurface>,
+    title: &str,
+) -> Chart {
     let p = particles;
     let r_max = 3.0 * diameter;
     let z_min = -(depth + 3.0 * diameter);
@@ -81,10 +89,16 @@ pub fn crater_chart(particles: &Particles, depth: f64, diameter: f64, title: &st
         }
     }
     let (a, f) = (0.5 * diameter * 1e3, -depth * 1e3);
+    let mut outline: Vec<(f64, f64)> = match nose {
+        Some(n) => n.points().iter().map(|q| (q[0] * 1e3, f + q[1] * 1e3)).collect(),
+        None => vec![(0.0, f), (a, f)],
+    };
+    let shoulder = outline.last().map_or(f, |q| q.1);
+    outline.push((a, shoulder + 2.0 * diameter * 1e3));
     series.push(Series::Line {
         name: "projectile".to_string(),
         color: "#000000",
-        points: vec![(0.0, f), (a, f), (a, f + 2.0 * diameter * 1e3)],
+        points: outline,
         dashed: false,
     });
     Chart {
@@ -130,7 +144,7 @@ mod tests {
         let mut p = Particles::rings(4, 4, 1e-3, -3.5e-3, 2710.0);
         p.plastic_strain[0] = 2.0;
         p.plastic_strain[1] = 0.3;
-        let chart = crater_chart(&p, 1e-3, 2e-3, "t");
+        let chart = crater_chart(&p, 1e-3, 2e-3, None, "t");
         let count = |want: &str| {
             chart.series.iter().find_map(|s| match s {
                 Series::Points { name, points, .. } if name == want => Some(points.len()),

@@ -36,6 +36,7 @@
 use super::eos::Eos;
 use super::kernel::CubicSpline;
 use super::neighbours::Neighbours;
+use super::nose_surface::NoseSurface;
 use super::strength::{self, Deviator};
 use super::SphError;
 
@@ -101,6 +102,13 @@ pub struct Settings {
     pub periodic_y: Option<(f64, f64)>,
     /// Plane strain or axisymmetry.
     pub geometry: Geometry,
+    /// Shaw and Reid's (2009) acceleration correction, as a fraction kappa in
+    /// [0, 1]; 0 (the default) for none. The viscosity's acceleration keeps its
+    /// particle-scale part, which is what damps the noise behind a shock, and
+    /// loses kappa times its kernel average, the smooth part that only takes
+    /// kinetic energy out of the physical motion; the internal energy gives up
+    /// the heat that part would have made, so the total is still conserved.
+    pub acceleration_correction: f64,
 }
 
 impl Settings {
@@ -121,6 +129,12 @@ impl Settings {
                     "artificial viscosity {what} = {v}: expected a finite value >= 0"
                 )));
             }
+        }
+        if !(0.0..=1.0).contains(&self.acceleration_correction) {
+            return Err(SphError::Parameter(format!(
+                "acceleration correction {}: expected a fraction in [0, 1] (0 for none, 1 for Shaw and Reid's full correction)",
+                self.acceleration_correction
+            )));
         }
         Ok(())
     }
@@ -146,6 +160,7 @@ impl Default for Settings {
             threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
             periodic_y: None,
             geometry: Geometry::PlaneStrain,
+            acceleration_correction: 0.0,
         }
     }
 }
@@ -200,6 +215,24 @@ pub enum Absorb {
 }
 
 impl Particles {
+    /// Appends a ghost of particle i of `src` at state [x, y, vx, vy] with this
+    /// mass and deviator; the rest of its state is i's.
+    fn push_ghost(&mut self, src: &Particles, i: usize, state: [f64; 4], mass: f64, s: [f64; 3]) {
+        let [x, y, vx, vy] = state;
+        self.x.push(x);
+        self.y.push(y);
+        self.vx.push(vx);
+        self.vy.push(vy);
+        self.mass.push(mass);
+        self.rho.push(src.rho[i]);
+        self.e.push(src.e[i]);
+        self.s.push(s);
+        self.plastic_strain.push(src.plastic_strain[i]);
+        self.fix_vy.push(src.fix_vy[i]);
+        self.fix_vx.push(src.fix_vx[i]);
+        self.absorb.push(Absorb::No);
+    }
+
     /// A rectangle of nx by ny particles of spacing dx (m), lower-left particle
     /// at (x0, y0), at rest at density rho0 with no stress.
     pub fn lattice(nx: usize, ny: usize, dx: f64, x0: f64, y0: f64, rho0: f64) -> Self {
@@ -262,6 +295,10 @@ pub struct Energies {
     /// Carried out through the absorbing boundaries so far (gone from the
     /// model: kinetic + internal + absorbed is what is conserved).
     pub absorbed: f64,
+    /// Kinetic energy the contact corrections took (a particle put back out
+    /// of the projectile shares its normal velocity inelastically), booked
+    /// apart so the balance can close; counted for a free punch only.
+    pub contact: f64,
 }
 
 /// Rates of one particle.
@@ -279,6 +316,8 @@ struct Rates {
     ay_wall: f64,
     /// Power per unit mass taken out by an absorbing boundary (W/kg, >= 0).
     absorbed: f64,
+    /// The artificial viscosity's part of (ax, ay).
+    visc_a: [f64; 2],
 }
 
 impl Rates {
@@ -296,6 +335,8 @@ impl Rates {
             }
         }
         self.ay_wall += o.ay_wall;
+        self.visc_a[0] += o.visc_a[0];
+        self.visc_a[1] += o.visc_a[1];
     }
 }
 
@@ -314,12 +355,47 @@ enum Ghost {
     /// which a particle on the axis under the face lacks a quadrant of its
     /// neighbours and is squeezed unevenly.
     MirrorWall,
+    /// Mirrored across the tangent of a curved nose at the nearest point.
+    Nose,
+    /// That, mirrored across the axis too.
+    NoseMirror,
+    /// Mirrored across the shank's side r = R, above a curved nose's shoulder:
+    /// material that slid up the nose meets the side there.
+    Side,
 }
 
-/// A rigid flat punch (the projectile's nose) moving along y, in contact
-/// through mirror ghosts of the particles beneath its face: they push back
-/// when compressed, let go when the material moves away (no sticking), and
-/// keep particles from passing the face. No friction.
+impl Ghost {
+    /// Whether the projectile is what this ghost stands for (its push is the
+    /// reaction on the projectile).
+    fn is_wall(self) -> bool {
+        matches!(
+            self,
+            Ghost::Wall | Ghost::MirrorWall | Ghost::Nose | Ghost::NoseMirror | Ghost::Side
+        )
+    }
+}
+
+/// The deviator (S_rr, S_zz, S_rz) mirrored across the plane of unit normal n
+/// in (r, z): Q S Q with Q = I - 2 n n^T (the hoop part is unchanged, as the
+/// in-plane trace is). For n = (0, 1) it is (S_rr, S_zz, -S_rz).
+fn mirror_stress(s: [f64; 3], n: [f64; 2]) -> [f64; 3] {
+    let (a, b, c) = (s[0], s[1], s[2]);
+    let (q11, q12, q22) = (1.0 - 2.0 * n[0] * n[0], -2.0 * n[0] * n[1], 1.0 - 2.0 * n[1] * n[1]);
+    // S Q, then Q (S Q).
+    let (m11, m12, m21, m22) = (
+        a * q11 + c * q12,
+        a * q12 + c * q22,
+        c * q11 + b * q12,
+        c * q12 + b * q22,
+    );
+    [q11 * m11 + q12 * m21, q12 * m12 + q22 * m22, q11 * m12 + q12 * m22]
+}
+
+/// A rigid punch (the projectile) moving along y, in contact through mirror
+/// ghosts of the particles beneath its nose: they push back when compressed,
+/// let go when the material moves away (no sticking), and keep particles from
+/// passing the surface. No friction. The nose is a flat face unless the
+/// simulation has a [`NoseSurface`]; then `face` is the height of its tip.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Punch {
     /// Mass (kg).
@@ -421,6 +497,9 @@ pub struct Simulation {
     pub steps: usize,
     /// A rigid punch in contact with the particles, if any.
     pub punch: Option<Punch>,
+    /// The punch's curved nose (its shank radius the punch's), or None for a
+    /// flat face.
+    pub nose: Option<NoseSurface>,
     /// Particles reflected back across the punch's face (a sign of too coarse
     /// a step or spacing if it grows).
     pub reflections: usize,
@@ -430,6 +509,7 @@ pub struct Simulation {
     viscous: f64,
     plastic: f64,
     absorbed: f64,
+    contact: f64,
 }
 
 impl Simulation {
@@ -485,11 +565,13 @@ impl Simulation {
             time: 0.0,
             steps: 0,
             punch: None,
+            nose: None,
             reflections: 0,
             correction_impulse: 0.0,
             viscous: 0.0,
             plastic: 0.0,
             absorbed: 0.0,
+            contact: 0.0,
         })
     }
 
@@ -518,6 +600,7 @@ impl Simulation {
             viscous: self.viscous,
             plastic: self.plastic,
             absorbed: self.absorbed,
+            contact: self.contact,
         }
     }
 
@@ -545,10 +628,39 @@ impl Simulation {
         if self.settings.geometry == Geometry::Axisymmetric {
             map.extend((0..p.len()).filter(|&i| p.x[i] < reach).map(|i| (i, Ghost::Mirror)));
         }
-        if let Some(punch) = &self.punch {
+        let axi = self.settings.geometry == Geometry::Axisymmetric;
+        if let (Some(punch), Some(nose)) = (&self.punch, &self.nose) {
+            // Within reach of the nose's surface (under its footprint r < R,
+            // or beside it below the shoulder), or a little inside it, for a
+            // particle the step carried just past.
+            for i in 0..p.len() {
+                let h = p.y[i] - punch.face;
+                let footprint = p.x[i] < nose.radius() || (h < nose.length() && p.x[i] < nose.radius() + reach);
+                if h > -reach && h < nose.length() + 0.5 * reach && footprint {
+                    let c = nose.contact(p.x[i], h);
+                    let d = c.distance;
+                    // The image must lie inside the projectile: below a sharp
+                    // tip the mirror through the tip point would put it in
+                    // the target, beside the real particles, where it would
+                    // only push them apart.
+                    let image = (p.x[i] - 2.0 * d * c.normal[0], h - 2.0 * d * c.normal[1]);
+                    let inside = d <= 0.0 || nose.inside(image.0.abs(), image.1);
+                    if d < reach && d > -0.5 * reach && inside {
+                        map.push((i, Ghost::Nose));
+                        if axi && p.x[i] < reach {
+                            map.push((i, Ghost::NoseMirror));
+                        }
+                    }
+                }
+                // Beside the shank, above the shoulder (or just inside it).
+                let side = p.x[i] - nose.radius();
+                if h >= nose.length() && side > -0.5 * reach && side < reach {
+                    map.push((i, Ghost::Side));
+                }
+            }
+        } else if let Some(punch) = &self.punch {
             // Below the face and within reach of it (a little above too, for a
             // particle the step carried just past the face).
-            let axi = self.settings.geometry == Geometry::Axisymmetric;
             for i in 0..p.len() {
                 if p.x[i] < punch.radius && p.y[i] > punch.face - reach && p.y[i] < punch.face + 0.5 * reach {
                     map.push((i, Ghost::Wall));
@@ -566,6 +678,39 @@ impl Simulation {
     fn with_ghosts(&self, p: &Particles, map: &[(usize, Ghost)], punch: (f64, f64)) -> Particles {
         let mut out = p.clone();
         for &(i, g) in map {
+            if let (Ghost::Side, Some(nose)) = (g, &self.nose) {
+                // Across r = R: the radial velocity reflected (the side does not
+                // move radially), the axial kept (free slip), S_rz's sign.
+                let x = 2.0 * nose.radius() - p.x[i];
+                let mass = p.mass[i] * x.abs() / p.x[i];
+                out.push_ghost(
+                    p,
+                    i,
+                    [x, p.y[i], -p.vx[i], p.vy[i]],
+                    mass,
+                    [p.s[i][0], p.s[i][1], -p.s[i][2]],
+                );
+                continue;
+            }
+            if let (Ghost::Nose | Ghost::NoseMirror, Some(nose)) = (g, &self.nose) {
+                // Across the nose's tangent at the nearest point: the position
+                // and the velocity relative to the punch reflected (free slip),
+                // the deviator mirrored; the ring mass scaled so the mass per
+                // radian, what the pair sums use, is the particle's.
+                let c = nose.contact(p.x[i], p.y[i] - punch.0);
+                let [nr, nz] = c.normal;
+                let (x, y) = (p.x[i] - 2.0 * c.distance * nr, p.y[i] - 2.0 * c.distance * nz);
+                let un = p.vx[i] * nr + (p.vy[i] - punch.1) * nz;
+                let (vx, vy) = (p.vx[i] - 2.0 * un * nr, p.vy[i] - 2.0 * un * nz);
+                let s = mirror_stress(p.s[i], c.normal);
+                let mass = p.mass[i] * x.abs() / p.x[i];
+                let (x, vx, s) = match g {
+                    Ghost::NoseMirror => (-x, -vx, [s[0], s[1], -s[2]]),
+                    _ => (x, vx, s),
+                };
+                out.push_ghost(p, i, [x, y, vx, vy], mass, s);
+                continue;
+            }
             let (x, y, vx, vy, s2) = match g {
                 Ghost::Shift(dy) => (p.x[i], p.y[i] + dy, p.vx[i], p.vy[i], p.s[i][2]),
                 // Mirror across the axis: r -> -r, v_r and S_rz change sign.
@@ -587,19 +732,10 @@ impl Simulation {
                     2.0 * punch.1 - p.vy[i],
                     p.s[i][2],
                 ),
+                // Without a nose surface there are no nose or side ghosts.
+                Ghost::Nose | Ghost::NoseMirror | Ghost::Side => continue,
             };
-            out.x.push(x);
-            out.y.push(y);
-            out.vx.push(vx);
-            out.vy.push(vy);
-            out.mass.push(p.mass[i]);
-            out.rho.push(p.rho[i]);
-            out.e.push(p.e[i]);
-            out.s.push([p.s[i][0], p.s[i][1], s2]);
-            out.plastic_strain.push(p.plastic_strain[i]);
-            out.fix_vy.push(p.fix_vy[i]);
-            out.fix_vx.push(p.fix_vx[i]);
-            out.absorb.push(Absorb::No);
+            out.push_ghost(p, i, [x, y, vx, vy], p.mass[i], [p.s[i][0], p.s[i][1], s2]);
         }
         out
     }
@@ -733,6 +869,8 @@ impl Simulation {
                     r.de -= 0.5 * mj * (wx * fx + wy * fy);
                     // The viscous part of that work (force -Pi grad W), booked apart.
                     r.de_visc += 0.5 * mj * pi * (wx * gx + wy * gy);
+                    r.visc_a[0] -= mj * pi * gx;
+                    r.visc_a[1] -= mj * pi * gy;
                     // grad v_i = sum_j (m_j / rho_j) (v_j - v_i) (x) grad_i W_ij.
                     r.grad_v[0][0] -= vol_j * vx * gx;
                     r.grad_v[0][1] -= vol_j * vx * gy;
@@ -750,6 +888,8 @@ impl Simulation {
                     r.drho += mi * vg;
                     r.de += 0.5 * mi * (ux * fx + uy * fy);
                     r.de_visc -= 0.5 * mi * pi * (ux * gx + uy * gy);
+                    r.visc_a[0] += mi * pi * gx;
+                    r.visc_a[1] += mi * pi * gy;
                     r.grad_v[0][0] -= vol_i * vx * gx;
                     r.grad_v[0][1] -= vol_i * vx * gy;
                     r.grad_v[1][0] -= vol_i * vy * gx;
@@ -783,6 +923,9 @@ impl Simulation {
             }
         }
         drop(buffers);
+        if self.settings.acceleration_correction > 0.0 {
+            self.correct_acceleration(p, nb, n, &pre, &mut summed);
+        }
         let post = |i: usize| -> Rates {
             let mut r = summed[i];
             if axi {
@@ -832,6 +975,99 @@ impl Simulation {
         par_map(n, threads, post)
     }
 
+    /// Shaw and Reid's (2009) acceleration correction on the summed rates of
+    /// the first `n` particles: each loses kappa times the kernel average of
+    /// the viscous acceleration around it,
+    ///
+    /// ```text
+    /// <a_v>_i = sum_j V_j a_v,j W_ij / sum_j V_j W_ij   (j = i included)
+    /// ```
+    ///
+    /// (Shepard-normalised, so a uniform viscous acceleration is removed whole
+    /// and a free surface needs no ghosts), less its mass-weighted mean, so the
+    /// correction moves no momentum; its power goes back out of the internal
+    /// energy (and out of the booked viscous heating), so no energy is made.
+    fn correct_acceleration(&self, p: &Particles, nb: &Neighbours, n: usize, pre: &[Pre], summed: &mut [Rates]) {
+        let kappa = self.settings.acceleration_correction;
+        let w0 = self.kernel.w(0.0);
+        let threads = self.settings.threads.clamp(1, 64);
+        // [V a_x W, V a_y W, V W] summed over each particle's neighbours, each
+        // pair once and its share to both, in the same fixed blocks as the
+        // rates (so the result does not depend on the thread count).
+        let per = n.div_ceil(CHUNKS);
+        let blocks: Vec<(usize, Vec<[f64; 3]>)> = par_map(CHUNKS, threads.min(CHUNKS), |c| {
+            let (lo, hi) = ((c * per).min(n), ((c + 1) * per).min(n));
+            let reach = (lo..hi)
+                .flat_map(|i| nb.of(i).iter().map(|&j| j as usize).filter(|&j| j < n))
+                .max()
+                .map_or(hi, |j| (j + 1).max(hi));
+            let mut acc = vec![[0.0; 3]; reach - lo];
+            for i in lo..hi {
+                let (ai, vi) = (summed[i].visc_a, pre[i].vol);
+                let mut own = [vi * w0 * ai[0], vi * w0 * ai[1], vi * w0];
+                for &j in nb.of(i) {
+                    let j = j as usize;
+                    if j >= n || j <= i {
+                        continue;
+                    }
+                    let (dx, dy) = (p.x[i] - p.x[j], p.y[i] - p.y[j]);
+                    let w = self.kernel.w((dx * dx + dy * dy).sqrt());
+                    if w == 0.0 {
+                        continue;
+                    }
+                    let (aj, vj) = (summed[j].visc_a, pre[j].vol);
+                    own[0] += vj * w * aj[0];
+                    own[1] += vj * w * aj[1];
+                    own[2] += vj * w;
+                    let t = &mut acc[j - lo];
+                    t[0] += vi * w * ai[0];
+                    t[1] += vi * w * ai[1];
+                    t[2] += vi * w;
+                }
+                let t = &mut acc[i - lo];
+                for k in 0..3 {
+                    t[k] += own[k];
+                }
+            }
+            (lo, acc)
+        });
+        let mut sums = vec![[0.0; 3]; n];
+        for (lo, b) in &blocks {
+            for (t, v) in sums[*lo..].iter_mut().zip(b) {
+                for k in 0..3 {
+                    t[k] += v[k];
+                }
+            }
+        }
+        let mut correction: Vec<[f64; 2]> = sums
+            .iter()
+            .map(|s| [kappa * s[0] / s[2], kappa * s[1] / s[2]])
+            .collect();
+        // Its mass-weighted mean, taken out so the total momentum is untouched.
+        let mass: f64 = p.mass[..n].iter().sum();
+        let mean = (0..n).fold([0.0; 2], |m, i| {
+            [m[0] + p.mass[i] * correction[i][0], m[1] + p.mass[i] * correction[i][1]]
+        });
+        for (i, c) in correction.iter_mut().enumerate() {
+            c[0] -= mean[0] / mass;
+            c[1] -= mean[1] / mass;
+            // A held velocity component gets no correction (its acceleration is
+            // zeroed afterwards anyway), and so no energy is exchanged for it.
+            if p.fix_vx[i] {
+                c[0] = 0.0;
+            }
+            if p.fix_vy[i] {
+                c[1] = 0.0;
+            }
+            let r = &mut summed[i];
+            r.ax -= c[0];
+            r.ay -= c[1];
+            let power = p.vx[i] * c[0] + p.vy[i] * c[1];
+            r.de += power;
+            r.de_visc += power;
+        }
+    }
+
     /// Advances base by dt with the given rates into a new state; returns it and
     /// the plastic work done (J/m).
     fn advance(&self, base: &Particles, rates: &[Rates], v_for_x: &Particles, dt: f64) -> (Particles, f64) {
@@ -865,7 +1101,7 @@ impl Simulation {
         let map = self.ghost_map(&self.particles);
         let walls: Vec<bool> = (0..n)
             .map(|_| false)
-            .chain(map.iter().map(|(_, g)| matches!(g, Ghost::Wall | Ghost::MirrorWall)))
+            .chain(map.iter().map(|(_, g)| g.is_wall()))
             .collect();
         let punch0 = self.punch.map_or((0.0, 0.0), |p| (p.face, p.velocity));
         let ext = self.with_ghosts(&self.particles, &map, punch0);
@@ -899,13 +1135,68 @@ impl Simulation {
                 .map(|(r, m)| m * r.absorbed)
                 .sum::<f64>();
         self.particles = next;
-        if let Some(punch) = &mut self.punch {
+        if let (Some(punch), Some(nose)) = (&mut self.punch, &self.nose) {
+            // A particle the step carried inside the projectile is put back
+            // across the nearer of the nose surface and the shank's side. Across
+            // the nose, if it was moving into it, it and the punch exchange the
+            // normal impulse that stops their approach (an inelastic contact
+            // along the normal, the punch moving along the axis only).
+            let p = &mut self.particles;
+            for i in 0..p.len() {
+                let h = p.y[i] - punch.face;
+                if !nose.inside(p.x[i], h) {
+                    continue;
+                }
+                let c = nose.contact(p.x[i], h);
+                let side = nose.radius() - p.x[i];
+                let free = punch.mass.is_finite();
+                let before = 0.5 * p.mass[i] * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i])
+                    + if free {
+                        0.5 * punch.mass * punch.velocity * punch.velocity
+                    } else {
+                        0.0
+                    };
+                if h >= nose.length() && side < -c.distance {
+                    p.x[i] = 2.0 * nose.radius() - p.x[i];
+                    p.vx[i] = p.vx[i].max(0.0);
+                } else {
+                    let [nr, nz] = c.normal;
+                    p.x[i] -= 2.0 * c.distance * nr;
+                    p.y[i] -= 2.0 * c.distance * nz;
+                    let un = p.vx[i] * nr + (p.vy[i] - punch.velocity) * nz;
+                    if un < 0.0 {
+                        let inv_mass = 1.0 / p.mass[i] + nz * nz / punch.mass;
+                        let j = -un / inv_mass;
+                        p.vx[i] += j * nr / p.mass[i];
+                        p.vy[i] += j * nz / p.mass[i];
+                        let dv = -j * nz / punch.mass;
+                        if free {
+                            self.correction_impulse += punch.mass * dv;
+                            punch.velocity += dv;
+                        }
+                    }
+                }
+                if free {
+                    let after = 0.5 * p.mass[i] * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i])
+                        + 0.5 * punch.mass * punch.velocity * punch.velocity;
+                    self.contact += before - after;
+                }
+                self.reflections += 1;
+            }
+        } else if let Some(punch) = &mut self.punch {
             // A particle the step carried past the face is put back across it
             // and shares the face's normal velocity, the momentum it gains
             // taken from the punch (an inelastic contact): it must not pass.
             let p = &mut self.particles;
             for i in 0..p.len() {
                 if p.x[i] < punch.radius && p.y[i] > punch.face {
+                    let free = punch.mass.is_finite();
+                    let before = 0.5 * p.mass[i] * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i])
+                        + if free {
+                            0.5 * punch.mass * punch.velocity * punch.velocity
+                        } else {
+                            0.0
+                        };
                     if p.y[i] - punch.face < punch.radius - p.x[i] {
                         // Nearer the face: back below it, sharing its normal velocity.
                         p.y[i] = 2.0 * punch.face - p.y[i];
@@ -924,6 +1215,11 @@ impl Simulation {
                         // Nearer the side: back outside the shank, at rest radially.
                         p.x[i] = 2.0 * punch.radius - p.x[i];
                         p.vx[i] = p.vx[i].max(0.0);
+                    }
+                    if free {
+                        let after = 0.5 * p.mass[i] * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i])
+                            + 0.5 * punch.mass * punch.velocity * punch.velocity;
+                        self.contact += before - after;
                     }
                     self.reflections += 1;
                 }
@@ -969,6 +1265,80 @@ mod tests {
             artificial_stress: 0.0,
             geometry: Geometry::Axisymmetric,
             ..Default::default()
+        }
+    }
+
+    /// A target of rings (spacing dx, radius and depth in spacings) with the
+    /// particles inside a nose whose tip is at z = tip removed, every particle
+    /// compressed by 1% (a uniform pressure p0, no deviator), and the punch
+    /// held there: the axial force of the contact ghosts on it, over
+    /// p0 pi R^2. Uniform pressure pushes any body of revolution by p0 times its
+    /// projected area, whatever its nose.
+    fn hydrostatic_force_ratio(nose: Option<&crate::nose::Nose>, dx: f64) -> f64 {
+        let radius = 3.2e-3;
+        let tip = -12e-3;
+        let surface = nose.map(|n| NoseSurface::new(n, radius).unwrap());
+        let (nr, nz) = ((24e-3 / dx) as usize, (32e-3 / dx) as usize);
+        let all = Particles::rings(nr, nz, dx, -(nz as f64 - 0.5) * dx, 2710.0);
+        let keep: Vec<usize> = (0..all.len())
+            .filter(|&i| match &surface {
+                Some(s) => !s.inside(all.x[i], all.y[i] - tip),
+                None => !(all.x[i] < radius && all.y[i] > tip),
+            })
+            .collect();
+        let pick = |v: &[f64]| keep.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+        let n = keep.len();
+        let mut p = Particles::rings(n, 1, dx, 0.0, 2710.0);
+        p.x = pick(&all.x);
+        p.y = pick(&all.y);
+        p.mass = pick(&all.mass);
+        p.rho = vec![2710.0 * 1.01; n];
+        let mut sim = Simulation::new(p, dx, solid(), axisymmetric()).unwrap();
+        sim.nose = surface;
+        sim.punch = Some(Punch {
+            mass: f64::INFINITY,
+            radius,
+            face: tip,
+            velocity: 0.0,
+            deceleration: 0.0,
+            force: 0.0,
+        });
+        let map = sim.ghost_map(&sim.particles);
+        let walls: Vec<bool> = (0..n)
+            .map(|_| false)
+            .chain(map.iter().map(|(_, g)| g.is_wall()))
+            .collect();
+        let ext = sim.with_ghosts(&sim.particles, &map, (tip, 0.0));
+        let nb = Neighbours::build_forward(&ext.x, &ext.y, sim.kernel.support(), 1, n);
+        let r = sim.rates(&ext, &nb, n, &walls);
+        let p0 = solid().eos.pressure(2710.0 * 1.01, 0.0);
+        Simulation::punch_force(&sim.particles, &r) / (p0 * std::f64::consts::PI * radius * radius)
+    }
+
+    #[test]
+    fn uniform_pressure_pushes_every_nose_by_its_projected_area() {
+        // The mirror ghosts' force on a nose converges to p0 pi R^2 as the
+        // spacing falls (the error is the particles' uneven distance from a
+        // surface the lattice does not follow). Measured, F/(p0 pi R^2):
+        //   spacing  flat   hemisphere  cone 30 deg  ogive CRH 3
+        //   0.8 mm   0.886  1.240       1.328        1.382
+        //   0.4 mm   0.934  0.815       1.175        1.144
+        //   0.2 mm   0.961  0.905       1.040        0.979
+        // so curved-nose runs need 0.2 mm (R/16) for a contact force within
+        // 10% (README, SPH section).
+        use crate::nose::{Cone, Hemisphere, Nose, Ogive};
+        let noses = [
+            None,
+            Some(Nose::Hemisphere(Hemisphere)),
+            Some(Nose::Cone(Cone::new(30f64.to_radians()).unwrap())),
+            Some(Nose::Ogive(Ogive::new(3.0).unwrap())),
+        ];
+        for (dx, tol) in [(0.4e-3, 0.2), (0.2e-3, 0.1)] {
+            for nose in &noses {
+                let ratio = hydrostatic_force_ratio(nose.as_ref(), dx);
+                let name = nose.as_ref().map_or("flat face".to_string(), |n| n.describe());
+                assert!((ratio - 1.0).abs() < tol, "{name} at {dx} m: F / (p0 pi R^2) = {ratio}");
+            }
         }
     }
 

@@ -7,7 +7,9 @@ use anyhow::{bail, Result};
 use clap::{Args as ClapArgs, Subcommand};
 use penfit::data::{load, write_dataset, Dataset, Format, LoadOptions};
 use penfit::io::atomic_write;
+use penfit::nose::Nose;
 use penfit::scene_spec::parse_speeds;
+use penfit::sph::nose_surface::NoseSurface;
 use penfit::sph::penetration::Penetration;
 use penfit::sph::shock_library::ShockLibrary;
 use penfit::sph::{snapshot, sweep};
@@ -85,9 +87,13 @@ pub struct SceneArgs {
     /// Projectile mass, e.g. 3.6g.
     #[arg(long)]
     mass: String,
-    /// Projectile diameter, e.g. 6.4mm (flat nose).
+    /// Projectile diameter, e.g. 6.4mm.
     #[arg(long)]
     diameter: String,
+    /// Nose: flat, hemisphere, cone:<half-angle>deg, ogive:<CRH> or
+    /// ogive-radius:<s>mm. Curved noses need a fine spacing (README, SPH).
+    #[arg(long, default_value = "flat")]
+    nose: String,
     /// `coarse` (0.8 mm spacing, for tests) or `paper` (0.25 mm: about 70,000
     /// target particles in the default 40 x 110 mm cylinder, like the paper's 71,000).
     #[arg(long, default_value = "coarse")]
@@ -126,6 +132,11 @@ pub struct SceneArgs {
     /// Artificial viscosity's quadratic coefficient beta (Monaghan).
     #[arg(long, default_value_t = 2.0)]
     beta: f64,
+    /// Shaw and Reid's (2009) acceleration correction of the viscosity, a
+    /// fraction in [0, 1]: the share of the viscous acceleration's smooth part
+    /// it removes (0: none; 1: all of it).
+    #[arg(long, default_value_t = 0.0)]
+    acceleration_correction: f64,
     /// A free side and a rigid support under the target instead of the
     /// default absorbing (non-reflecting) side and bottom.
     #[arg(long)]
@@ -212,8 +223,17 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
         quantity("target-radius", &a.target_radius, Quantity::Length)?,
         quantity("target-depth", &a.target_depth, Quantity::Length)?,
     )?;
+    if std::path::Path::new(&a.nose).is_file() {
+        // Checked before the run: the shot it would write cannot name it.
+        bail!(
+            "--nose {}: a profile nose cannot be written to a shots table (it holds flat, hemisphere, cone and ogive noses); use one of those",
+            a.nose
+        );
+    }
+    scene.nose = Nose::parse(&a.nose, scene.diameter).map_err(|e| anyhow::anyhow!("--nose: {e}"))?;
     scene.cfl = a.cfl;
     scene.viscosity = (a.alpha, a.beta);
+    scene.acceleration_correction = a.acceleration_correction;
     scene.absorbing = !a.reflecting;
     scene.validate()?;
     let threads = a
@@ -254,7 +274,11 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
         speed,
         scene.spacing * 1e3
     );
-    let chart = snapshot::crater_chart(&outcome.target, last, scene.diameter, &title);
+    let surface = match scene.nose {
+        Nose::Flat(_) => None,
+        _ => Some(NoseSurface::new(&scene.nose, 0.5 * scene.diameter)?),
+    };
+    let chart = snapshot::crater_chart(&outcome.target, last, scene.diameter, surface.as_ref(), &title);
     atomic_write(&crater_path, chart.render().as_bytes(), a.force).map_err(anyhow::Error::msg)?;
     written.push(crater_path);
     println!(
@@ -271,14 +295,15 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
     );
     let e = &outcome.energies;
     println!(
-        "energy (J): projectile {:.1} -> {:.1}; target kinetic {:.1}, internal {:.1}; dissipated into internal energy by the artificial viscosity {:.1} and by plastic work {:.1}; carried out through the absorbing boundary {:.1}",
+        "energy (J): projectile {:.1} -> {:.1}; target kinetic {:.1}, internal {:.1}; dissipated into internal energy by the artificial viscosity {:.1} and by plastic work {:.1}; carried out through the absorbing boundary {:.1}; taken by contact corrections {:.1}",
         outcome.projectile_kinetic.0,
         outcome.projectile_kinetic.1,
         e.kinetic,
         e.internal,
         e.viscous,
         e.plastic,
-        e.absorbed
+        e.absorbed,
+        e.contact
     );
     for p in &written {
         println!("wrote {}", p.display());
