@@ -156,18 +156,15 @@ fn bad_inputs_are_refused_with_the_parameter_named() {
 
 mod common;
 
-#[test]
-fn a_slow_penetration_conserves_energy_and_a_bad_scene_is_refused() {
-    // 300 m/s into aluminium-1 at 0.8 mm: projectile, target kinetic and
-    // internal energy together stay within 2% of the impact energy (measured
-    // 0.5%), and the projectile stops.
-    use penfit::sph::penetration::{aluminium, Penetration};
-    let scene = Penetration {
-        material: aluminium(0.4e9),
+/// The 3.6 g, 6.4 mm projectile with this nose at v0 (m/s) into aluminium-1
+/// at 0.8 mm spacing, a 20 x 40 mm target with absorbing walls.
+fn coarse_al1(nose: penfit::nose::Nose, speed: f64) -> penfit::sph::penetration::Penetration {
+    penfit::sph::penetration::Penetration {
+        material: penfit::sph::penetration::aluminium(0.4e9),
         mass: 3.6e-3,
         diameter: 6.4e-3,
-        nose: penfit::nose::Nose::Flat(penfit::nose::Flat),
-        speed: 300.0,
+        nose,
+        speed,
         spacing: 0.8e-3,
         target_radius: 0.02,
         target_depth: 0.04,
@@ -176,7 +173,16 @@ fn a_slow_penetration_conserves_energy_and_a_bad_scene_is_refused() {
         viscosity: (1.0, 2.0),
         acceleration_correction: 0.0,
         absorbing: true,
-    };
+    }
+}
+
+#[test]
+fn a_slow_penetration_conserves_energy_and_a_bad_scene_is_refused() {
+    // 300 m/s into aluminium-1 at 0.8 mm: projectile, target kinetic and
+    // internal energy together stay within 2% of the impact energy (measured
+    // 0.5%), and the projectile stops.
+    use penfit::sph::penetration::Penetration;
+    let scene = coarse_al1(penfit::nose::Nose::Flat(penfit::nose::Flat), 300.0);
     let out = scene.run(2, &|_, _| {}).unwrap();
     assert!(out.stopped);
     assert!(
@@ -218,24 +224,8 @@ fn curved_noses_penetrate_deeper_than_a_flat_one_and_nothing_passes_them() {
     // projectile by more than half a spacing.
     use penfit::nose::{Flat, Hemisphere, Nose, Ogive};
     use penfit::sph::nose_surface::NoseSurface;
-    use penfit::sph::penetration::{aluminium, Penetration};
     let shot = |nose: Nose| {
-        let scene = Penetration {
-            material: aluminium(0.4e9),
-            mass: 3.6e-3,
-            diameter: 6.4e-3,
-            nose: nose.clone(),
-            speed: 600.0,
-            spacing: 0.8e-3,
-            target_radius: 0.02,
-            target_depth: 0.04,
-            max_time: 200e-6,
-            cfl: 0.3,
-            viscosity: (1.0, 2.0),
-            acceleration_correction: 0.0,
-            absorbing: true,
-        };
-        let out = scene.run(2, &|_, _| {}).unwrap();
+        let out = coarse_al1(nose.clone(), 600.0).run(2, &|_, _| {}).unwrap();
         assert!(out.stopped, "{}", nose.describe());
         assert!(
             out.energy_error().abs() < 0.3,

@@ -455,6 +455,18 @@ fn artificial_stress(eps: f64, sigma: [f64; 3], rho: f64) -> [f64; 3] {
     [cc * r1 + ss * r2, ss * r1 + cc * r2, cs * (r1 - r2)]
 }
 
+/// The kinetic energy (J) of particle i and a free punch together: what a
+/// contact correction between them may take (the punch's part is left out
+/// when it is driven, infinite mass).
+fn contact_kinetic(p: &Particles, i: usize, punch: &Punch) -> f64 {
+    let own = 0.5 * p.mass[i] * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i]);
+    if punch.mass.is_finite() {
+        own + 0.5 * punch.mass * punch.velocity * punch.velocity
+    } else {
+        own
+    }
+}
+
 /// `f(0), ..., f(n - 1)` computed by `threads` workers on contiguous ranges, in order.
 /// The calling thread takes the first range itself, so a call spawns one
 /// thread fewer (a spawn and join cost about 40 us here, several times a step).
@@ -1150,12 +1162,7 @@ impl Simulation {
                 let c = nose.contact(p.x[i], h);
                 let side = nose.radius() - p.x[i];
                 let free = punch.mass.is_finite();
-                let before = 0.5 * p.mass[i] * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i])
-                    + if free {
-                        0.5 * punch.mass * punch.velocity * punch.velocity
-                    } else {
-                        0.0
-                    };
+                let before = contact_kinetic(p, i, punch);
                 if h >= nose.length() && side < -c.distance {
                     p.x[i] = 2.0 * nose.radius() - p.x[i];
                     p.vx[i] = p.vx[i].max(0.0);
@@ -1177,9 +1184,7 @@ impl Simulation {
                     }
                 }
                 if free {
-                    let after = 0.5 * p.mass[i] * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i])
-                        + 0.5 * punch.mass * punch.velocity * punch.velocity;
-                    self.contact += before - after;
+                    self.contact += before - contact_kinetic(p, i, punch);
                 }
                 self.reflections += 1;
             }
@@ -1191,12 +1196,7 @@ impl Simulation {
             for i in 0..p.len() {
                 if p.x[i] < punch.radius && p.y[i] > punch.face {
                     let free = punch.mass.is_finite();
-                    let before = 0.5 * p.mass[i] * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i])
-                        + if free {
-                            0.5 * punch.mass * punch.velocity * punch.velocity
-                        } else {
-                            0.0
-                        };
+                    let before = contact_kinetic(p, i, punch);
                     if p.y[i] - punch.face < punch.radius - p.x[i] {
                         // Nearer the face: back below it, sharing its normal velocity.
                         p.y[i] = 2.0 * punch.face - p.y[i];
@@ -1217,9 +1217,7 @@ impl Simulation {
                         p.vx[i] = p.vx[i].max(0.0);
                     }
                     if free {
-                        let after = 0.5 * p.mass[i] * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i])
-                            + 0.5 * punch.mass * punch.velocity * punch.velocity;
-                        self.contact += before - after;
+                        self.contact += before - contact_kinetic(p, i, punch);
                     }
                     self.reflections += 1;
                 }
