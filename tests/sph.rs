@@ -179,14 +179,15 @@ fn coarse_al1(nose: penfit::nose::Nose, speed: f64) -> penfit::sph::penetration:
 #[test]
 fn a_slow_penetration_conserves_energy_and_a_bad_scene_is_refused() {
     // 300 m/s into aluminium-1 at 0.8 mm: projectile, target kinetic and
-    // internal energy together stay within 2% of the impact energy (measured
-    // 0.5%), and the projectile stops.
+    // internal energy together stay within 1% of the impact energy (measured
+    // 0.07% since the face ghosts' pair work is taken relative to the
+    // projectile; 0.5% before), and the projectile stops.
     use penfit::sph::penetration::Penetration;
     let scene = coarse_al1(penfit::nose::Nose::Flat(penfit::nose::Flat), 300.0);
     let out = scene.run(2, &|_, _| {}).unwrap();
     assert!(out.stopped);
     assert!(
-        out.energy_error().abs() < 0.02,
+        out.energy_error().abs() < 0.01,
         "energy balance {:+.3}",
         out.energy_error()
     );
@@ -217,18 +218,19 @@ fn a_slow_penetration_conserves_energy_and_a_bad_scene_is_refused() {
 fn curved_noses_penetrate_deeper_than_a_flat_one_and_nothing_passes_them() {
     // 600 m/s into aluminium-1 at 0.8 mm. The model's order at this speed
     // (quartic b0): flat 9.9, hemisphere 11.4, ogive CRH 3 13.2 mm; the
-    // coarse SPH (measured 7.3, 12.1 and 12.6 mm) must keep flat < hemisphere
-    // and flat < ogive, stop, close its energy within 30% (measured +6.5%,
-    // -0.1% and -22.5%, the contact corrections' loss booked: the ogive's
-    // deficit is an open question, README), and leave no particle inside the
-    // projectile by more than half a spacing.
+    // coarse SPH (measured 6.4, 12.1 and 12.6 mm) must keep flat < hemisphere
+    // and flat < ogive, stop, close its energy within 2% for the flat face
+    // (measured 0.0%) and 30% for a curved nose (-0.1% and -22.5%: a curved
+    // nose keeps the pair split of the wall work, README), and leave no
+    // particle inside the projectile by more than half a spacing.
     use penfit::nose::{Flat, Hemisphere, Nose, Ogive};
     use penfit::sph::nose_surface::NoseSurface;
     let shot = |nose: Nose| {
         let out = coarse_al1(nose.clone(), 600.0).run(2, &|_, _| {}).unwrap();
         assert!(out.stopped, "{}", nose.describe());
+        let tol = if matches!(nose, Nose::Flat(_)) { 0.02 } else { 0.3 };
         assert!(
-            out.energy_error().abs() < 0.3,
+            out.energy_error().abs() < tol,
             "{}: energy {}",
             nose.describe(),
             out.energy_error()

@@ -775,7 +775,9 @@ impl Simulation {
     }
 
     /// Rates of the first `n` particles of `p` (the rest are ghosts).
-    fn rates(&self, p: &Particles, nb: &Neighbours, n: usize, walls: &[bool]) -> Vec<Rates> {
+    /// `walls` marks the ghosts that stand for the projectile, moving at
+    /// `wall_v` (m/s, along y) in this state.
+    fn rates(&self, p: &Particles, nb: &Neighbours, n: usize, walls: &[bool], wall_v: f64) -> Vec<Rates> {
         let all = p.len();
         let m = &self.material;
         // Per particle: sigma/rho^2, the artificial stress, sound speed and volume.
@@ -797,6 +799,7 @@ impl Simulation {
         let inv_w_dx = 1.0 / self.w_dx;
         let (alpha, beta, h) = (self.settings.alpha, self.settings.beta, self.kernel.h());
         let axi = self.settings.geometry == Geometry::Axisymmetric;
+        let flat_face = self.nose.is_none();
         // Each pair once: particle i takes its share and, when j is a real
         // particle (not a ghost), j takes the mirror share; the ghosts' own
         // rates are never needed. The particles are split into CHUNKS fixed
@@ -874,13 +877,29 @@ impl Simulation {
                     let r = &mut own;
                     r.ax += mj * fx;
                     r.ay += mj * fy;
-                    if walls.get(j).copied().unwrap_or(false) {
+                    r.drho += mj * vg;
+                    let wall = walls.get(j).copied().unwrap_or(false);
+                    if wall {
                         r.ay_wall += mj * fy;
                     }
-                    r.drho += mj * vg;
-                    r.de -= 0.5 * mj * (wx * fx + wy * fy);
-                    // The viscous part of that work (force -Pi grad W), booked apart.
-                    r.de_visc += 0.5 * mj * pi * (wx * gx + wy * gy);
+                    if wall && flat_face {
+                        // A face ghost stands for the rigid projectile, which
+                        // takes the reaction at its own velocity (0, V): the
+                        // whole work relative to it, (v_i - V) . F, is i's, so
+                        // particle, projectile and heat conserve energy (the
+                        // balance closes within 1% instead of 5-8%). Along a
+                        // curved nose the same rule heats the fast-sliding
+                        // particles by the ghosts' tangential push and made
+                        // cone and ogive runs unstable at 0.4 mm, so there the
+                        // pair's split below stays (README, SPH section).
+                        let (ux, uy) = (p.vx[i], p.vy[i] - wall_v);
+                        r.de -= mj * (ux * fx + uy * fy);
+                        r.de_visc += mj * pi * (ux * gx + uy * gy);
+                    } else {
+                        r.de -= 0.5 * mj * (wx * fx + wy * fy);
+                        // The viscous part of that work (force -Pi grad W), booked apart.
+                        r.de_visc += 0.5 * mj * pi * (wx * gx + wy * gy);
+                    }
                     r.visc_a[0] -= mj * pi * gx;
                     r.visc_a[1] -= mj * pi * gy;
                     // grad v_i = sum_j (m_j / rho_j) (v_j - v_i) (x) grad_i W_ij.
@@ -1118,14 +1137,14 @@ impl Simulation {
         let punch0 = self.punch.map_or((0.0, 0.0), |p| (p.face, p.velocity));
         let ext = self.with_ghosts(&self.particles, &map, punch0);
         let nb = Neighbours::build_forward(&ext.x, &ext.y, self.kernel.support(), self.settings.threads, n);
-        let r0 = self.rates(&ext, &nb, n, &walls);
+        let r0 = self.rates(&ext, &nb, n, &walls, punch0.1);
         let (half, _) = self.advance(&self.particles, &r0, &self.particles, 0.5 * dt);
         // The punch by the same midpoint rule: its force is the reaction to the
         // wall ghosts' push on the particles (momentum is conserved).
         let a0 = self.punch_acceleration(&r0);
         let punch_half = (punch0.0 + 0.5 * dt * punch0.1, punch0.1 + 0.5 * dt * a0);
         // The same ghosts and neighbour list serve the half step.
-        let r1 = self.rates(&self.with_ghosts(&half, &map, punch_half), &nb, n, &walls);
+        let r1 = self.rates(&self.with_ghosts(&half, &map, punch_half), &nb, n, &walls, punch_half.1);
         let a1 = self.punch_acceleration(&r1);
         let force = Self::punch_force(&self.particles, &r1);
         if let Some(p) = &mut self.punch {
@@ -1308,7 +1327,7 @@ mod tests {
             .collect();
         let ext = sim.with_ghosts(&sim.particles, &map, (tip, 0.0));
         let nb = Neighbours::build_forward(&ext.x, &ext.y, sim.kernel.support(), 1, n);
-        let r = sim.rates(&ext, &nb, n, &walls);
+        let r = sim.rates(&ext, &nb, n, &walls, 0.0);
         let p0 = solid().eos.pressure(2710.0 * 1.01, 0.0);
         Simulation::punch_force(&sim.particles, &r) / (p0 * std::f64::consts::PI * radius * radius)
     }
@@ -1354,7 +1373,7 @@ mod tests {
         let sim = Simulation::new(p, dx, solid(), axisymmetric()).unwrap();
         let ext = sim.with_ghosts(&sim.particles, &sim.ghost_map(&sim.particles), (0.0, 0.0));
         let nb = Neighbours::build(&ext.x, &ext.y, sim.kernel.support(), 1);
-        let r = sim.rates(&ext, &nb, sim.particles.len(), &[]);
+        let r = sim.rates(&ext, &nb, sim.particles.len(), &[], 0.0);
         for ring in 0..15 {
             let c = 10 * 20 + ring;
             // v_r/r exactly off the axis; within h of it, blended with dv_r/dr.
@@ -1386,7 +1405,7 @@ mod tests {
         let sim = Simulation::new(p, dx, solid(), axisymmetric()).unwrap();
         let ext = sim.with_ghosts(&sim.particles, &sim.ghost_map(&sim.particles), (0.0, 0.0));
         let nb = Neighbours::build(&ext.x, &ext.y, sim.kernel.support(), 1);
-        let r = sim.rates(&ext, &nb, sim.particles.len(), &[]);
+        let r = sim.rates(&ext, &nb, sim.particles.len(), &[], 0.0);
         for ring in 3..15 {
             let c = 10 * 20 + ring;
             let want = 2.0 * s / (2710.0 * sim.particles.x[c]);
@@ -1466,7 +1485,7 @@ mod tests {
         )
         .unwrap();
         let nb = Neighbours::build(&sim.particles.x, &sim.particles.y, sim.kernel.support(), 1);
-        let r = sim.rates(&sim.particles, &nb, sim.particles.len(), &[]);
+        let r = sim.rates(&sim.particles, &nb, sim.particles.len(), &[], 0.0);
         let c = 10 * 21 + 10;
         let g = r[c].grad_v;
         assert!(
