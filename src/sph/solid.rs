@@ -316,8 +316,6 @@ struct Rates {
     ay_wall: f64,
     /// Power per unit mass taken out by an absorbing boundary (W/kg, >= 0).
     absorbed: f64,
-    /// The artificial viscosity's part of (ax, ay).
-    visc_a: [f64; 2],
 }
 
 impl Rates {
@@ -335,8 +333,6 @@ impl Rates {
             }
         }
         self.ay_wall += o.ay_wall;
-        self.visc_a[0] += o.visc_a[0];
-        self.visc_a[1] += o.visc_a[1];
     }
 }
 
@@ -453,6 +449,75 @@ fn artificial_stress(eps: f64, sigma: [f64; 3], rho: f64) -> [f64; 3] {
     let r1 = if p1 > 0.0 { -eps * p1 / (rho * rho) } else { 0.0 };
     let r2 = if p2 > 0.0 { -eps * p2 / (rho * rho) } else { 0.0 };
     [cc * r1 + ss * r2, ss * r1 + cc * r2, cs * (r1 - r2)]
+}
+
+/// Per-particle sums over pairs for the first `n` particles, each pair of the
+/// forward lists once: `pair(i, j)` gives (i's share, j's share), j's used only
+/// when j < n (a ghost's is never needed), None for no contribution; `own(i)`
+/// starts i's sum. Summed in the same fixed blocks as the rates, so the result
+/// does not depend on the thread count.
+fn block_pair_sums<const K: usize>(
+    n: usize,
+    nb: &Neighbours,
+    threads: usize,
+    own: impl Fn(usize) -> [f64; K] + Sync,
+    pair: impl Fn(usize, usize) -> Option<([f64; K], [f64; K])> + Sync,
+) -> Vec<[f64; K]> {
+    let per = n.div_ceil(CHUNKS);
+    let blocks: Vec<(usize, Vec<[f64; K]>)> = par_map(CHUNKS, threads.min(CHUNKS), |c| {
+        let (lo, hi) = ((c * per).min(n), ((c + 1) * per).min(n));
+        let reach = (lo..hi)
+            .flat_map(|i| nb.of(i).iter().map(|&j| j as usize).filter(|&j| j < n))
+            .max()
+            .map_or(hi, |j| (j + 1).max(hi));
+        let mut acc = vec![[0.0; K]; reach - lo];
+        for i in lo..hi {
+            let mut mine = own(i);
+            for &j in nb.of(i) {
+                let j = j as usize;
+                if j < n && j <= i {
+                    continue;
+                }
+                if let Some((a, b)) = pair(i, j) {
+                    for k in 0..K {
+                        mine[k] += a[k];
+                    }
+                    if j < n {
+                        let t = &mut acc[j - lo];
+                        for k in 0..K {
+                            t[k] += b[k];
+                        }
+                    }
+                }
+            }
+            let t = &mut acc[i - lo];
+            for k in 0..K {
+                t[k] += mine[k];
+            }
+        }
+        (lo, acc)
+    });
+    let mut sums = vec![[0.0; K]; n];
+    for (lo, b) in &blocks {
+        for (t, v) in sums[*lo..].iter_mut().zip(b) {
+            for k in 0..K {
+                t[k] += v[k];
+            }
+        }
+    }
+    sums
+}
+
+/// Monaghan's artificial viscosity Pi_ij = (-alpha c_bar mu + beta mu^2)/rho_bar
+/// with mu = h v.x/(r^2 + 0.01 h^2), over one division, for an approaching pair
+/// (v.x < 0; a receding one has none, which the callers test first, so the
+/// common pair loads nothing for it). `c_sum` and `rho_sum` are c_i + c_j and
+/// rho_i + rho_j.
+#[inline(always)]
+fn monaghan(alpha: f64, beta: f64, h: f64, vdotx: f64, dist: f64, c_sum: f64, rho_sum: f64) -> f64 {
+    let hv = h * vdotx;
+    let d2 = dist * dist + 0.01 * h * h;
+    (-alpha * 0.5 * c_sum * hv * d2 + beta * hv * hv) / (d2 * d2 * (0.5 * rho_sum))
 }
 
 /// The kinetic energy (J) of particle i and a free punch together: what a
@@ -845,12 +910,7 @@ impl Simulation {
                 } = pre[j];
                 let vdotx = vx * dx + vy * dy;
                 let pi = if vdotx < 0.0 {
-                    // Monaghan's (-alpha c mu + beta mu^2)/rho_bar with
-                    // mu = h v.x/(r^2 + 0.01 h^2), over one division.
-                    let hv = h * vdotx;
-                    let d2 = dist * dist + 0.01 * h * h;
-                    let rho_bar = 0.5 * (p.rho[i] + p.rho[j]);
-                    (-alpha * 0.5 * (ci + cj) * hv * d2 + beta * hv * hv) / (d2 * d2 * rho_bar)
+                    monaghan(alpha, beta, h, vdotx, dist, ci + cj, p.rho[i] + p.rho[j])
                 } else {
                     0.0
                 };
@@ -882,26 +942,22 @@ impl Simulation {
                     if wall {
                         r.ay_wall += mj * fy;
                     }
-                    if wall && flat_face {
-                        // A face ghost stands for the rigid projectile, which
-                        // takes the reaction at its own velocity (0, V): the
-                        // whole work relative to it, (v_i - V) . F, is i's, so
-                        // particle, projectile and heat conserve energy (the
-                        // balance closes within 1% instead of 5-8%). Along a
-                        // curved nose the same rule heats the fast-sliding
-                        // particles by the ghosts' tangential push and made
-                        // cone and ogive runs unstable at 0.4 mm, so there the
-                        // pair's split below stays (README, SPH section).
-                        let (ux, uy) = (p.vx[i], p.vy[i] - wall_v);
-                        r.de -= mj * (ux * fx + uy * fy);
-                        r.de_visc += mj * pi * (ux * gx + uy * gy);
-                    } else {
-                        r.de -= 0.5 * mj * (wx * fx + wy * fy);
-                        // The viscous part of that work (force -Pi grad W), booked apart.
-                        r.de_visc += 0.5 * mj * pi * (wx * gx + wy * gy);
-                    }
-                    r.visc_a[0] -= mj * pi * gx;
-                    r.visc_a[1] -= mj * pi * gy;
+                    // A face ghost stands for the rigid projectile, which takes
+                    // the reaction at its own velocity (0, V): the whole work
+                    // relative to it, (v_i - V) . F, is i's, so particle,
+                    // projectile and heat conserve energy (the balance closes
+                    // within 1% instead of 5-8%). Along a curved nose the same
+                    // rule heats the fast-sliding particles by the ghosts'
+                    // tangential push and made cone and ogive runs unstable at
+                    // 0.4 mm, so there, as between two particles, i takes half
+                    // the pair's work (README, SPH section). Selects, not
+                    // branches, so the common pair pays nothing.
+                    let face = wall && flat_face;
+                    let (ex, ey) = if face { (p.vx[i], p.vy[i] - wall_v) } else { (wx, wy) };
+                    let share = if face { 1.0 } else { 0.5 };
+                    r.de -= share * mj * (ex * fx + ey * fy);
+                    // The viscous part of that work (force -Pi grad W), booked apart.
+                    r.de_visc += share * mj * pi * (ex * gx + ey * gy);
                     // grad v_i = sum_j (m_j / rho_j) (v_j - v_i) (x) grad_i W_ij.
                     r.grad_v[0][0] -= vol_j * vx * gx;
                     r.grad_v[0][1] -= vol_j * vx * gy;
@@ -919,8 +975,7 @@ impl Simulation {
                     r.drho += mi * vg;
                     r.de += 0.5 * mi * (ux * fx + uy * fy);
                     r.de_visc -= 0.5 * mi * pi * (ux * gx + uy * gy);
-                    r.visc_a[0] += mi * pi * gx;
-                    r.visc_a[1] += mi * pi * gy;
+
                     r.grad_v[0][0] -= vol_i * vx * gx;
                     r.grad_v[0][1] -= vol_i * vx * gy;
                     r.grad_v[1][0] -= vol_i * vy * gx;
@@ -1020,56 +1075,62 @@ impl Simulation {
     /// energy (and out of the booked viscous heating), so no energy is made.
     fn correct_acceleration(&self, p: &Particles, nb: &Neighbours, n: usize, pre: &[Pre], summed: &mut [Rates]) {
         let kappa = self.settings.acceleration_correction;
-        let w0 = self.kernel.w(0.0);
+        let (alpha, beta, h) = (self.settings.alpha, self.settings.beta, self.kernel.h());
         let threads = self.settings.threads.clamp(1, 64);
-        // [V a_x W, V a_y W, V W] summed over each particle's neighbours, each
-        // pair once and its share to both, in the same fixed blocks as the
-        // rates (so the result does not depend on the thread count).
-        let per = n.div_ceil(CHUNKS);
-        let blocks: Vec<(usize, Vec<[f64; 3]>)> = par_map(CHUNKS, threads.min(CHUNKS), |c| {
-            let (lo, hi) = ((c * per).min(n), ((c + 1) * per).min(n));
-            let reach = (lo..hi)
-                .flat_map(|i| nb.of(i).iter().map(|&j| j as usize).filter(|&j| j < n))
-                .max()
-                .map_or(hi, |j| (j + 1).max(hi));
-            let mut acc = vec![[0.0; 3]; reach - lo];
-            for i in lo..hi {
-                let (ai, vi) = (summed[i].visc_a, pre[i].vol);
-                let mut own = [vi * w0 * ai[0], vi * w0 * ai[1], vi * w0];
-                for &j in nb.of(i) {
-                    let j = j as usize;
-                    if j >= n || j <= i {
-                        continue;
-                    }
-                    let (dx, dy) = (p.x[i] - p.x[j], p.y[i] - p.y[j]);
-                    let w = self.kernel.w((dx * dx + dy * dy).sqrt());
-                    if w == 0.0 {
-                        continue;
-                    }
-                    let (aj, vj) = (summed[j].visc_a, pre[j].vol);
-                    own[0] += vj * w * aj[0];
-                    own[1] += vj * w * aj[1];
-                    own[2] += vj * w;
-                    let t = &mut acc[j - lo];
-                    t[0] += vi * w * ai[0];
-                    t[1] += vi * w * ai[1];
-                    t[2] += vi * w;
+        // The viscous acceleration of each particle, -sum_j m_j Pi_ij grad W,
+        // ghosts included (its pairs once, as in the rates).
+        let visc = block_pair_sums::<2>(
+            n,
+            nb,
+            threads,
+            |_| [0.0; 2],
+            |i, j| {
+                let (dx, dy) = (p.x[i] - p.x[j], p.y[i] - p.y[j]);
+                let dist = (dx * dx + dy * dy).sqrt();
+                if dist == 0.0 {
+                    return None;
                 }
-                let t = &mut acc[i - lo];
-                for k in 0..3 {
-                    t[k] += own[k];
+                let (vx, vy) = (p.vx[i] - p.vx[j], p.vy[i] - p.vy[j]);
+                let vdotx = vx * dx + vy * dy;
+                if vdotx >= 0.0 {
+                    return None;
                 }
-            }
-            (lo, acc)
-        });
-        let mut sums = vec![[0.0; 3]; n];
-        for (lo, b) in &blocks {
-            for (t, v) in sums[*lo..].iter_mut().zip(b) {
-                for k in 0..3 {
-                    t[k] += v[k];
+                let pi = monaghan(alpha, beta, h, vdotx, dist, pre[i].c + pre[j].c, p.rho[i] + p.rho[j]);
+                let dw = self.kernel.dw_dr(dist) / dist;
+                let (gx, gy) = (dw * dx, dw * dy);
+                let (mi, mj) = (pre[i].mu, pre[j].mu);
+                Some(([-mj * pi * gx, -mj * pi * gy], [mi * pi * gx, mi * pi * gy]))
+            },
+        );
+        // [V a_x W, V a_y W, V W] over each particle's real neighbours and itself.
+        let w0 = self.kernel.w(0.0);
+        let sums = block_pair_sums::<3>(
+            n,
+            nb,
+            threads,
+            |i| {
+                [
+                    pre[i].vol * w0 * visc[i][0],
+                    pre[i].vol * w0 * visc[i][1],
+                    pre[i].vol * w0,
+                ]
+            },
+            |i, j| {
+                if j >= n {
+                    return None;
                 }
-            }
-        }
+                let (dx, dy) = (p.x[i] - p.x[j], p.y[i] - p.y[j]);
+                let w = self.kernel.w((dx * dx + dy * dy).sqrt());
+                if w == 0.0 {
+                    return None;
+                }
+                let (vi, vj) = (pre[i].vol * w, pre[j].vol * w);
+                Some((
+                    [vj * visc[j][0], vj * visc[j][1], vj],
+                    [vi * visc[i][0], vi * visc[i][1], vi],
+                ))
+            },
+        );
         let mut correction: Vec<[f64; 2]> = sums
             .iter()
             .map(|s| [kappa * s[0] / s[2], kappa * s[1] / s[2]])
