@@ -1394,6 +1394,29 @@ mod tests {
     }
 
     #[test]
+    fn a_mirrored_deviator_keeps_its_invariants_and_mirrors_back() {
+        let s = [3e8, -1e8, 2e8];
+        assert_eq!(mirror_stress(s, [0.0, 1.0]), [3e8, -1e8, -2e8]);
+        assert_eq!(mirror_stress(s, [1.0, 0.0]), [3e8, -1e8, -2e8]);
+        for angle in [0.1f64, 0.7, 1.2, 2.9] {
+            let n = [angle.cos(), angle.sin()];
+            let m = mirror_stress(s, n);
+            // Trace and determinant of the in-plane block are invariant.
+            assert!((m[0] + m[1] - (s[0] + s[1])).abs() < 1e-6);
+            let det = |t: [f64; 3]| t[0] * t[1] - t[2] * t[2];
+            assert!((det(m) - det(s)).abs() < 1e-7 * det(s).abs().max(1e16));
+            let back = mirror_stress(m, n);
+            for k in 0..3 {
+                assert!((back[k] - s[k]).abs() < 1e-6, "{angle}: {back:?}");
+            }
+        }
+        // Across the diagonal (n at 45 degrees) the normal stresses swap.
+        let d = std::f64::consts::FRAC_1_SQRT_2;
+        let m = mirror_stress(s, [d, -d]);
+        assert!((m[0] - s[1]).abs() < 1e-6 && (m[1] - s[0]).abs() < 1e-6 && (m[2] - s[2]).abs() < 1e-6);
+    }
+
+    #[test]
     fn uniform_pressure_pushes_every_nose_by_its_projected_area() {
         // The mirror ghosts' force on a nose converges to p0 pi R^2 as the
         // spacing falls (the error is the particles' uneven distance from a
