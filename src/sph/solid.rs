@@ -463,46 +463,64 @@ fn block_pair_sums<const K: usize>(
     own: impl Fn(usize) -> [f64; K] + Sync,
     pair: impl Fn(usize, usize) -> Option<([f64; K], [f64; K])> + Sync,
 ) -> Vec<[f64; K]> {
+    let add = |t: &mut [f64; K], v: &[f64; K]| {
+        for k in 0..K {
+            t[k] += v[k];
+        }
+    };
+    let particle = |i: usize, acc: &mut [[f64; K]], lo: usize| {
+        let mut mine = own(i);
+        for &j in nb.of(i) {
+            let j = j as usize;
+            if j < n && j <= i {
+                continue;
+            }
+            if let Some((a, b)) = pair(i, j) {
+                add(&mut mine, &a);
+                if j < n {
+                    add(&mut acc[j - lo], &b);
+                }
+            }
+        }
+        add(&mut acc[i - lo], &mine);
+    };
+    block_sums(n, nb, threads, [0.0; K], particle, add)
+}
+
+/// Sums over the first `n` particles' forward pair lists in CHUNKS fixed
+/// contiguous blocks, each buffer starting at `zero`: `particle(i, acc, lo)` adds particle i's pairs into the
+/// block's buffer `acc`, which holds particles `lo..`; the buffers are then
+/// added in block order with `add`, so the result does not depend on the
+/// thread count. A block's buffer spans only the particles its pairs reach:
+/// from its first particle to the highest real partner (the lists are sorted
+/// by cell, so this is a band of a few rows past the block), not all n.
+/// Adding the blocks in order over their spans gives the same sums as adding
+/// full-length buffers whose other entries are zero.
+fn block_sums<T: Clone + Send + Sync>(
+    n: usize,
+    nb: &Neighbours,
+    threads: usize,
+    zero: T,
+    particle: impl Fn(usize, &mut [T], usize) + Sync,
+    add: impl Fn(&mut T, &T),
+) -> Vec<T> {
     let per = n.div_ceil(CHUNKS);
-    let blocks: Vec<(usize, Vec<[f64; K]>)> = par_map(CHUNKS, threads.min(CHUNKS), |c| {
+    let blocks: Vec<(usize, Vec<T>)> = par_map(CHUNKS, threads.min(CHUNKS), |c| {
         let (lo, hi) = ((c * per).min(n), ((c + 1) * per).min(n));
         let reach = (lo..hi)
             .flat_map(|i| nb.of(i).iter().map(|&j| j as usize).filter(|&j| j < n))
             .max()
             .map_or(hi, |j| (j + 1).max(hi));
-        let mut acc = vec![[0.0; K]; reach - lo];
+        let mut acc = vec![zero.clone(); reach - lo];
         for i in lo..hi {
-            let mut mine = own(i);
-            for &j in nb.of(i) {
-                let j = j as usize;
-                if j < n && j <= i {
-                    continue;
-                }
-                if let Some((a, b)) = pair(i, j) {
-                    for k in 0..K {
-                        mine[k] += a[k];
-                    }
-                    if j < n {
-                        let t = &mut acc[j - lo];
-                        for k in 0..K {
-                            t[k] += b[k];
-                        }
-                    }
-                }
-            }
-            let t = &mut acc[i - lo];
-            for k in 0..K {
-                t[k] += mine[k];
-            }
+            particle(i, &mut acc, lo);
         }
         (lo, acc)
     });
-    let mut sums = vec![[0.0; K]; n];
+    let mut sums = vec![zero; n];
     for (lo, b) in &blocks {
         for (t, v) in sums[*lo..].iter_mut().zip(b) {
-            for k in 0..K {
-                t[k] += v[k];
-            }
+            add(t, v);
         }
     }
     sums
@@ -984,31 +1002,7 @@ impl Simulation {
             }
             acc[i - base].add(&own);
         };
-        // A block's buffer spans only the particles its pairs reach: from its
-        // first particle to the highest real partner (the lists are sorted by
-        // cell, so this is a band of a few rows past the block), not all n.
-        // Adding the blocks in order over their spans gives the same sums as
-        // adding full-length buffers whose other entries are zero.
-        let per = n.div_ceil(CHUNKS);
-        let buffers: Vec<(usize, Vec<Rates>)> = par_map(CHUNKS, threads.min(CHUNKS), |c| {
-            let (lo, hi) = ((c * per).min(n), ((c + 1) * per).min(n));
-            let reach = (lo..hi)
-                .flat_map(|i| nb.of(i).iter().map(|&j| j as usize).filter(|&j| j < n))
-                .max()
-                .map_or(hi, |j| (j + 1).max(hi));
-            let mut acc = vec![Rates::default(); reach - lo];
-            for i in lo..hi {
-                pairs(i, &mut acc, lo);
-            }
-            (lo, acc)
-        });
-        let mut summed = vec![Rates::default(); n];
-        for (lo, b) in &buffers {
-            for (t, r) in summed[*lo..].iter_mut().zip(b) {
-                t.add(r);
-            }
-        }
-        drop(buffers);
+        let mut summed = block_sums(n, nb, threads, Rates::default(), pairs, Rates::add);
         if self.settings.acceleration_correction > 0.0 {
             self.correct_acceleration(p, nb, n, &pre, &mut summed);
         }
