@@ -126,6 +126,23 @@ fn precision_keeps_sampling_until_every_edge_is_known() {
     assert!(r.samples > 4096);
     assert!(r.bands.iter().all(|b| b.depth.iter().all(|e| e.mc_se <= 0.005e-3)));
     assert!(r.notes.iter().any(|n| n.contains("known to")), "{:?}", r.notes);
+    // The doublings keep the chunks already run (a chunk's draws depend only on
+    // the seed and its index), so the bands are those of one run of that size.
+    let plain = propagate(
+        &x,
+        &McOptions {
+            samples: r.samples,
+            ..Default::default()
+        },
+        &|_, _| {},
+    )
+    .unwrap();
+    assert_eq!(plain.samples, r.samples);
+    for (a, b) in r.bands.iter().zip(&plain.bands) {
+        assert_eq!(a.depth, b.depth);
+        assert_eq!(a.time, b.time);
+        assert_eq!((a.depth_mean, a.depth_sd), (b.depth_mean, b.depth_sd));
+    }
 }
 
 #[test]

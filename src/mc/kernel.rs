@@ -207,10 +207,14 @@ unsafe fn stops_avx2(mass: &[f64], f: &Forces, b0: &[f64], v0: &[f64], depth: &m
 
 /// Lf (m) and tf (s) per sample from F0, k/b0, b0 and v0; NaN where the common
 /// path does not apply (the caller then takes the checked scalar path).
-pub(super) fn stops(mass: &[f64], f: &Forces, b0: &[f64], v0: &[f64], depth: &mut Vec<f64>, time: &mut Vec<f64>) {
-    let n = mass.len();
-    depth.resize(n, 0.0);
-    time.resize(n, 0.0);
+///
+/// # Panics
+/// If `depth` or `time` is not as long as `mass`.
+pub(super) fn stops(mass: &[f64], f: &Forces, b0: &[f64], v0: &[f64], depth: &mut [f64], time: &mut [f64]) {
+    assert!(
+        depth.len() == mass.len() && time.len() == mass.len(),
+        "one Lf and one tf per sample"
+    );
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
@@ -393,7 +397,7 @@ mod tests {
         let v0: Vec<f64> = (0..n)
             .map(|i| if i == 9 { 0.0 } else { 10.0 * (1.0 + i as f64).powi(2) })
             .collect();
-        let (mut lf, mut tf) = (vec![], vec![]);
+        let (mut lf, mut tf) = (vec![0.0; n], vec![0.0; n]);
         stops(&mass, &f, &b0, &v0, &mut lf, &mut tf);
         for i in 0..n {
             if [5, 7, 9].contains(&i) {

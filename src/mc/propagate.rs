@@ -9,6 +9,7 @@
 //! n p +- sqrt(n p (1 - p)).
 
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 
 use nalgebra::{DMatrix, DVector};
 use rand_distr::{Distribution, StandardNormal};
@@ -351,11 +352,22 @@ fn law_b0_column(law: &FastLaw, theta: &[Vec<f64>], v0: &[f64], out: &mut Vec<f6
     }
 }
 
-struct Chunk {
-    depth: Vec<Vec<f64>>,
-    time: Vec<Vec<f64>>,
+/// One chunk's share of the output columns: for each grid speed, its slots of
+/// Lf (m) and tf (s). A draw outside the model's domain leaves NaN in both.
+struct ChunkOut<'a> {
+    depth: Vec<&'a mut [f64]>,
+    time: Vec<&'a mut [f64]>,
+}
+
+/// What one chunk counted, per grid speed.
+#[derive(Debug, Clone, PartialEq)]
+struct ChunkCounts {
+    /// Draws outside the model's domain (their slots hold NaN).
     invalid: Vec<usize>,
+    /// Samples that never stop (their slots hold infinity).
     never: Vec<usize>,
+    /// Samples the column kernel computed (the rest took the checked path).
+    kernel: Vec<usize>,
 }
 
 /// One worker's buffers, reused from chunk to chunk.
@@ -368,21 +380,31 @@ struct Scratch {
     forces: kernel::Forces,
     v0: Vec<f64>,
     b0: Vec<f64>,
-    lf: Vec<f64>,
-    tf: Vec<f64>,
 }
 
 /// One chunk: the inputs are drawn column by column (v0 scatter, m, D0, rho_t,
 /// E, nu, Y0, mu, then the law's coefficients sample by sample), then Lf and tf
 /// come from the vectorised kernel, with the checked scalar path for the samples
-/// it leaves out.
-fn run_chunk(inputs: &McInputs, prep: &Prepared, seed: u64, chunk: usize, count: usize, w: &mut Scratch) -> Chunk {
+/// it leaves out. The results go straight into the chunk's slots of the output
+/// columns (`out`, `count` slots per speed), so nothing is copied afterwards.
+fn run_chunk(
+    inputs: &McInputs,
+    prep: &Prepared,
+    seed: u64,
+    chunk: usize,
+    count: usize,
+    w: &mut Scratch,
+    out: &mut ChunkOut,
+) -> ChunkCounts {
     let g = inputs.speeds.len();
-    let mut out = Chunk {
-        depth: vec![Vec::with_capacity(count); g],
-        time: vec![Vec::with_capacity(count); g],
+    assert!(
+        out.depth.len() == g && out.time.len() == g,
+        "one output column per grid speed"
+    );
+    let mut counts = ChunkCounts {
         invalid: vec![0; g],
         never: vec![0; g],
+        kernel: vec![0; g],
     };
     let mut rng = chunk_rng(seed, 0, chunk as u64);
     for (col, (_, d)) in w.cols.iter_mut().zip(inputs.dists()) {
@@ -445,35 +467,36 @@ fn run_chunk(inputs: &McInputs, prep: &Prepared, seed: u64, chunk: usize, count:
         w.v0.clear();
         w.v0.extend(scatter.iter().map(|s| v + s));
         law_b0_column(&prep.law, &w.theta, &w.v0, &mut w.b0);
-        kernel::stops(mass, &w.forces, &w.b0, &w.v0, &mut w.lf, &mut w.tf);
+        let (depth, time) = (&mut *out.depth[k], &mut *out.time[k]);
+        kernel::stops(mass, &w.forces, &w.b0, &w.v0, depth, time);
         for s in 0..count {
-            let (depth, time) = if w.lf[s].is_nan() {
-                for (xi, col) in x.iter_mut().zip(&w.cols) {
-                    *xi = col[s];
+            if !depth[s].is_nan() {
+                counts.kernel[k] += 1;
+                continue;
+            }
+            for (xi, col) in x.iter_mut().zip(&w.cols) {
+                *xi = col[s];
+            }
+            x[0] = w.v0[s];
+            for (t, col) in th.iter_mut().zip(&w.theta) {
+                *t = col[s];
+            }
+            (depth[s], time[s]) = match evaluate(inputs, prep, &x, &th) {
+                // The physics never answers NaN; were it to, the sample would
+                // count as invalid rather than poison the band.
+                Some(Stop::At { depth, time }) if !(depth.is_nan() || time.is_nan()) => (depth, time),
+                Some(Stop::Never) => {
+                    counts.never[k] += 1;
+                    (f64::INFINITY, f64::INFINITY)
                 }
-                x[0] = w.v0[s];
-                for (t, col) in th.iter_mut().zip(&w.theta) {
-                    *t = col[s];
+                _ => {
+                    counts.invalid[k] += 1;
+                    (f64::NAN, f64::NAN)
                 }
-                match evaluate(inputs, prep, &x, &th) {
-                    Some(Stop::At { depth, time }) => (depth, time),
-                    Some(Stop::Never) => {
-                        out.never[k] += 1;
-                        (f64::INFINITY, f64::INFINITY)
-                    }
-                    None => {
-                        out.invalid[k] += 1;
-                        continue;
-                    }
-                }
-            } else {
-                (w.lf[s], w.tf[s])
             };
-            out.depth[k].push(depth);
-            out.time[k].push(time);
         }
     }
-    out
+    counts
 }
 
 /// The positions (h = (n - 1) p, R type 7) a band edge and its MC error need.
@@ -618,17 +641,51 @@ pub fn propagate(
         d.validate().map_err(|e| format!("{name}: {e}"))?;
     }
     let prep = prepare(inputs)?;
+    let g = inputs.speeds.len();
     let mut samples = options.samples.max(CHUNK);
     let mut notes = Vec::new();
+    // The output columns, one per grid speed, chunk after chunk (NaN where a
+    // draw fell outside the domain). A chunk's draws depend only on the seed and
+    // the chunk's index, so when `--precision` doubles the count the chunks
+    // already run are kept and only the new ones are sampled.
+    let mut depth_raw: Vec<Vec<f64>> = vec![Vec::new(); g];
+    let mut time_raw: Vec<Vec<f64>> = vec![Vec::new(); g];
+    let mut counts: Vec<ChunkCounts> = Vec::new();
     loop {
         let chunks = samples.div_ceil(CHUNK);
         samples = chunks * CHUNK;
-        let next = AtomicUsize::new(0);
-        let done = AtomicUsize::new(0);
-        let mut results: Vec<Option<Chunk>> = (0..chunks).map(|_| None).collect();
-        let slots: Vec<std::sync::Mutex<Option<Chunk>>> = (0..chunks).map(|_| std::sync::Mutex::new(None)).collect();
+        let first = counts.len();
+        for col in depth_raw.iter_mut().chain(time_raw.iter_mut()) {
+            if col.is_empty() {
+                // Zeroed pages from the allocator: the workers touch them first,
+                // so the page faults are shared between the threads.
+                *col = vec![0.0; samples];
+            } else {
+                col.resize(samples, 0.0);
+            }
+        }
+        let mut shares: Vec<ChunkOut> = (first..chunks)
+            .map(|_| ChunkOut {
+                depth: Vec::with_capacity(g),
+                time: Vec::with_capacity(g),
+            })
+            .collect();
+        for col in depth_raw.iter_mut() {
+            for (share, slots) in shares.iter_mut().zip(col[first * CHUNK..].chunks_mut(CHUNK)) {
+                share.depth.push(slots);
+            }
+        }
+        for col in time_raw.iter_mut() {
+            for (share, slots) in shares.iter_mut().zip(col[first * CHUNK..].chunks_mut(CHUNK)) {
+                share.time.push(slots);
+            }
+        }
+        let shares: Vec<Mutex<Option<ChunkOut>>> = shares.into_iter().map(|s| Mutex::new(Some(s))).collect();
+        let results: Vec<Mutex<Option<ChunkCounts>>> = (first..chunks).map(|_| Mutex::new(None)).collect();
+        let next = AtomicUsize::new(first);
+        let done = AtomicUsize::new(first);
         std::thread::scope(|s| {
-            for _ in 0..options.threads.max(1).min(chunks) {
+            for _ in 0..options.threads.max(1).min(chunks - first) {
                 s.spawn(|| {
                     let mut scratch = Scratch::default();
                     loop {
@@ -636,30 +693,45 @@ pub fn propagate(
                         if c >= chunks {
                             break;
                         }
-                        let r = run_chunk(inputs, &prep, options.seed, c, CHUNK, &mut scratch);
-                        if let Ok(mut slot) = slots[c].lock() {
-                            *slot = Some(r);
+                        let share = shares[c - first].lock().ok().and_then(|mut s| s.take());
+                        if let Some(mut share) = share {
+                            let r = run_chunk(inputs, &prep, options.seed, c, CHUNK, &mut scratch, &mut share);
+                            if let Ok(mut slot) = results[c - first].lock() {
+                                *slot = Some(r);
+                            }
                         }
                         progress(done.fetch_add(1, Ordering::Relaxed) + 1, chunks);
                     }
                 });
             }
         });
-        for (r, slot) in results.iter_mut().zip(slots) {
-            *r = slot.into_inner().ok().flatten();
+        drop(shares);
+        for r in results {
+            counts.push(
+                r.into_inner()
+                    .ok()
+                    .flatten()
+                    .ok_or("a Monte Carlo worker stopped before its chunk was done")?,
+            );
         }
-        let g = inputs.speeds.len();
         let mut bands = Vec::with_capacity(g);
         for k in 0..g {
-            let mut depth: Vec<f64> = Vec::with_capacity(samples);
-            let mut time: Vec<f64> = Vec::with_capacity(samples);
-            let (mut invalid, mut never) = (0, 0);
-            for c in results.iter().flatten() {
-                depth.extend_from_slice(&c.depth[k]);
-                time.extend_from_slice(&c.time[k]);
-                invalid += c.invalid[k];
-                never += c.never[k];
-            }
+            let invalid: usize = counts.iter().map(|c| c.invalid[k]).sum();
+            let never: usize = counts.iter().map(|c| c.never[k]).sum();
+            // The statistics reorder their data: with `--precision` the columns
+            // may grow again, so they work on a copy; otherwise on the column.
+            let column = |raw: &mut Vec<f64>| {
+                let mut v = if options.precision.is_some() {
+                    raw.clone()
+                } else {
+                    std::mem::take(raw)
+                };
+                if invalid > 0 {
+                    v.retain(|x| !x.is_nan());
+                }
+                v
+            };
+            let (mut depth, mut time) = (column(&mut depth_raw[k]), column(&mut time_raw[k]));
             // Depth and time statistics side by side: after sampling, this is the
             // largest cost, and it would otherwise leave a core idle.
             let ((dm, dsd, depth_edges), (tm, tsd, time_edges)) = std::thread::scope(|s| {
@@ -786,14 +858,36 @@ mod tests {
     use crate::b0::LawLibrary;
     use crate::nose::Ogive;
 
-    /// Every sample of a chunk, taken one by one on the checked scalar path.
-    fn scalar_chunk(inputs: &McInputs, prep: &Prepared, w: &Scratch, count: usize) -> Chunk {
+    /// Lf and tf columns per grid speed, and the counts.
+    type Columns = (Vec<Vec<f64>>, Vec<Vec<f64>>, ChunkCounts);
+
+    /// One chunk run into fresh columns.
+    fn chunk_columns(inputs: &McInputs, prep: &Prepared, seed: u64, chunk: usize, w: &mut Scratch) -> Columns {
         let g = inputs.speeds.len();
-        let mut out = Chunk {
-            depth: vec![Vec::new(); g],
-            time: vec![Vec::new(); g],
+        let (mut depth, mut time) = (vec![vec![0.0; CHUNK]; g], vec![vec![0.0; CHUNK]; g]);
+        let counts = run_chunk(
+            inputs,
+            prep,
+            seed,
+            chunk,
+            CHUNK,
+            w,
+            &mut ChunkOut {
+                depth: depth.iter_mut().map(Vec::as_mut_slice).collect(),
+                time: time.iter_mut().map(Vec::as_mut_slice).collect(),
+            },
+        );
+        (depth, time, counts)
+    }
+
+    /// Every sample of a chunk, taken one by one on the checked scalar path.
+    fn scalar_chunk(inputs: &McInputs, prep: &Prepared, w: &Scratch, count: usize) -> Columns {
+        let g = inputs.speeds.len();
+        let (mut depth, mut time) = (vec![vec![f64::NAN; count]; g], vec![vec![f64::NAN; count]; g]);
+        let mut counts = ChunkCounts {
             invalid: vec![0; g],
             never: vec![0; g],
+            kernel: vec![0; g],
         };
         for (k, &v) in inputs.speeds.iter().enumerate() {
             for s in 0..count {
@@ -801,48 +895,42 @@ mod tests {
                 x[0] += v;
                 let th: Vec<f64> = w.theta.iter().map(|c| c[s]).collect();
                 match evaluate(inputs, prep, &x, &th) {
-                    Some(Stop::At { depth, time }) => {
-                        out.depth[k].push(depth);
-                        out.time[k].push(time);
-                    }
+                    Some(Stop::At { depth: d, time: t }) => (depth[k][s], time[k][s]) = (d, t),
                     Some(Stop::Never) => {
-                        out.never[k] += 1;
-                        out.depth[k].push(f64::INFINITY);
-                        out.time[k].push(f64::INFINITY);
+                        counts.never[k] += 1;
+                        (depth[k][s], time[k][s]) = (f64::INFINITY, f64::INFINITY);
                     }
-                    None => out.invalid[k] += 1,
+                    None => counts.invalid[k] += 1,
                 }
             }
         }
-        out
+        (depth, time, counts)
     }
 
     fn assert_same(inputs: &McInputs) {
         let prep = prepare(inputs).unwrap();
         let mut w = Scratch::default();
-        let fast = run_chunk(inputs, &prep, 11, 3, CHUNK, &mut w);
-        let slow = scalar_chunk(inputs, &prep, &w, CHUNK);
-        let kernel_path = w.lf.iter().filter(|v| !v.is_nan()).count();
+        let (fast_depth, fast_time, fast) = chunk_columns(inputs, &prep, 11, 3, &mut w);
+        let (slow_depth, slow_time, slow) = scalar_chunk(inputs, &prep, &w, CHUNK);
+        let kernel_path = fast.kernel[inputs.speeds.len() - 1];
         let strength = !matches!(inputs.yield_stress, Dist::Fixed(0.0));
         let inertia =
             !matches!(&inputs.law, LawDraw::Fixed(NamedLaw { law: B0Law::Constant(c), .. }) if c.value() == 0.0);
         assert_eq!(
             kernel_path > CHUNK / 2,
             strength && inertia,
-            "{kernel_path} samples took the column kernel"
+            "{kernel_path} samples took the column kernel at the top speed"
         );
         assert_eq!(fast.invalid, slow.invalid);
         assert_eq!(fast.never, slow.never);
-        for (a, b) in fast.depth.iter().flatten().zip(slow.depth.iter().flatten()) {
-            assert!(a == b || ((a - b) / b).abs() < 1e-14, "Lf {a:e} vs {b:e}");
+        for (what, fast, slow) in [("Lf", &fast_depth, &slow_depth), ("tf", &fast_time, &slow_time)] {
+            for (a, b) in fast.iter().flatten().zip(slow.iter().flatten()) {
+                assert!(
+                    a == b || (a.is_nan() && b.is_nan()) || ((a - b) / b).abs() < 1e-14,
+                    "{what} {a:e} vs {b:e}"
+                );
+            }
         }
-        for (a, b) in fast.time.iter().flatten().zip(slow.time.iter().flatten()) {
-            assert!(a == b || ((a - b) / b).abs() < 1e-14, "tf {a:e} vs {b:e}");
-        }
-        assert_eq!(
-            fast.depth.iter().map(Vec::len).sum::<usize>(),
-            slow.depth.iter().map(Vec::len).sum::<usize>()
-        );
     }
 
     fn base(law: &str) -> McInputs {
@@ -885,13 +973,24 @@ mod tests {
             assert_same(inputs);
         }
         let prep = prepare(&cases[2]).unwrap();
-        let chunk = run_chunk(&cases[2], &prep, 1, 0, CHUNK, &mut Scratch::default());
+        let (_, _, chunk) = chunk_columns(&cases[2], &prep, 1, 0, &mut Scratch::default());
         assert!(chunk.never.iter().all(|&n| n > 0), "no strength: samples never stop");
         let prep = prepare(&cases[0]).unwrap();
-        let chunk = run_chunk(&cases[0], &prep, 1, 0, CHUNK, &mut Scratch::default());
+        let (depth, time, chunk) = chunk_columns(&cases[0], &prep, 1, 0, &mut Scratch::default());
         assert!(
             chunk.invalid.iter().all(|&n| n > 0),
             "negative masses are outside the domain"
         );
+        for k in 0..cases[0].speeds.len() {
+            let marked = depth[k]
+                .iter()
+                .zip(&time[k])
+                .filter(|(d, t)| d.is_nan() && t.is_nan())
+                .count();
+            assert_eq!(
+                marked, chunk.invalid[k],
+                "each invalid draw leaves NaN in its slots, and only it"
+            );
+        }
     }
 }
