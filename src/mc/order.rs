@@ -182,6 +182,22 @@ mod tests {
     }
 
     #[test]
+    fn many_separate_clusters_of_ranks_stay_exact() {
+        // Nine clusters of ranks far apart, so nine brackets in one pass.
+        let n = 1_000_003;
+        let d = data(n, 1 << 40);
+        let mut sorted = d.clone();
+        sorted.sort_unstable_by(f64::total_cmp);
+        let ranks: Vec<usize> = (1..=9).flat_map(|i| [i * 100_000 - 7, i * 100_000 + 3]).collect();
+        let mut work = d.clone();
+        let v = order_statistics(&mut work, &ranks);
+        for (k, &r) in ranks.iter().enumerate() {
+            assert_eq!(v[k], sorted[r], "rank {r}");
+        }
+        assert!(filtered(&d, &ranks).is_some(), "the filter, not the fallback, answered");
+    }
+
+    #[test]
     fn infinities_and_sorted_or_reversed_input_stay_exact() {
         // Never-stopping samples are +inf; an ordered input defeats the
         // subsample's randomness assumption only in speed, never in the answer.
