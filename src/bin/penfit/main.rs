@@ -53,6 +53,19 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+    // An SPH step allocates and frees arrays of megabytes (states with their
+    // ghosts, rates, neighbour lists). By default glibc maps each such array
+    // afresh and hands the memory back on free, so every step pays page faults
+    // and the kernel's zeroing of those pages (5% of a `paper` shot's profile).
+    // Serving them from the heap and keeping freed memory avoids that; 32 MiB
+    // is the largest threshold glibc accepts.
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only changes the allocator's thresholds, before any
+    // thread starts.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, 1 << 30);
+    }
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Predict(args) => predict::run(args).map(|()| 0),
