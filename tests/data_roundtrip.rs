@@ -25,7 +25,14 @@ fn rel(a: f64, b: f64) -> f64 {
 
 #[test]
 fn round_trip_csv_and_parquet() {
-    let data = synthetic();
+    let mut data = synthetic();
+    // Velocity and deceleration as an SPH run records them, so both columns
+    // are written and read back.
+    for shot in &mut data.shots {
+        let h = shot.history.as_mut().unwrap();
+        h.velocity = Some(h.time.iter().map(|t| 1000.0 - 2.5e7 * t).collect());
+        h.deceleration = Some(h.time.iter().map(|t| 2.5e7 + 1e12 * t).collect());
+    }
     for format in [Format::Csv, Format::Parquet] {
         let dir = tempfile::tempdir().unwrap();
         let written = write_dataset(&data, dir.path(), "rt", format, false).unwrap();
@@ -40,11 +47,20 @@ fn round_trip_csv_and_parquet() {
             assert!(rel(a.impact_velocity, b.impact_velocity) < 1e-12);
             let (ha, hb) = (a.history.as_ref().unwrap(), b.history.as_ref().unwrap());
             assert_eq!(ha.len(), hb.len());
+            let (va, vb) = (
+                ha.velocity.as_ref().unwrap(),
+                hb.velocity.as_ref().expect("velocity read back"),
+            );
+            let (da, db) = (
+                ha.deceleration.as_ref().unwrap(),
+                hb.deceleration.as_ref().expect("deceleration read back"),
+            );
             for i in 0..ha.len() {
                 assert!(
                     rel(ha.time[i], hb.time[i]) < 1e-11 && rel(ha.depth[i], hb.depth[i]) < 1e-11,
                     "{format:?} {i}"
                 );
+                assert!(rel(va[i], vb[i]) < 1e-11 && rel(da[i], db[i]) < 1e-11, "{format:?} {i}");
             }
             assert!(rel(a.final_depth.unwrap().value, b.final_depth.unwrap().value) < 1e-11);
             assert_eq!(a.stop_time.unwrap().uncertainty, b.stop_time.unwrap().uncertainty);

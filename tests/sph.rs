@@ -325,6 +325,20 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
     );
     let shots = dir.path().join("al1_shots.csv");
     let hist = dir.path().join("al1_histories.csv");
+    // The history holds t, depth, velocity and deceleration (the nose force
+    // over the mass, positive while the shot slows).
+    let history = std::fs::read_to_string(&hist).unwrap();
+    let mut rows = history.lines();
+    assert_eq!(
+        rows.next().unwrap(),
+        "shot_id,t_us,depth_mm,velocity_m_s,deceleration_m_s2"
+    );
+    let decel: Vec<f64> = rows
+        .map(|l| l.rsplit(',').next().unwrap().parse::<f64>().unwrap())
+        .collect();
+    assert!(decel.len() > 10 && decel.iter().all(|a| a.is_finite()));
+    let mean = decel.iter().sum::<f64>() / decel.len() as f64;
+    assert!(mean > 0.0, "mean deceleration {mean} m/s^2");
     // A penfit command on the shot's two files.
     let on_shot = |args: &[&str]| common::penfit().args(args).arg(&shots).arg(&hist).output().unwrap();
     let check = on_shot(&["data", "check"]);

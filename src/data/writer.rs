@@ -176,7 +176,13 @@ pub fn write_dataset(
             .iter()
             .filter_map(|x| x.history.as_ref())
             .all(|h| h.velocity.is_some());
-        let mut v = Vec::new();
+        // A deceleration column only when every history has one (an SPH run's
+        // does), as for the velocity: a table column cannot be half empty.
+        let with_a = s
+            .iter()
+            .filter_map(|x| x.history.as_ref())
+            .all(|h| h.deceleration.is_some());
+        let (mut v, mut a) = (Vec::new(), Vec::new());
         for shot in s {
             if let Some(h) = &shot.history {
                 for i in 0..h.len() {
@@ -185,6 +191,9 @@ pub fn write_dataset(
                     d.push(tidy(h.depth[i] * 1e3));
                     if with_v {
                         v.push(h.velocity.as_ref().map_or(f64::NAN, |vs| vs[i]));
+                    }
+                    if with_a {
+                        a.push(h.deceleration.as_ref().map_or(f64::NAN, |xs| xs[i]));
                     }
                 }
             }
@@ -196,6 +205,9 @@ pub fn write_dataset(
         ];
         if with_v {
             cols.push(Column::new("velocity_m_s".into(), v));
+        }
+        if with_a {
+            cols.push(Column::new("deceleration_m_s2".into(), a));
         }
         let height = cols[0].len();
         let mut df = DataFrame::new(height, cols).map_err(|e| e.to_string())?;
