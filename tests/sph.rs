@@ -521,11 +521,32 @@ fn a_sharded_sweep_merges_into_one_data_set_with_no_loss_or_duplication() {
 fn a_driven_punch_keeps_its_speed_and_is_pushed_back() {
     // The driven (infinite-mass) punch moves at exactly its speed, and the
     // target pushes back on it on average. Whether the push reaches Shaw's
-    // (2012) Table 2 stress, A0 Y0 = 1.45-1.48 GPa, is not yet shown: at 0.4-0.8
-    // mm and 25-100 m/s the mean ranges from 0.8 to 2.0 GPa with speed, spacing
-    // and target size (README, SPH section).
-    use penfit::sph::penetration::{aluminium, indent};
-    let s = indent(aluminium(0.4e9), 6.4e-3, 100.0, 0.8e-3, 0.02, 0.04, 0.004, 2).unwrap();
+    // (2012) Table 2 stress, A0 Y0 = 1.45-1.48 GPa, is not yet shown: over the
+    // first 8 mm the mean ranges from 1.1 to 1.9 GPa with the speed, the
+    // spacing and the viscosity (README, SPH section).
+    use penfit::nose::{Flat, Nose};
+    use penfit::sph::penetration::{aluminium, Penetration};
+    let scene = Penetration {
+        material: aluminium(0.4e9),
+        mass: 1.0,
+        diameter: 6.4e-3,
+        nose: Nose::Flat(Flat),
+        speed: 100.0,
+        spacing: 0.8e-3,
+        target_radius: 0.02,
+        target_depth: 0.04,
+        max_time: 1.0,
+        cfl: 0.3,
+        viscosity: (1.0, 2.0),
+        acceleration_correction: 0.0,
+        absorbing: true,
+    };
+    assert!(scene
+        .indent(-1.0, 2)
+        .unwrap_err()
+        .to_string()
+        .contains("indentation depth"));
+    let s = scene.indent(0.004, 2).unwrap();
     assert!(s.windows(2).all(|w| w[1].0 > w[0].0));
     let (last_depth, _) = *s.last().unwrap();
     assert!((last_depth - 0.004).abs() < 0.1e-3, "depth {last_depth}");

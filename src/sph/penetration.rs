@@ -357,60 +357,48 @@ impl Penetration {
             target: sim.particles,
         })
     }
-}
 
-/// A flat punch of diameter D (m) driven at constant speed v (m/s) into an
-/// axisymmetric target of the given material, spacing, radius and thickness
-/// (m), to `to_depth` (m): the interface stress F/(pi D^2/4) (Pa) against the
-/// depth (m), one pair every few steps. Slowly driven deep enough into a large
-/// enough target, it should tend to the quasi-static cavity-expansion stress
-/// A0 Y0 (Shaw 2012, Table 2); that is not yet shown (README, SPH section).
-///
-/// # Errors
-/// As [`Penetration::run`].
-#[allow(clippy::too_many_arguments)]
-pub fn indent(
-    material: Material,
-    diameter: f64,
-    speed: f64,
-    spacing: f64,
-    target_radius: f64,
-    target_depth: f64,
-    to_depth: f64,
-    threads: usize,
-) -> Result<Vec<(f64, f64)>, SphError> {
-    let scene = Penetration {
-        material,
-        mass: 1.0,
-        diameter,
-        nose: Nose::Flat(Flat),
-        speed,
-        spacing,
-        target_radius,
-        target_depth,
-        max_time: to_depth / speed,
-        cfl: Settings::default().cfl,
-        viscosity: (Settings::default().alpha, Settings::default().beta),
-        acceleration_correction: 0.0,
-        absorbing: true,
-    };
-    scene.validate()?;
-    let mut sim = scene.simulation(threads)?;
-    if let Some(p) = &mut sim.punch {
-        p.mass = f64::INFINITY;
-    }
-    let area = std::f64::consts::PI * diameter * diameter / 4.0;
-    let mut out = Vec::new();
-    while sim.time < scene.max_time {
-        let dt = sim.stable_step().min(0.1 * spacing / speed);
-        sim.step(dt);
-        scene.check_finite(&sim)?;
-        if sim.steps % 10 == 0 {
-            let p = sim.punch.unwrap_or_else(|| unreachable!("the punch was set"));
-            out.push((-p.face, p.force / area));
+    /// The projectile driven at constant speed (as if of infinite mass; `mass`
+    /// and `max_time` are not used) to `to_depth` (m): the interface stress
+    /// F/(pi D^2/4) (Pa) against the depth (m), one pair every ten steps.
+    ///
+    /// Driven slowly, deep enough into a large enough target, the stress tends
+    /// to the quasi-static cavity-expansion value A0 Y0 (Shaw 2012, Table 2),
+    /// once the artificial viscosity's share is small: that share grows with
+    /// the speed and with alpha and beta (README, SPH section).
+    ///
+    /// # Errors
+    /// As [`Penetration::run`], and [`SphError::Parameter`] for a depth that is
+    /// not positive and finite.
+    pub fn indent(&self, to_depth: f64, threads: usize) -> Result<Vec<(f64, f64)>, SphError> {
+        if !(to_depth.is_finite() && to_depth > 0.0) {
+            return Err(SphError::Parameter(format!(
+                "indentation depth {to_depth} m: expected a positive, finite value"
+            )));
         }
+        let scene = Penetration {
+            mass: 1.0,
+            max_time: to_depth / self.speed,
+            ..self.clone()
+        };
+        scene.validate()?;
+        let mut sim = scene.simulation(threads)?;
+        if let Some(p) = &mut sim.punch {
+            p.mass = f64::INFINITY;
+        }
+        let area = std::f64::consts::PI * scene.diameter * scene.diameter / 4.0;
+        let mut out = Vec::new();
+        while sim.time < scene.max_time {
+            let dt = sim.stable_step().min(0.1 * scene.spacing / scene.speed);
+            sim.step(dt);
+            scene.check_finite(&sim)?;
+            if sim.steps % 10 == 0 {
+                let p = sim.punch.unwrap_or_else(|| unreachable!("the punch was set"));
+                out.push((-p.face, p.force / area));
+            }
+        }
+        Ok(out)
     }
-    Ok(out)
 }
 
 /// Aluminium of Shaw (2012) Table 1 (E 68.9 GPa, nu 0.33, rho 2710 kg/m^3,
