@@ -360,7 +360,6 @@ struct ChunkOut<'a> {
 }
 
 /// What one chunk counted, per grid speed.
-#[derive(Debug, Clone, PartialEq)]
 struct ChunkCounts {
     /// Draws outside the model's domain (their slots hold NaN).
     invalid: Vec<usize>,
@@ -670,14 +669,13 @@ pub fn propagate(
                 time: Vec::with_capacity(g),
             })
             .collect();
-        for col in depth_raw.iter_mut() {
-            for (share, slots) in shares.iter_mut().zip(col[first * CHUNK..].chunks_mut(CHUNK)) {
-                share.depth.push(slots);
-            }
-        }
-        for col in time_raw.iter_mut() {
-            for (share, slots) in shares.iter_mut().zip(col[first * CHUNK..].chunks_mut(CHUNK)) {
-                share.time.push(slots);
+        for (d, t) in depth_raw.iter_mut().zip(time_raw.iter_mut()) {
+            let new_slots = d[first * CHUNK..]
+                .chunks_mut(CHUNK)
+                .zip(t[first * CHUNK..].chunks_mut(CHUNK));
+            for (share, (ds, ts)) in shares.iter_mut().zip(new_slots) {
+                share.depth.push(ds);
+                share.time.push(ts);
             }
         }
         let shares: Vec<Mutex<Option<ChunkOut>>> = shares.into_iter().map(|s| Mutex::new(Some(s))).collect();
