@@ -107,8 +107,8 @@ impl Dist {
     }
 
     /// `out.len()` draws from one generator. Normal and lognormal draws come
-    /// from the vectorised Box-Muller transform (two words per pair of draws),
-    /// the others from [`Dist::sample`]; a fixed value draws nothing.
+    /// from the ziggurat as a column, then one affine map or exponential over
+    /// it; the others from [`Dist::sample`]; a fixed value draws nothing.
     pub fn fill<R: Rng + ?Sized>(&self, rng: &mut R, out: &mut [f64]) {
         match *self {
             Dist::Fixed(v) => out.fill(v),
@@ -263,20 +263,51 @@ impl Dist {
     }
 }
 
-/// Standard normal draws into `out`, one 64-bit word each (an odd length draws
-/// one spare word).
+/// Standard normal draws into `out` by rand_distr's ziggurat (Marsaglia and
+/// Tsang 2000), exact in distribution. It is scalar, but its common case is one
+/// word, a table lookup and a comparison: 3.7 ns a draw on this EPYC, against
+/// about 10 ns for the vectorised Box-Muller transform penfit used before
+/// (a logarithm, a square root and a sine-cosine pair per two draws).
 fn standard_normals<R: Rng + ?Sized>(rng: &mut R, out: &mut [f64]) {
-    let even = out.len() + out.len() % 2;
-    let bits: Vec<u64> = (0..even).map(|_| rng.next_u64()).collect();
-    let mut z = vec![0.0; even];
-    super::kernel::normals_from_bits(&bits, &mut z);
-    out.copy_from_slice(&z[..out.len()]);
+    for o in out.iter_mut() {
+        *o = StandardNormal.sample(rng);
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use rand::SeedableRng;
+
+    #[test]
+    fn normal_draws_are_standard_normal() {
+        // Kolmogorov-Smirnov against the normal CDF (statrs) on 2^18 draws from
+        // a fixed seed: the 1% critical value is 1.628/sqrt(n); and the first
+        // four moments.
+        let n = 1 << 18;
+        let mut rng = super::super::chunk_rng(7, 0, 0);
+        let mut z = vec![0.0; n];
+        standard_normals(&mut rng, &mut z);
+        assert!(z.iter().all(|v| v.is_finite()));
+        let nf = n as f64;
+        let mean = z.iter().sum::<f64>() / nf;
+        let var = z.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / nf;
+        let kurt = z.iter().map(|v| (v - mean).powi(4)).sum::<f64>() / nf / (var * var);
+        assert!(mean.abs() < 4.0 / nf.sqrt(), "mean {mean}");
+        assert!((var - 1.0).abs() < 4.0 * (2.0 / nf).sqrt(), "var {var}");
+        assert!((kurt - 3.0).abs() < 4.0 * (24.0 / nf).sqrt(), "kurtosis {kurt}");
+        z.sort_unstable_by(f64::total_cmp);
+        let phi = Normal::standard();
+        let d = z
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| {
+                let f = phi.cdf(v);
+                (f - i as f64 / nf).abs().max(((i + 1) as f64 / nf - f).abs())
+            })
+            .fold(0.0, f64::max);
+        assert!(d < 1.628 / nf.sqrt(), "KS distance {d}");
+    }
 
     #[test]
     fn parse_and_moments() {

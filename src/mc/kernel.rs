@@ -226,52 +226,6 @@ pub(super) fn stops(mass: &[f64], f: &Forces, b0: &[f64], v0: &[f64], depth: &mu
     stops_loop(mass, f, b0, v0, depth, time);
 }
 
-/// Standard normal draws from uniform bits by the Box-Muller transform, two per
-/// pair of words: r = sqrt(-2 ln u1) with u1 in (0, 1], angle 2 pi u2 with u2
-/// in [0, 1), each from the top 52 bits of its word. Branch-free, so the loop
-/// vectorises; the ziggurat of rand_distr cannot. `bits.len()` must be even
-/// and equal to `out.len()`.
-#[inline(always)]
-fn normals_loop(bits: &[u64], out: &mut [f64]) {
-    const ONE: u64 = 0x3FF0_0000_0000_0000;
-    let n = bits.len() / 2;
-    let (b1, b2) = bits.split_at(n);
-    let (o1, o2) = out.split_at_mut(n);
-    let (b1, b2, o1, o2) = (&b1[..n], &b2[..n], &mut o1[..n], &mut o2[..n]);
-    for i in 0..n {
-        let u1 = 2.0 - f64::from_bits((b1[i] >> 12) | ONE);
-        let u2 = f64::from_bits((b2[i] >> 12) | ONE) - 1.0;
-        let r = (-2.0 * fastmath::ln_normal(u1)).sqrt();
-        let (s, c) = fastmath::sin_cos_turn(u2);
-        o1[i] = r * c;
-        o2[i] = r * s;
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn normals_avx2(bits: &[u64], out: &mut [f64]) {
-    normals_loop(bits, out);
-}
-
-/// Fills `out` with standard normal draws made from `bits` (one word per draw;
-/// `bits.len()` even and equal to `out.len()`).
-pub(super) fn normals_from_bits(bits: &[u64], out: &mut [f64]) {
-    assert!(
-        bits.len() % 2 == 0 && bits.len() == out.len(),
-        "one word per draw, in pairs"
-    );
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the processor has AVX2, checked just above.
-            unsafe { normals_avx2(bits, out) };
-            return;
-        }
-    }
-    normals_loop(bits, out);
-}
-
 #[inline(always)]
 fn scaled_exp_loop(scale: f64, x: &mut [f64]) {
     for v in x.iter_mut() {
@@ -316,39 +270,6 @@ pub(super) fn scaled_exp(scale: f64, x: &mut [f64]) {
 mod tests {
     use super::*;
     use crate::solver::{closed_form_stop, Stop};
-
-    #[test]
-    fn box_muller_draws_are_standard_normal() {
-        // Kolmogorov-Smirnov against the normal CDF (statrs) on 2^18 draws from
-        // a fixed seed: the 1% critical value is 1.628/sqrt(n); and the first
-        // four moments.
-        use rand::RngCore;
-        use statrs::distribution::{ContinuousCDF, Normal};
-        let n = 1 << 18;
-        let mut rng = super::super::chunk_rng(7, 0, 0);
-        let bits: Vec<u64> = (0..n).map(|_| rng.next_u64()).collect();
-        let mut z = vec![0.0; n];
-        normals_from_bits(&bits, &mut z);
-        assert!(z.iter().all(|v| v.is_finite()));
-        let nf = n as f64;
-        let mean = z.iter().sum::<f64>() / nf;
-        let var = z.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / nf;
-        let kurt = z.iter().map(|v| (v - mean).powi(4)).sum::<f64>() / nf / (var * var);
-        assert!(mean.abs() < 4.0 / nf.sqrt(), "mean {mean}");
-        assert!((var - 1.0).abs() < 4.0 * (2.0 / nf).sqrt(), "var {var}");
-        assert!((kurt - 3.0).abs() < 4.0 * (24.0 / nf).sqrt(), "kurtosis {kurt}");
-        z.sort_unstable_by(f64::total_cmp);
-        let phi = Normal::standard();
-        let d = z
-            .iter()
-            .enumerate()
-            .map(|(i, &v)| {
-                let f = phi.cdf(v);
-                (f - i as f64 / nf).abs().max(((i + 1) as f64 / nf - f).abs())
-            })
-            .fold(0.0, f64::max);
-        assert!(d < 1.628 / nf.sqrt(), "KS distance {d}");
-    }
 
     #[test]
     fn the_lognormal_exponential_matches_the_standard_library() {

@@ -2,16 +2,17 @@
 //! (delta-method) propagation beside it, and Sobol sensitivity indices.
 //!
 //! Sampling uses rand 0.9's traits with the xoshiro256++ generator
-//! (rand_xoshiro); normal and lognormal columns come from a vectorised
-//! Box-Muller transform ([`kernel`]), the other distributions from rand_distr
-//! 0.5 and their quantile functions; statrs supplies only CDFs and quantiles.
+//! (rand_xoshiro); normal and lognormal columns come from rand_distr 0.5's
+//! ziggurat, the other distributions from rand_distr and their quantile
+//! functions; statrs supplies only CDFs and quantiles.
 //! Every run is seeded. Samples are drawn in fixed-size chunks, each chunk from
 //! its own generator seeded by (seed, chunk), so the numbers do not depend on
 //! the number of threads.
 //!
-//! Layout: [`distribution`] (the input laws), `kernel` (the column loops: draws,
-//! F0 and k, Lf and tf), `order` (exact order statistics of large samples),
-//! `propagate` (chunks, bands, delta method), `sobol` (indices).
+//! Layout: [`distribution`] (the input laws and their draws), `kernel` (the
+//! column loops: the lognormal's exponential, F0 and k, Lf and tf), `order`
+//! (exact order statistics of large samples), `propagate` (chunks, bands,
+//! delta method), `sobol` (indices).
 
 mod distribution;
 mod kernel;

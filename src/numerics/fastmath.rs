@@ -14,9 +14,9 @@
 //! - [`ln_normal`]: positive, normal, finite x;
 //! - [`ln_above_1_5`]: finite x >= 1.5;
 //! - [`ln_1p`]: x >= 0 and finite (1 + x normal);
-//! - [`sin_cos_quadrant`]: 0 <= x <= pi/2; [`sin_cos_kernel`]: |x| <= pi/4;
+//! - [`sin_cos_kernel`]: |x| <= pi/4;
 //! - [`atan_nonneg`]: 0 <= x < 2^66 (beyond, atan is pi/2 to the last bit);
-//! - [`exp_moderate`]: |x| <= 708; [`sin_cos_turn`]: 0 <= u < 1 (of 2 pi u).
+//! - [`exp_moderate`]: |x| <= 708.
 //!
 //! Callers outside these domains use the standard library.
 
@@ -139,9 +139,6 @@ const C3: f64 = f64::from_bits(0x3EFA_01A0_19CB_1590);
 const C4: f64 = f64::from_bits(0xBE92_7E4F_809C_52AD);
 const C5: f64 = f64::from_bits(0x3E21_EE9E_BDB4_B1C4);
 const C6: f64 = f64::from_bits(0xBDA8_FAE9_BE88_38D4);
-const PIO2_HI: f64 = f64::from_bits(0x3FF9_21FB_5444_2D18);
-const PIO2_LO: f64 = f64::from_bits(0x3C91_A626_3314_5C07);
-const PIO4: f64 = std::f64::consts::FRAC_PI_4;
 
 /// sin and cos of |r| <= pi/4 (fdlibm `k_sin.c`, `k_cos.c` with no tail).
 #[inline(always)]
@@ -155,20 +152,6 @@ pub fn sin_cos_kernel(r: f64) -> (f64, f64) {
     let one_minus = 1.0 - hz;
     let cos = one_minus + (((1.0 - one_minus) - hz) + z * rc);
     (sin, cos)
-}
-
-/// (sin x, cos x) for 0 <= x <= pi/2: above pi/4 the kernel runs on pi/2 - x
-/// (exact by Sterbenz's lemma before the low part of pi/2 is added) and swaps.
-#[inline(always)]
-pub fn sin_cos_quadrant(x: f64) -> (f64, f64) {
-    let upper = x > PIO4;
-    let r = if upper { (PIO2_HI - x) + PIO2_LO } else { x };
-    let (s, c) = sin_cos_kernel(r);
-    if upper {
-        (c, s)
-    } else {
-        (s, c)
-    }
 }
 
 const AT: [f64; 11] = [
@@ -252,22 +235,6 @@ pub fn exp_moderate(x: f64) -> f64 {
     y * f64::from_bits(biased << 52)
 }
 
-/// sin and cos of 2 pi u for u in [0, 1): u is split into a quadrant and a
-/// fraction (both exact), the kernel runs on the fraction's angle, and the
-/// quadrant rotates the pair by selects.
-#[inline(always)]
-pub fn sin_cos_turn(u: f64) -> (f64, f64) {
-    let t = 4.0 * u;
-    let q = t.floor();
-    let (s, c) = sin_cos_quadrant((t - q) * std::f64::consts::FRAC_PI_2);
-    let (s, c) = if q >= 2.0 { (-s, -c) } else { (s, c) };
-    if q == 1.0 || q == 3.0 {
-        (c, -s)
-    } else {
-        (s, c)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -284,19 +251,6 @@ mod tests {
             }
         }
         assert_eq!(exp_moderate(0.0), 1.0);
-    }
-
-    #[test]
-    fn sin_cos_of_a_turn_match_the_c_library() {
-        for i in 0..400_000u32 {
-            let u = (i as f64 + 0.37) / 400_000.0;
-            let (s, c) = sin_cos_turn(u);
-            let a = std::f64::consts::TAU * u;
-            // Absolute: the reference angle 2 pi u carries its own rounding (up to
-            // half an ulp of 2 pi, 4.4e-16).
-            assert!((s - a.sin()).abs() < 1e-15 && (c - a.cos()).abs() < 1e-15, "u = {u}");
-        }
-        assert_eq!(sin_cos_turn(0.0), (0.0, 1.0));
     }
 
     /// Distance in units in the last place (both finite, same sign).
@@ -377,24 +331,20 @@ mod tests {
     }
 
     #[test]
-    fn sin_and_cos_are_within_two_ulp_on_the_first_quadrant() {
+    fn sin_and_cos_are_within_two_ulp_on_the_kernel_interval() {
         let mut worst = (0, 0);
-        for x in arguments(0.0, std::f64::consts::FRAC_PI_2, 1_000_000)
+        for x in arguments(0.0, std::f64::consts::FRAC_PI_4, 1_000_000)
             .into_iter()
-            .chain(arguments(1e-300, std::f64::consts::FRAC_PI_2, 1_000_000))
+            .chain(arguments(1e-300, std::f64::consts::FRAC_PI_4, 1_000_000))
         {
-            let (s, c) = sin_cos_quadrant(x);
-            worst.0 = worst.0.max(ulps(s, x.sin()));
-            // cos near pi/2 is tiny: compare in absolute terms there, as the
-            // argument's own rounding (half an ulp of pi/2) dominates.
-            if x < 1.5 {
+            for x in [x, -x] {
+                let (s, c) = sin_cos_kernel(x);
+                worst.0 = worst.0.max(ulps(s.abs(), x.sin().abs()));
                 worst.1 = worst.1.max(ulps(c, x.cos()));
-            } else {
-                assert!((c - x.cos()).abs() < 1e-16, "cos({x})");
             }
         }
         assert!(worst.0 <= 2 && worst.1 <= 2, "sin {} ulp, cos {} ulp", worst.0, worst.1);
-        assert_eq!(sin_cos_quadrant(0.0), (0.0, 1.0));
+        assert_eq!(sin_cos_kernel(0.0), (0.0, 1.0));
     }
 
     #[test]
