@@ -9,7 +9,7 @@
 //! its own generator seeded by (seed, chunk), so the numbers do not depend on
 //! the number of threads.
 //!
-//! Layout: [`distribution`] (the input laws and their draws), `kernel` (the
+//! Layout: `distribution` (the input laws and their draws), `kernel` (the
 //! column loops: the lognormal's exponential, F0 and k, Lf and tf), `order`
 //! (exact order statistics of large samples), `propagate` (chunks, bands,
 //! delta method), `sobol` (indices).
