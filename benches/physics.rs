@@ -24,6 +24,11 @@ fn benches(c: &mut Criterion) {
     c.bench_function("closed-form Lf, law and nose prepared (quartic b0 at v0)", |b| {
         b.iter(|| black_box(quartic.depth(black_box(1500.0)).unwrap()))
     });
+    // For scale: the closed form needs a logarithm, and here is what the C
+    // library's alone costs in the same harness.
+    c.bench_function("reference: one f64::ln (the C library's logarithm)", |b| {
+        b.iter(|| black_box(black_box(3.25f64).ln()))
+    });
     // The same call over a sweep of speeds, as `predict --speeds`, the report and
     // the Monte Carlo make it: criterion's time / 1024 is the cost of one Lf when
     // consecutive calls may overlap in the processor.

@@ -101,12 +101,8 @@ impl DepthKernel {
         let v2 = v0 * v0;
         let x = x_per_v2 * v2;
         if (1e-4..1e15).contains(&x) && v0 >= 0.0 {
-            let ln = if x < 0.5 {
-                fastmath::ln_1p(x)
-            } else {
-                fastmath::ln_above_1_5(1.0 + x)
-            };
-            Some(ln * (self.half_mass * self.inv_f0 * v2 / x))
+            // v0^2/x = 1/(x/v0^2): the division waits for the polynomial only.
+            Some(ln_1p_mid(x) * (self.half_mass * self.inv_f0 / x_per_v2))
         } else {
             None
         }
@@ -124,8 +120,10 @@ impl DepthKernel {
         let ln = if x < 0.5 {
             fastmath::ln_1p(x)
         } else {
-            // 1 + x is exact to half an ulp here: no correction term is needed, and
-            // the table logarithm needs no division.
+            // 1 + x is exact to half an ulp here: no correction term is needed,
+            // and the table logarithm needs no division. Inlined, it overlaps
+            // with the stop time's arctangent when both are wanted (with the C
+            // library's logarithm, Lf and tf together take 52 ns against 49).
             fastmath::ln_above_1_5(1.0 + x)
         };
         ln * (self.half_mass / k)
@@ -137,8 +135,8 @@ impl DepthKernel {
     /// Lf = m v0^2 / (2 F0) * ln(1 + x)/x,  x = k v0^2 / F0
     /// ```
     /// Below x = 1e-4 the series of ln(1 + x)/x is used; above, the inlined
-    /// [`fastmath`] logarithm (2 ulp), which lets consecutive calls overlap; for
-    /// x >= 1e15 the logarithm is taken in pieces so a tiny F0 cannot overflow x.
+    /// [`fastmath`] logarithm (2 ulp); for x >= 1e15 the logarithm is taken in
+    /// pieces so a tiny F0 cannot overflow x.
     #[inline]
     pub fn depth(&self, v0: f64, k: f64) -> Option<f64> {
         if self.f0 == 0.0 {
@@ -153,6 +151,22 @@ impl DepthKernel {
         } else {
             self.half_mass / k * (k.ln() + 2.0 * v0.ln() - self.f0.ln() + (self.f0 / (k * v2)).ln_1p())
         })
+    }
+}
+
+/// ln(1 + x) for 1e-4 <= x < 1e15, for Lf alone. Below 0.5, where 1 + x loses
+/// digits, [`fastmath::ln_1p`] with its correction term. Above, 1 + x is exact
+/// to half an ulp and the C library's logarithm is the fastest scalar one:
+/// glibc picks an FMA version at run time, 6.5 ns a call on this EPYC, and
+/// with it the prepared Lf takes 15.8 ns against 20.2 with the portable inlined
+/// table logarithm (`benches/physics.rs`, run back to back). The vectorised
+/// loops keep [`fastmath`], which the compiler can inline into them.
+#[inline(always)]
+fn ln_1p_mid(x: f64) -> f64 {
+    if x < 0.5 {
+        fastmath::ln_1p(x)
+    } else {
+        (1.0 + x).ln()
     }
 }
 
