@@ -93,9 +93,11 @@ fn filtered(data: &[f64], ranks: &[usize]) -> Option<Vec<f64>> {
         if below[c] > ranks[i] || below[c] + w.len() <= ranks[j] {
             return None;
         }
-        w.sort_unstable_by(f64::total_cmp);
-        for k in i..=j {
-            out[k] = w[ranks[k] - below[c]];
+        // Only the cluster's few ranks are needed, not the bracket in order.
+        let local: Vec<usize> = ranks[i..=j].iter().map(|&r| r - below[c]).collect();
+        select_ranks(w, &local);
+        for (o, &r) in out[i..=j].iter_mut().zip(&local) {
+            *o = w[r];
         }
     }
     Some(out)
