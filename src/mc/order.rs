@@ -19,7 +19,8 @@ const CLUSTER_GAP: usize = 4096;
 /// The values at `ranks` (ascending, unique, each < data.len()) of `data` as
 /// a full sort by `f64::total_cmp` would order it. `data` is reordered.
 pub(super) fn order_statistics(data: &mut [f64], ranks: &[usize]) -> Vec<f64> {
-    if data.len() >= FILTER_FROM && !data.iter().any(|v| v.is_nan()) {
+    // A fold, not `any`: without the early exit the scan vectorises.
+    if data.len() >= FILTER_FROM && !data.iter().fold(false, |nan, v| nan | v.is_nan()) {
         if let Some(v) = filtered(data, ranks) {
             return v;
         }
