@@ -14,7 +14,7 @@ mod polynomial;
 
 pub use bounded::Bounded;
 pub use constant::Constant;
-pub use library::{LawLibrary, LawSpec, NamedLaw, SHIPPED_LAWS_TOML};
+pub use library::{LawError, LawLibrary, LawSpec, NamedLaw, SHIPPED_LAWS_TOML};
 pub use masri_durban::MasriDurban;
 pub use polynomial::Polynomial;
 

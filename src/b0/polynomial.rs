@@ -24,7 +24,7 @@ pub struct Polynomial {
 }
 
 impl Polynomial {
-    /// b0 = sum coefficients[i] (v0/scale)^i; `range` (m/s) is where it was fitted.
+    /// `b0 = sum coefficients[i] (v0/scale)^i`; `range` (m/s) is where it was fitted.
     ///
     /// # Errors
     /// [`ParamError`] if there are no coefficients, one is not finite, the scale is
