@@ -91,8 +91,8 @@ impl DepthKernel {
     }
 
     /// Lf (m) in the common case only, from x/v0^2 (with x = k v0^2/F0), as few
-    /// instructions as possible: Lf = (m/(2 F0)) (v0^2/x) ln(1 + x), so the
-    /// division by x runs beside the logarithm. Some when v0 >= 0 and x is in
+    /// instructions as possible: Lf = (m/(2 F0)) ln(1 + x) / (x/v0^2), so the
+    /// division runs beside the logarithm. Some when v0 >= 0 and x is in
     /// [1e-4, 1e15), which also implies that v0, k and F0 are finite and
     /// k, F0 > 0; otherwise None, and the caller takes its checked path. The
     /// prepared scene's b0 polynomial gives x/v0^2 directly.

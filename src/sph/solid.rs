@@ -993,7 +993,6 @@ impl Simulation {
                     r.drho += mi * vg;
                     r.de += 0.5 * mi * (ux * fx + uy * fy);
                     r.de_visc -= 0.5 * mi * pi * (ux * gx + uy * gy);
-
                     r.grad_v[0][0] -= vol_i * vx * gx;
                     r.grad_v[0][1] -= vol_i * vx * gy;
                     r.grad_v[1][0] -= vol_i * vy * gx;
