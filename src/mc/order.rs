@@ -29,8 +29,27 @@ pub(super) fn order_statistics(data: &mut [f64], ranks: &[usize]) -> Vec<f64> {
     ranks.iter().map(|&r| data[r]).collect()
 }
 
-/// The bracket-and-filter pass; None if a bracket missed its ranks.
+/// The bracket-and-filter pass; None if a bracket missed its ranks. With AVX2
+/// (checked at run time) the counts compare four 64-bit keys at once.
 fn filtered(data: &[f64], ranks: &[usize]) -> Option<Vec<f64>> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has AVX2, checked just above.
+            return unsafe { filtered_avx2(data, ranks) };
+        }
+    }
+    filtered_body(data, ranks)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn filtered_avx2(data: &[f64], ranks: &[usize]) -> Option<Vec<f64>> {
+    filtered_body(data, ranks)
+}
+
+#[inline(always)]
+fn filtered_body(data: &[f64], ranks: &[usize]) -> Option<Vec<f64>> {
     let n = data.len();
     let stride = n / SUBSAMPLE;
     let mut sub: Vec<f64> = data.iter().step_by(stride).copied().collect();
@@ -63,34 +82,42 @@ fn filtered(data: &[f64], ranks: &[usize]) -> Option<Vec<f64>> {
             (at(ranks[i], -1.0), at(ranks[j], 1.0))
         })
         .collect();
-    // Block by block, so each block is read from L1 once per bracket, and
-    // without branches on the data: every value is written to its bracket's
-    // buffer and the length advances only if it belongs (a random comparison
-    // would mispredict half the time).
+    // Block by block, so each block is read from L1 once per bracket. The
+    // comparisons are on the integers that order like `f64::total_cmp` (the
+    // order the final selection uses), which makes membership one unsigned
+    // comparison and so one branch. The count below a bracket has
+    // no branch and vectorises; the copy branches, but a value lands inside a
+    // bracket only a few times in a hundred, so the branch is predicted. (A
+    // branch-free copy that writes every value and advances on membership runs
+    // three times slower: its length is a serial dependency.)
     const BLOCK: usize = 4096;
+    let keys: Vec<(i64, u64)> = brackets
+        .iter()
+        .map(|&(a, b)| {
+            (
+                total_order_key(a),
+                total_order_key(b).wrapping_sub(total_order_key(a)) as u64,
+            )
+        })
+        .collect();
     let mut below = vec![0usize; brackets.len()];
-    let mut len = vec![0usize; brackets.len()];
-    let mut inside: Vec<Vec<f64>> = brackets.iter().map(|_| vec![0.0; 4 * BLOCK]).collect();
+    let mut inside: Vec<Vec<f64>> = brackets.iter().map(|_| Vec::with_capacity(4 * BLOCK)).collect();
     for block in data.chunks(BLOCK) {
-        for (c, &(a, b)) in brackets.iter().enumerate() {
-            let w = &mut inside[c];
-            if w.len() < len[c] + BLOCK {
-                w.resize(2 * w.len() + BLOCK, 0.0);
-            }
-            let (mut l, mut count) = (len[c], 0usize);
+        for ((&(low, span), w), count) in keys.iter().zip(inside.iter_mut()).zip(below.iter_mut()) {
+            *count += block
+                .iter()
+                .map(|&x| usize::from(total_order_key(x) < low))
+                .sum::<usize>();
             for &x in block {
-                count += usize::from(x < a);
-                w[l] = x;
-                l += usize::from((x >= a) & (x <= b));
+                if (total_order_key(x).wrapping_sub(low) as u64) <= span {
+                    w.push(x);
+                }
             }
-            below[c] += count;
-            len[c] = l;
         }
     }
     let mut out = vec![0.0; ranks.len()];
     for (c, &(i, j)) in clusters.iter().enumerate() {
         let w = &mut inside[c];
-        w.truncate(len[c]);
         if below[c] > ranks[i] || below[c] + w.len() <= ranks[j] {
             return None;
         }
@@ -102,6 +129,14 @@ fn filtered(data: &[f64], ranks: &[usize]) -> Option<Vec<f64>> {
         }
     }
     Some(out)
+}
+
+/// An integer that orders as [`f64::total_cmp`] orders `x`: the bits for a
+/// positive sign, all but the sign flipped for a negative one.
+#[inline(always)]
+fn total_order_key(x: f64) -> i64 {
+    let bits = x.to_bits() as i64;
+    bits ^ (((bits >> 63) as u64) >> 1) as i64
 }
 
 /// Puts the order statistics at `ranks` (ascending, unique) in place: select
@@ -198,6 +233,32 @@ mod tests {
             assert_eq!(v[k], sorted[r], "rank {r}");
         }
         assert!(filtered(&d, &ranks).is_some(), "the filter, not the fallback, answered");
+    }
+
+    #[test]
+    fn signed_zeros_are_ordered_as_total_cmp_orders_them() {
+        // -0 == +0 for `<`, but a full sort by total_cmp puts every -0 first:
+        // with bracket edges at the zeros, no zero of either sign may be
+        // dropped or counted twice.
+        let n = 400_000;
+        let d: Vec<f64> = data(n, 5)
+            .into_iter()
+            .map(|v| [-0.0, 0.0, 1.0, -1.0, 0.0][v as usize])
+            .collect();
+        let mut sorted = d.clone();
+        sorted.sort_unstable_by(f64::total_cmp);
+        let first_pos_zero = sorted.iter().position(|v| v.to_bits() == 0).unwrap();
+        let ranks = [first_pos_zero - 1, first_pos_zero, 200_000, 390_000];
+        let mut work = d.clone();
+        let v = order_statistics(&mut work, &ranks);
+        for (k, &r) in ranks.iter().enumerate() {
+            assert_eq!(v[k].to_bits(), sorted[r].to_bits(), "rank {r}");
+        }
+        assert!(filtered(&d, &ranks).is_some(), "the filter, not the fallback, answered");
+        assert!(total_order_key(-0.0) < total_order_key(0.0));
+        assert!(total_order_key(-1.0) < total_order_key(-0.5));
+        assert!(total_order_key(f64::NEG_INFINITY) < total_order_key(-f64::MAX));
+        assert!(total_order_key(f64::MAX) < total_order_key(f64::INFINITY));
     }
 
     #[test]
