@@ -85,11 +85,10 @@ fn filtered_body(data: &[f64], ranks: &[usize]) -> Option<Vec<f64>> {
     // Block by block, so each block is read from L1 once per bracket. The
     // comparisons are on the integers that order like `f64::total_cmp` (the
     // order the final selection uses), which makes membership one unsigned
-    // comparison and so one branch. The count below a bracket has
-    // no branch and vectorises; the copy branches, but a value lands inside a
-    // bracket only a few times in a hundred, so the branch is predicted. (A
-    // branch-free copy that writes every value and advances on membership runs
-    // three times slower: its length is a serial dependency.)
+    // comparison. A value lands inside a bracket only a few times in a hundred,
+    // so the copy branches rarely. (A branch-free copy that writes every value
+    // and advances on membership runs three times slower: its length is a
+    // serial dependency.)
     const BLOCK: usize = 4096;
     let keys: Vec<(i64, u64)> = brackets
         .iter()
@@ -104,15 +103,29 @@ fn filtered_body(data: &[f64], ranks: &[usize]) -> Option<Vec<f64>> {
     let mut inside: Vec<Vec<f64>> = brackets.iter().map(|_| Vec::with_capacity(4 * BLOCK)).collect();
     for block in data.chunks(BLOCK) {
         for ((&(low, span), w), count) in keys.iter().zip(inside.iter_mut()).zip(below.iter_mut()) {
-            *count += block
-                .iter()
-                .map(|&x| usize::from(total_order_key(x) < low))
-                .sum::<usize>();
-            for &x in block {
-                if (total_order_key(x).wrapping_sub(low) as u64) <= span {
+            let inside = |x: f64| (total_order_key(x).wrapping_sub(low) as u64) <= span;
+            // Eight at a time: the keys, the count and an "any inside" flag
+            // vectorise, and only a group that holds a member is scanned again.
+            let groups = block.chunks_exact(8);
+            let tail = groups.remainder();
+            let mut n_below = 0usize;
+            for g in groups {
+                let mut any = false;
+                for &x in g {
+                    n_below += usize::from(total_order_key(x) < low);
+                    any |= inside(x);
+                }
+                if any {
+                    w.extend(g.iter().copied().filter(|&x| inside(x)));
+                }
+            }
+            for &x in tail {
+                n_below += usize::from(total_order_key(x) < low);
+                if inside(x) {
                     w.push(x);
                 }
             }
+            *count += n_below;
         }
     }
     let mut out = vec![0.0; ranks.len()];
