@@ -189,7 +189,7 @@ pub struct McResult {
 }
 
 /// b0 from a law's parameters, without allocating.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Copy)]
 enum FastLaw {
     Constant,
     Polynomial { center: f64, scale: f64 },
@@ -323,13 +323,38 @@ fn evaluate(inputs: &McInputs, prep: &Prepared, x: &[f64; 8], theta: &[f64]) -> 
     Some(closed_form_stop(m, v0, f0, area * kb * rho * b0))
 }
 
-/// b0 per sample at speeds `v0`, from the law's parameter columns; NaN where
-/// the law is undefined (the checked path then rejects the sample).
-fn law_b0_column(law: &FastLaw, theta: &[Vec<f64>], v0: &[f64], out: &mut Vec<f64>) {
+/// The law's coefficients in one chunk: drawn per sample (one column per
+/// coefficient) or, when the law is not drawn, the same for every sample.
+#[derive(Clone, Copy)]
+enum Theta<'a> {
+    Columns(&'a [Vec<f64>]),
+    Fixed(&'a [f64]),
+}
+
+impl Theta<'_> {
+    /// The coefficients of sample `s` into `out`.
+    fn sample_into(&self, s: usize, out: &mut [f64]) {
+        match self {
+            Theta::Columns(cols) => {
+                for (t, col) in out.iter_mut().zip(cols.iter()) {
+                    *t = col[s];
+                }
+            }
+            Theta::Fixed(theta) => out.copy_from_slice(theta),
+        }
+    }
+}
+
+/// b0 per sample at speeds `v0`, from the law's coefficients; NaN where the
+/// law is undefined (the checked path then rejects the sample). With fixed
+/// coefficients the arithmetic is the same, operation for operation, so the
+/// numbers do not depend on which form the chunk holds.
+fn law_b0_column(law: &FastLaw, theta: Theta, v0: &[f64], out: &mut Vec<f64>) {
     out.clear();
-    match *law {
-        FastLaw::Constant => out.extend_from_slice(&theta[0]),
-        FastLaw::Polynomial { center, scale } => {
+    match (*law, theta) {
+        (FastLaw::Constant, Theta::Columns(t)) => out.extend_from_slice(&t[0]),
+        (FastLaw::Constant, Theta::Fixed(t)) => out.resize(v0.len(), t[0]),
+        (FastLaw::Polynomial { center, scale }, Theta::Columns(theta)) => {
             let inv = 1.0 / scale;
             out.extend(v0.iter().map(|&v| (v - center) * inv));
             let top = theta.len() - 1;
@@ -341,14 +366,27 @@ fn law_b0_column(law: &FastLaw, theta: &[Vec<f64>], v0: &[f64], out: &mut Vec<f6
                 }
             }
         }
-        FastLaw::Bounded { limit } => out.extend(v0.iter().zip(&theta[0]).zip(&theta[1]).map(|((&v, &a), &s)| {
-            if s > 0.0 {
-                limit + a * (-v / s).exp()
-            } else {
-                f64::NAN
-            }
-        })),
-        FastLaw::MasriDurban => out.resize(v0.len(), f64::NAN),
+        (FastLaw::Polynomial { center, scale }, Theta::Fixed(theta)) => {
+            let inv = 1.0 / scale;
+            let (top, rest) = theta.split_last().unwrap_or((&f64::NAN, &[]));
+            out.extend(v0.iter().map(|&v| {
+                let u = (v - center) * inv;
+                rest.iter().rev().fold(*top, |o, &c| o * u + c)
+            }));
+        }
+        (FastLaw::Bounded { limit }, theta) => {
+            let mut t = [0.0; 2];
+            out.extend(v0.iter().enumerate().map(|(s, &v)| {
+                theta.sample_into(s, &mut t);
+                let [a, scale] = t;
+                if scale > 0.0 {
+                    limit + a * (-v / scale).exp()
+                } else {
+                    f64::NAN
+                }
+            }))
+        }
+        (FastLaw::MasriDurban, _) => out.resize(v0.len(), f64::NAN),
     }
 }
 
@@ -411,12 +449,12 @@ fn run_chunk(
         d.fill(&mut rng, col);
     }
     let p = prep.theta.len();
-    w.theta.resize(p, Vec::new());
-    for (col, &t) in w.theta.iter_mut().zip(&prep.theta) {
-        col.clear();
-        col.resize(count, t);
-    }
     if let Some(l) = &prep.chol {
+        w.theta.resize(p, Vec::new());
+        for (col, &t) in w.theta.iter_mut().zip(&prep.theta) {
+            col.clear();
+            col.resize(count, t);
+        }
         let mut z = vec![0.0; p];
         for s in 0..count {
             for zj in z.iter_mut() {
@@ -462,24 +500,33 @@ fn run_chunk(
     );
     let mut x = [0.0; 8];
     let mut th = vec![0.0; p];
+    let theta = if prep.chol.is_some() {
+        Theta::Columns(&w.theta)
+    } else {
+        Theta::Fixed(&prep.theta)
+    };
     for (k, &v) in inputs.speeds.iter().enumerate() {
         w.v0.clear();
         w.v0.extend(scatter.iter().map(|s| v + s));
-        law_b0_column(&prep.law, &w.theta, &w.v0, &mut w.b0);
+        law_b0_column(&prep.law, theta, &w.v0, &mut w.b0);
         let (depth, time) = (&mut *out.depth[k], &mut *out.time[k]);
         kernel::stops(mass, &w.forces, &w.b0, &w.v0, depth, time);
+        // A count without an early exit vectorises; most chunks have nothing
+        // left for the checked path, and then the loop below is skipped.
+        let left = depth.iter().map(|d| usize::from(d.is_nan())).sum::<usize>();
+        counts.kernel[k] += count - left;
+        if left == 0 {
+            continue;
+        }
         for s in 0..count {
             if !depth[s].is_nan() {
-                counts.kernel[k] += 1;
                 continue;
             }
             for (xi, col) in x.iter_mut().zip(&w.cols) {
                 *xi = col[s];
             }
             x[0] = w.v0[s];
-            for (t, col) in th.iter_mut().zip(&w.theta) {
-                *t = col[s];
-            }
+            theta.sample_into(s, &mut th);
             (depth[s], time[s]) = match evaluate(inputs, prep, &x, &th) {
                 // The physics never answers NaN; were it to, the sample would
                 // count as invalid rather than poison the band.
@@ -891,7 +938,10 @@ mod tests {
             for s in 0..count {
                 let mut x: [f64; 8] = std::array::from_fn(|i| w.cols[i][s]);
                 x[0] += v;
-                let th: Vec<f64> = w.theta.iter().map(|c| c[s]).collect();
+                let th: Vec<f64> = match prep.chol {
+                    Some(_) => w.theta.iter().map(|c| c[s]).collect(),
+                    None => prep.theta.clone(),
+                };
                 match evaluate(inputs, prep, &x, &th) {
                     Some(Stop::At { depth: d, time: t }) => (depth[k][s], time[k][s]) = (d, t),
                     Some(Stop::Never) => {
