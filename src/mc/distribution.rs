@@ -133,6 +133,29 @@ impl Dist {
         }
     }
 
+    /// As [`Dist::fill`], the same draws; a lognormal also leaves ln(value /
+    /// median) = sigma z of each draw in `logs` (before the exponential) and
+    /// returns its median, so a consumer of ln Y0 needs no logarithm. Other
+    /// distributions clear `logs` and return None.
+    pub fn fill_keeping_log<R: Rng + ?Sized>(&self, rng: &mut R, out: &mut [f64], logs: &mut Vec<f64>) -> Option<f64> {
+        logs.clear();
+        match *self {
+            Dist::LogNormal { median, sigma } => {
+                standard_normals(rng, out);
+                for o in out.iter_mut() {
+                    *o *= sigma;
+                }
+                logs.extend_from_slice(out);
+                super::kernel::scaled_exp(median, out);
+                Some(median)
+            }
+            _ => {
+                self.fill(rng, out);
+                None
+            }
+        }
+    }
+
     /// The quantile function at p in (0, 1) (clamped, so statrs never panics).
     pub fn quantile(&self, p: f64) -> f64 {
         let p = p.clamp(1e-15, 1.0 - 1e-15);

@@ -37,6 +37,11 @@ pub(super) struct Columns<'a> {
     pub yield_stress: &'a [f64],
     pub ka: &'a [f64],
     pub kb: &'a [f64],
+    /// When E and nu are fixed and Y0 is lognormal: ln(Y0/median) per sample
+    /// (sigma z, from the draws), E, nu and the median. A0's logarithm is then
+    /// ln(E c/((1 - c nu) median)), taken once, less sigma z: no logarithm or
+    /// division per sample, and no cancellation between two large logarithms.
+    pub ln_yield: Option<(&'a [f64], f64, f64, f64)>,
 }
 
 /// A0 = offset + scale ln(e c_e / ((1 - c_nu nu) y)) (Bishop: 2/3, 2/3, 1/3, 1;
@@ -91,15 +96,17 @@ fn positive_normal(x: f64) -> bool {
 #[inline(always)]
 fn forces_loop(law: A0Law, c: &Columns, out: &mut Forces) {
     let form = A0Form::of(law);
-    match form.given {
-        Some(_) => forces_body::<true>(&form, c, out),
-        None => forces_body::<false>(&form, c, out),
+    match (form.given, c.ln_yield) {
+        (Some(_), _) => forces_body::<true, false>(&form, c, out),
+        (None, Some(_)) => forces_body::<false, true>(&form, c, out),
+        (None, None) => forces_body::<false, false>(&form, c, out),
     }
 }
 
-/// The loop of [`forces_loop`]; `GIVEN` takes A0 as the given constant.
+/// The loop of [`forces_loop`]; `GIVEN` takes A0 as the given constant, `LOGS`
+/// takes A0's logarithm from the ln Y0 column (E and nu fixed).
 #[inline(always)]
-fn forces_body<const GIVEN: bool>(form: &A0Form, c: &Columns, out: &mut Forces) {
+fn forces_body<const GIVEN: bool, const LOGS: bool>(form: &A0Form, c: &Columns, out: &mut Forces) {
     let n = c.mass.len();
     let (f0, inv_f0, kpb) = (&mut out.f0[..n], &mut out.inv_f0[..n], &mut out.k_per_b0[..n]);
     let (d, rho, e, nu, y, ka, kb, m) = (
@@ -113,9 +120,23 @@ fn forces_body<const GIVEN: bool>(form: &A0Form, c: &Columns, out: &mut Forces) 
         &c.mass[..n],
     );
     let given = form.given.unwrap_or(0.0);
+    let (ln_y, ln_elastic) = match c.ln_yield {
+        Some((l, e, nu, median)) if LOGS => (&l[..n], (e * form.c_e / ((1.0 - form.c_nu * nu) * median)).ln()),
+        _ => (&c.yield_stress[..n], 0.0),
+    };
     for i in 0..n {
         let a0 = if GIVEN {
             given
+        } else if LOGS {
+            // The ratio E c/((1 - c nu) Y0) must be a normal number, as in
+            // `a0_common`: its logarithm between those of the extremes.
+            let ln = ln_elastic - ln_y[i];
+            let a0 = form.offset + form.scale * ln;
+            if (-708.0..709.0).contains(&ln) & (a0 >= 0.0) {
+                a0
+            } else {
+                f64::NAN
+            }
         } else {
             a0_common(form, e[i], nu[i], y[i])
         };
@@ -305,6 +326,7 @@ mod tests {
             yield_stress: &y,
             ka: &ka,
             kb: &kb,
+            ln_yield: None,
         };
         let mut f = Forces {
             f0: vec![],

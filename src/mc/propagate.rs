@@ -415,6 +415,8 @@ struct Scratch {
     ka: Vec<f64>,
     kb: Vec<f64>,
     forces: kernel::Forces,
+    /// ln(Y0/median) per sample when the draws give it (a lognormal Y0).
+    ln_yield: Vec<f64>,
     v0: Vec<f64>,
     b0: Vec<f64>,
 }
@@ -444,9 +446,20 @@ fn run_chunk(
         kernel: vec![0; g],
     };
     let mut rng = chunk_rng(seed, 0, chunk as u64);
-    for (col, (_, d)) in w.cols.iter_mut().zip(inputs.dists()) {
+    // With E and nu fixed, A0 needs only ln Y0, which a lognormal Y0 gives
+    // for free (index 6 is Y0 in `McInputs::dists`).
+    let elastic = match (inputs.a0, inputs.youngs_modulus, inputs.poisson_ratio) {
+        (A0Law::Bishop | A0Law::Tate, Dist::Fixed(e), Dist::Fixed(nu)) => Some((e, nu)),
+        _ => None,
+    };
+    let mut median = None;
+    for (i, (col, (_, d))) in w.cols.iter_mut().zip(inputs.dists()).enumerate() {
         col.resize(count, 0.0);
-        d.fill(&mut rng, col);
+        if i == 6 && elastic.is_some() {
+            median = d.fill_keeping_log(&mut rng, col, &mut w.ln_yield);
+        } else {
+            d.fill(&mut rng, col);
+        }
     }
     let p = prep.theta.len();
     if let Some(l) = &prep.chol {
@@ -495,6 +508,10 @@ fn run_chunk(
             yield_stress,
             ka: &w.ka,
             kb: &w.kb,
+            ln_yield: match (elastic, median) {
+                (Some((e, nu)), Some(median)) => Some((&w.ln_yield, e, nu, median)),
+                _ => None,
+            },
         },
         &mut w.forces,
     );
@@ -1019,6 +1036,24 @@ mod tests {
         cases.push(zero_b0);
         for inputs in &cases {
             assert_same(inputs);
+        }
+        // E and nu fixed and a lognormal Y0: A0's logarithm comes from the
+        // draws (ln Y0 = ln median + sigma z), for Bishop and Tate. (A spread
+        // that reaches A0 near 0 would test only A0's own conditioning there:
+        // d A0/A0 = -(2/3) (dY0/Y0)/A0.)
+        for a0 in [A0Law::Bishop, A0Law::Tate] {
+            let mut logs = base("quartic");
+            logs.a0 = a0;
+            logs.poisson_ratio = Dist::Fixed(0.33);
+            logs.yield_stress = Dist::LogNormal {
+                median: 0.4e9,
+                sigma: 1.0,
+            };
+            assert_same(&logs);
+            let mut w = Scratch::default();
+            let (_, _, chunk) = chunk_columns(&logs, &prepare(&logs).unwrap(), 1, 0, &mut w);
+            assert_eq!(w.ln_yield.len(), CHUNK, "the kernel took ln Y0 from the draws");
+            assert!(chunk.invalid.iter().all(|&n| n > 0));
         }
         let prep = prepare(&cases[2]).unwrap();
         let (_, _, chunk) = chunk_columns(&cases[2], &prep, 1, 0, &mut Scratch::default());
