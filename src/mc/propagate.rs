@@ -369,10 +369,16 @@ fn law_b0_column(law: &FastLaw, theta: Theta, v0: &[f64], out: &mut Vec<f64>) {
         (FastLaw::Polynomial { center, scale }, Theta::Fixed(theta)) => {
             let inv = 1.0 / scale;
             let (top, rest) = theta.split_last().unwrap_or((&f64::NAN, &[]));
-            out.extend(v0.iter().map(|&v| {
-                let u = (v - center) * inv;
-                rest.iter().rev().fold(*top, |o, &c| o * u + c)
-            }));
+            // Horner's rule a pass per coefficient over the (L1-resident)
+            // column, so each pass vectorises across samples.
+            out.extend(v0.iter().map(|&v| (v - center) * inv));
+            let u: Vec<f64> = std::mem::take(out);
+            out.resize(u.len(), *top);
+            for &c in rest.iter().rev() {
+                for (o, &ui) in out.iter_mut().zip(&u) {
+                    *o = *o * ui + c;
+                }
+            }
         }
         (FastLaw::Bounded { limit }, theta) => {
             let mut t = [0.0; 2];
