@@ -70,6 +70,9 @@ pub struct PreparedScene {
     inertia_per_b0: f64,
     kernel: DepthKernel,
     fast_b0: FastB0,
+    /// Whether the processor has fused multiply-add (x86-64, checked once
+    /// here): [`PreparedScene::depth`] then runs a version compiled for it.
+    fma: bool,
 }
 
 /// b0 laws set by the impact speed, copied out of the law so the hot path of
@@ -130,7 +133,12 @@ impl PreparedScene {
             scene.solver,
             inertia_per_b0 * kernel.inverse_strength_force(),
         );
+        #[cfg(target_arch = "x86_64")]
+        let fma = std::arch::is_x86_feature_detected!("fma");
+        #[cfg(not(target_arch = "x86_64"))]
+        let fma = false;
         Ok(PreparedScene {
+            fma,
             fast_b0,
             scene,
             factors,
@@ -197,6 +205,14 @@ impl PreparedScene {
     /// instantaneous law.
     #[inline(always)]
     pub fn depth(&self, v0: f64) -> Result<Option<f64>, PhysicsError> {
+        #[cfg(target_arch = "x86_64")]
+        if self.fma {
+            // SAFETY: the processor has FMA, checked when the scene was prepared.
+            return match unsafe { self.depth_common_fma(v0) } {
+                Some(depth) => Ok(Some(depth)),
+                None => self.depth_slow(v0),
+            };
+        }
         if let FastB0::Quartic {
             c: [c0, c1, c2, c3, c4],
             center,
@@ -272,6 +288,28 @@ impl PreparedScene {
     /// The general path of [`PreparedScene::depth`]: an instantaneous law, a forced
     /// solver, or an input the fast path refuses (which then gets its error).
     #[cold]
+    /// The common case of [`PreparedScene::depth`] compiled for fused
+    /// multiply-add: the b0 polynomial in Estrin's form and the logarithm
+    /// fuse, and everything is inlined into one call (the C library's
+    /// logarithm is a call of its own, after which the caller reloads what the
+    /// call may have clobbered). None outside the common case.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "fma")]
+    unsafe fn depth_common_fma(&self, v0: f64) -> Option<f64> {
+        let FastB0::Quartic {
+            c: [c0, c1, c2, c3, c4],
+            center,
+            inv_scale,
+        } = self.fast_b0
+        else {
+            return None;
+        };
+        let u = (v0 - center) * inv_scale;
+        let u2 = u * u;
+        let x_per_v2 = (u2 * u2).mul_add(c4, u2.mul_add(c3.mul_add(u, c2), c1.mul_add(u, c0)));
+        self.kernel.depth_common_x_fma(v0, x_per_v2)
+    }
+
     fn depth_slow(&self, v0: f64) -> Result<Option<f64>, PhysicsError> {
         Ok(self.predict(v0)?.result.stop.depth())
     }

@@ -130,8 +130,8 @@ fn fast_depth_path_equals_the_full_prediction() {
             let fast = s.depth(v0).unwrap();
             let full = s.predict(v0).unwrap().result.stop.depth();
             // The fast path folds k/F0 into the law's coefficients and uses the
-            // C library's logarithm, the full one the inlined table logarithm:
-            // the same number to a few ulp.
+            // fused table logarithm (or, without FMA, the C library's), the
+            // full one the inlined table logarithm: the same number to a few ulp.
             match (fast, full) {
                 (Some(a), Some(b)) => assert!(
                     a == b || ((a - b) / b).abs() < 8.0 * f64::EPSILON,

@@ -95,6 +95,35 @@ pub fn ln_above_1_5(x: f64) -> f64 {
     (lo + p) + hi
 }
 
+/// [`ln_above_1_5`] with fused multiply-adds: the reduction is ARM's FMA form,
+/// r = z/c - 1 = fma(z, 1/c, -1) with one rounding (the table's 1/c is exact
+/// as stored, c being defined as its reciprocal), and the polynomial fuses too.
+/// Fewer instructions and a shorter dependency chain; call it only from code
+/// compiled with the `fma` target feature, where `mul_add` is one instruction
+/// (elsewhere it is a library call: correct, but slow).
+#[inline(always)]
+pub fn ln_above_1_5_fma(x: f64) -> f64 {
+    const OFF: u64 = 0x3FE6_0000_0000_0000;
+    let bits = x.to_bits();
+    let tmp = bits.wrapping_sub(OFF);
+    let i = ((tmp >> 45) & 127) as usize;
+    let k = (tmp as i64) >> 52;
+    let k = f64::from_bits(((k + 1024) as u64) | TWO52.to_bits()) - (TWO52 + 1024.0);
+    let z = f64::from_bits(bits.wrapping_sub(tmp & (0xFFF << 52)));
+    let [invc, logc, _, _] = LN_TABLE[i];
+    let r = z.mul_add(invc, -1.0);
+    let w = k.mul_add(LN2_HI, logc);
+    let hi = w + r;
+    let lo = (w - hi) + r + k * LN2_LO;
+    // ln(1 + r) - r to r^6: |r| < 1/256 and ln x > 0.4 here, so the omitted
+    // r^7/7 is below 5e-18 relative (0.04 ulp).
+    let r2 = r * r;
+    let r4 = r2 * r2;
+    let q = r2.mul_add(-1.0 / 6.0, r.mul_add(0.2, -0.25));
+    let p = r2.mul_add(r.mul_add(1.0 / 3.0, -0.5), r4 * q);
+    (lo + p) + hi
+}
+
 /// ln x for any x: [`ln_normal`] on its domain, the standard library elsewhere
 /// (zero, subnormals, negatives, infinities and NaN).
 #[inline(always)]
@@ -308,6 +337,39 @@ mod tests {
         assert!(worst <= 2, "table ln: {worst} ulp");
         assert!(ulps(ln_above_1_5(2.0), std::f64::consts::LN_2) <= 1);
         assert!(ulps(ln_above_1_5(f64::MAX), f64::MAX.ln()) <= 1);
+    }
+
+    #[test]
+    fn fused_table_ln_is_within_two_ulp_above_one_and_a_half() {
+        // Compiled for FMA where the processor has it (the way the prepared Lf
+        // calls it); elsewhere `mul_add` is the library's exact fma, so the
+        // same numbers are checked either way.
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "fma")]
+        unsafe fn fused(x: f64) -> f64 {
+            ln_above_1_5_fma(x)
+        }
+        #[cfg(target_arch = "x86_64")]
+        let ln = |x: f64| {
+            if std::arch::is_x86_feature_detected!("fma") {
+                // SAFETY: the processor has FMA, checked just above.
+                unsafe { fused(x) }
+            } else {
+                ln_above_1_5_fma(x)
+            }
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let ln = ln_above_1_5_fma;
+        let mut worst = 0;
+        for x in arguments(1.5, f64::MAX, 1_000_000)
+            .into_iter()
+            .chain(arguments(1.5, 4.0, 1_000_000))
+        {
+            worst = worst.max(ulps(ln(x), x.ln()));
+        }
+        assert!(worst <= 2, "fused table ln: {worst} ulp");
+        assert!(ulps(ln(2.0), std::f64::consts::LN_2) <= 1);
+        assert!(ulps(ln(f64::MAX), f64::MAX.ln()) <= 1);
     }
 
     #[test]

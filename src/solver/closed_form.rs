@@ -77,6 +77,8 @@ pub struct DepthKernel {
     half_mass: f64,
     f0: f64,
     inv_f0: f64,
+    /// m/(2 F0), the common paths' factor.
+    half_mass_per_f0: f64,
 }
 
 impl DepthKernel {
@@ -87,6 +89,7 @@ impl DepthKernel {
             half_mass: 0.5 * m,
             f0,
             inv_f0: 1.0 / f0,
+            half_mass_per_f0: 0.5 * m * (1.0 / f0),
         }
     }
 
@@ -102,7 +105,26 @@ impl DepthKernel {
         let x = x_per_v2 * v2;
         if (1e-4..1e15).contains(&x) && v0 >= 0.0 {
             // v0^2/x = 1/(x/v0^2): the division waits for the polynomial only.
-            Some(ln_1p_mid(x) * (self.half_mass * self.inv_f0 / x_per_v2))
+            Some(ln_1p_mid(x) * (self.half_mass_per_f0 / x_per_v2))
+        } else {
+            None
+        }
+    }
+
+    /// [`DepthKernel::depth_common_x`] with the fused-multiply-add logarithm
+    /// for x >= 0.5 ([`fastmath::ln_above_1_5_fma`], inlined): for callers
+    /// compiled with the `fma` target feature only.
+    #[inline(always)]
+    pub fn depth_common_x_fma(&self, v0: f64, x_per_v2: f64) -> Option<f64> {
+        let v2 = v0 * v0;
+        let x = x_per_v2 * v2;
+        if (1e-4..1e15).contains(&x) && v0 >= 0.0 {
+            let ln = if x < 0.5 {
+                fastmath::ln_1p(x)
+            } else {
+                fastmath::ln_above_1_5_fma(1.0 + x)
+            };
+            Some(ln * (self.half_mass_per_f0 / x_per_v2))
         } else {
             None
         }
@@ -154,13 +176,14 @@ impl DepthKernel {
     }
 }
 
-/// ln(1 + x) for 1e-4 <= x < 1e15, for Lf alone. Below 0.5, where 1 + x loses
-/// digits, [`fastmath::ln_1p`] with its correction term. Above, 1 + x is exact
-/// to half an ulp and the C library's logarithm is the fastest scalar one:
-/// glibc picks an FMA version at run time, 6.5 ns a call on this EPYC, and
-/// with it the prepared Lf takes 15.8 ns against 20.2 with the portable inlined
-/// table logarithm (`benches/physics.rs`, run back to back). The vectorised
-/// loops keep [`fastmath`], which the compiler can inline into them.
+/// ln(1 + x) for 1e-4 <= x < 1e15, for Lf alone on a processor without FMA
+/// (with it, [`DepthKernel::depth_common_x_fma`] runs instead). Below 0.5,
+/// where 1 + x loses digits, [`fastmath::ln_1p`] with its correction term.
+/// Above, 1 + x is exact to half an ulp and the C library's logarithm is the
+/// fastest scalar one without FMA: the prepared Lf took 15.8 ns with it against
+/// 20.2 with the portable inlined table logarithm (`benches/physics.rs`, run
+/// back to back). The vectorised loops keep [`fastmath`], which the compiler
+/// can inline into them.
 #[inline(always)]
 fn ln_1p_mid(x: f64) -> f64 {
     if x < 0.5 {
@@ -279,4 +302,44 @@ pub(super) fn history(motion: &Motion, samples: usize, t_end: Option<f64>) -> Re
         h.deceleration.push((f0 + k * v * v) / m);
     }
     Ok(h)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn both_common_paths_equal_the_checked_depth() {
+        // The prepared Lf runs `depth_common_x_fma` where the processor has FMA
+        // and `depth_common_x` elsewhere: both are checked here on any machine
+        // (without FMA, `mul_add` is the library's exact fma).
+        let kernel = DepthKernel::new(3.6e-3, 4.7e4);
+        let mut n = 0;
+        for i in 0..2000 {
+            let v0 = 1e-2 * 1.02f64.powi(i);
+            let x_per_v2 = 3.0e-6 * (1.0 + 0.3 * (i as f64).sin());
+            let k = x_per_v2 * 4.7e4;
+            let Some(want) = kernel.depth(v0, k) else {
+                panic!("F0 > 0 stops")
+            };
+            for got in [
+                kernel.depth_common_x(v0, x_per_v2),
+                kernel.depth_common_x_fma(v0, x_per_v2),
+            ] {
+                match got {
+                    Some(d) => {
+                        n += 1;
+                        assert!(((d - want) / want).abs() < 8.0 * f64::EPSILON, "v0 {v0}: {d} vs {want}");
+                    }
+                    None => {
+                        let x = x_per_v2 * v0 * v0;
+                        assert!(!(1e-4..1e15).contains(&x), "v0 {v0}: x = {x} is in the common range");
+                    }
+                }
+            }
+        }
+        assert!(n > 1000, "{n} common-path depths checked");
+        assert_eq!(kernel.depth_common_x_fma(-1.0, 1e-3), None);
+        assert_eq!(kernel.depth_common_x_fma(f64::NAN, 1e-3), None);
+    }
 }
