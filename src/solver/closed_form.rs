@@ -116,17 +116,18 @@ impl DepthKernel {
     /// compiled with the `fma` target feature only.
     #[inline(always)]
     pub fn depth_common_x_fma(&self, v0: f64, x_per_v2: f64) -> Option<f64> {
-        let v2 = v0 * v0;
-        let x = x_per_v2 * v2;
-        if (1e-4..1e15).contains(&x) && v0 >= 0.0 {
-            let ln = if x < 0.5 {
-                fastmath::ln_1p(x)
-            } else {
-                fastmath::ln_above_1_5_fma(1.0 + x)
-            };
-            Some(ln * (self.half_mass_per_f0 / x_per_v2))
+        // 1.5 <= 1 + x < 1e15 (x >= 0.5 is the fused logarithm's domain) and a
+        // v0 with its sign bit clear, tested on the bits: for positive doubles
+        // their order is the bits' order, and NaN and negative values fall
+        // outside, so one unsigned comparison replaces three floating ones.
+        const LO: u64 = 0x3FF8_0000_0000_0000; // 1.5
+        const HI: u64 = 0x430C_6BF5_2634_0000; // 1e15
+                                               // 1 + x in one rounding (the fused form is also the more exact).
+        let u = x_per_v2.mul_add(v0 * v0, 1.0);
+        if u.to_bits().wrapping_sub(LO) < HI - LO && (v0.to_bits() >> 63) == 0 {
+            Some(fastmath::ln_above_1_5_fma(u) * (self.half_mass_per_f0 / x_per_v2))
         } else {
-            None
+            self.depth_common_x(v0, x_per_v2)
         }
     }
 
