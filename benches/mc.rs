@@ -40,6 +40,19 @@ fn benches(c: &mut Criterion) {
         b.iter(|| black_box(propagate(&inputs, &options, &|_, _| {}).unwrap()))
     });
     g.finish();
+    // With E drawn too, A0 needs a logarithm per sample again (with E and nu
+    // fixed and Y0 lognormal it is taken once, less the draw's sigma z).
+    let drawn_e = McInputs {
+        youngs_modulus: Dist::Normal { mean: 68.9e9, sd: 1e9 },
+        ..inputs.clone()
+    };
+    let mut g = c.benchmark_group("Monte Carlo, closed form, 4 random inputs (E drawn too)");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(samples as u64));
+    g.bench_function("1,048,576 samples, all cores", |b| {
+        b.iter(|| black_box(propagate(&drawn_e, &options, &|_, _| {}).unwrap()))
+    });
+    g.finish();
     // A grid of 8 speeds shares each sample's draws (common random numbers):
     // throughput counts one (sample, speed) pair as one element.
     let grid = McInputs {
