@@ -243,9 +243,18 @@ impl Penetration {
             .find(|&i| !(p.vx[i].is_finite() && p.vy[i].is_finite() && p.rho[i] > 0.0 && p.e[i].is_finite()))
         {
             Some(i) => Err(SphError::Unstable(format!(
-                "particle {i} lost a finite state at step {}, t = {:.3} us; refine the spacing or lower the CFL number",
+                "particle {i} lost a finite state at step {}, t = {:.3} us (at r = {:.3} mm, z = {:.3} mm, with \
+                 velocity ({:.4e}, {:.4e}) m/s, density {:.4e} kg/m^3, specific internal energy {:.4e} J/kg; the \
+                 punch face at z = {:.3} mm); refine the spacing or lower the CFL number",
                 sim.steps,
-                sim.time * 1e6
+                sim.time * 1e6,
+                p.x[i] * 1e3,
+                p.y[i] * 1e3,
+                p.vx[i],
+                p.vy[i],
+                p.rho[i],
+                p.e[i],
+                sim.punch.map_or(f64::NAN, |q| q.face * 1e3)
             ))),
             None => Ok(()),
         }
