@@ -118,13 +118,7 @@ impl Dist {
                     *o = mean + sd * *o;
                 }
             }
-            Dist::LogNormal { median, sigma } => {
-                standard_normals(rng, out);
-                for o in out.iter_mut() {
-                    *o *= sigma;
-                }
-                super::kernel::scaled_exp(median, out);
-            }
+            Dist::LogNormal { median, sigma } => lognormals(rng, median, sigma, out, None),
             _ => {
                 for o in out.iter_mut() {
                     *o = self.sample(rng);
@@ -141,12 +135,7 @@ impl Dist {
         logs.clear();
         match *self {
             Dist::LogNormal { median, sigma } => {
-                standard_normals(rng, out);
-                for o in out.iter_mut() {
-                    *o *= sigma;
-                }
-                logs.extend_from_slice(out);
-                super::kernel::scaled_exp(median, out);
+                lognormals(rng, median, sigma, out, Some(logs));
                 Some(median)
             }
             _ => {
@@ -284,6 +273,19 @@ impl Dist {
         };
         d.validate().map_err(|e| format!("'{text}': {e}"))
     }
+}
+
+/// Lognormal draws into `out`: sigma z, kept in `logs` if given, then
+/// median e^(sigma z).
+fn lognormals<R: Rng + ?Sized>(rng: &mut R, median: f64, sigma: f64, out: &mut [f64], logs: Option<&mut Vec<f64>>) {
+    standard_normals(rng, out);
+    for o in out.iter_mut() {
+        *o *= sigma;
+    }
+    if let Some(logs) = logs {
+        logs.extend_from_slice(out);
+    }
+    super::kernel::scaled_exp(median, out);
 }
 
 /// Standard normal draws into `out` by rand_distr's ziggurat (Marsaglia and
