@@ -285,9 +285,6 @@ impl PreparedScene {
         Ok(out)
     }
 
-    /// The general path of [`PreparedScene::depth`]: an instantaneous law, a forced
-    /// solver, or an input the fast path refuses (which then gets its error).
-    #[cold]
     /// The common case of [`PreparedScene::depth`] compiled for fused
     /// multiply-add: the b0 polynomial in Estrin's form and the logarithm
     /// fuse, and everything is inlined into one call (the C library's
@@ -310,6 +307,9 @@ impl PreparedScene {
         self.kernel.depth_common_x_fma(v0, x_per_v2)
     }
 
+    /// The general path of [`PreparedScene::depth`]: an instantaneous law, a forced
+    /// solver, or an input the fast path refuses (which then gets its error).
+    #[cold]
     fn depth_slow(&self, v0: f64) -> Result<Option<f64>, PhysicsError> {
         Ok(self.predict(v0)?.result.stop.depth())
     }

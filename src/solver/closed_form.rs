@@ -122,7 +122,8 @@ impl DepthKernel {
         // outside, so one unsigned comparison replaces three floating ones.
         const LO: u64 = 0x3FF8_0000_0000_0000; // 1.5
         const HI: u64 = 0x430C_6BF5_2634_0000; // 1e15
-                                               // 1 + x in one rounding (the fused form is also the more exact).
+
+        // 1 + x in one rounding (the fused form is also the more exact).
         let u = x_per_v2.mul_add(v0 * v0, 1.0);
         if u.to_bits().wrapping_sub(LO) < HI - LO && (v0.to_bits() >> 63) == 0 {
             Some(fastmath::ln_above_1_5_fma(u) * (self.half_mass_per_f0 / x_per_v2))
