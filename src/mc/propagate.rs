@@ -332,6 +332,14 @@ enum Theta<'a> {
 }
 
 impl Theta<'_> {
+    /// The number of coefficients.
+    fn len(&self) -> usize {
+        match self {
+            Theta::Columns(cols) => cols.len(),
+            Theta::Fixed(theta) => theta.len(),
+        }
+    }
+
     /// The coefficients of sample `s` into `out`.
     fn sample_into(&self, s: usize, out: &mut [f64]) {
         match self {
@@ -354,29 +362,30 @@ fn law_b0_column(law: &FastLaw, theta: Theta, v0: &[f64], out: &mut Vec<f64>) {
     match (*law, theta) {
         (FastLaw::Constant, Theta::Columns(t)) => out.extend_from_slice(&t[0]),
         (FastLaw::Constant, Theta::Fixed(t)) => out.resize(v0.len(), t[0]),
-        (FastLaw::Polynomial { center, scale }, Theta::Columns(theta)) => {
-            let inv = 1.0 / scale;
-            out.extend(v0.iter().map(|&v| (v - center) * inv));
-            let top = theta.len() - 1;
-            let u: Vec<f64> = std::mem::take(out);
-            out.extend_from_slice(&theta[top]);
-            for c in theta[..top].iter().rev() {
-                for ((o, &ui), &ci) in out.iter_mut().zip(&u).zip(c) {
-                    *o = *o * ui + ci;
-                }
-            }
-        }
-        (FastLaw::Polynomial { center, scale }, Theta::Fixed(theta)) => {
-            let inv = 1.0 / scale;
-            let (top, rest) = theta.split_last().unwrap_or((&f64::NAN, &[]));
+        (FastLaw::Polynomial { center, scale }, theta) => {
             // Horner's rule a pass per coefficient over the (L1-resident)
             // column, so each pass vectorises across samples.
+            let inv = 1.0 / scale;
             out.extend(v0.iter().map(|&v| (v - center) * inv));
             let u: Vec<f64> = std::mem::take(out);
-            out.resize(u.len(), *top);
-            for &c in rest.iter().rev() {
-                for (o, &ui) in out.iter_mut().zip(&u) {
-                    *o = *o * ui + c;
+            let top = theta.len() - 1;
+            match theta {
+                Theta::Columns(t) => out.extend_from_slice(&t[top]),
+                Theta::Fixed(t) => out.resize(u.len(), t[top]),
+            }
+            for j in (0..top).rev() {
+                match theta {
+                    Theta::Columns(t) => {
+                        for ((o, &ui), &ci) in out.iter_mut().zip(&u).zip(&t[j]) {
+                            *o = *o * ui + ci;
+                        }
+                    }
+                    Theta::Fixed(t) => {
+                        let c = t[j];
+                        for (o, &ui) in out.iter_mut().zip(&u) {
+                            *o = *o * ui + c;
+                        }
+                    }
                 }
             }
         }
