@@ -21,6 +21,7 @@ fn benches(c: &mut Criterion) {
         },
         shear_modulus: 25.9e9,
         yield_stress: 0.4e9,
+        tension_cutoff: f64::INFINITY,
     };
     let dx = 0.2e-3;
     let mut p = Particles::lattice(100, 100, dx, 0.0, 0.0, 2710.0);

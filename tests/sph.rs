@@ -17,6 +17,7 @@ fn elastic() -> Material {
         },
         shear_modulus: E / (2.0 * (1.0 + NU)),
         yield_stress: f64::INFINITY,
+        tension_cutoff: f64::INFINITY,
     }
 }
 
@@ -152,6 +153,43 @@ fn bad_inputs_are_refused_with_the_parameter_named() {
         .unwrap()
         .to_string();
     assert!(err.contains("smoothing length"), "{err}");
+    for cutoff in [0.0, -1e9, f64::NAN] {
+        let mut m = elastic();
+        m.tension_cutoff = cutoff;
+        let err = Simulation::new(
+            Particles::lattice(3, 3, 1e-3, 0.0, 0.0, RHO),
+            1e-3,
+            m,
+            Settings::default(),
+        )
+        .err()
+        .unwrap()
+        .to_string();
+        assert!(err.contains("tension cutoff"), "{cutoff}: {err}");
+    }
+}
+
+#[test]
+fn the_tension_cutoff_floors_the_pressure_and_only_in_tension() {
+    // Mie-Gruneisen's expansion branch grows without bound as the density
+    // falls (eta = 1 - rho0/rho -> -infinity): at 13% of the density, as an
+    // axis particle torn under a flat face at 2.5 km/s, it gives -4.2 TPa.
+    let mut m = penfit::sph::penetration::aluminium(0.4e9);
+    let torn = m.eos.pressure(342.0, 0.0);
+    assert!(torn < -4.0e12, "{torn:e}");
+    assert_eq!(m.pressure(342.0, 0.0), torn, "no cutoff by default");
+    m.tension_cutoff = 1.5e9;
+    assert_eq!(m.pressure(342.0, 0.0), -1.5e9);
+    // Mild tension and any compression are the equation of state's own.
+    for (rho, e) in [(2700.0, 0.0), (2710.0, 1e5), (3500.0, 1e6), (2000.0, 5e6)] {
+        let p = m.eos.pressure(rho, e);
+        if p >= -1.5e9 {
+            assert_eq!(m.pressure(rho, e), p, "rho {rho}, e {e}");
+        } else {
+            assert_eq!(m.pressure(rho, e), -1.5e9, "rho {rho}, e {e}");
+        }
+    }
+    assert!(m.eos.pressure(2700.0, 0.0) < 0.0 && m.eos.pressure(2700.0, 0.0) > -1.5e9);
 }
 
 mod common;
@@ -427,6 +465,34 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
     assert!(!bad.status.success());
     let err = String::from_utf8_lossy(&bad.stderr);
     assert!(err.contains("steel-x") && err.contains("--c0"), "{err}");
+    let fresh = tempfile::tempdir().unwrap();
+    let bad = common::penfit()
+        .args([
+            "sph",
+            "run",
+            "--target",
+            "aluminium-1",
+            "--mass",
+            "3.6g",
+            "--diameter",
+            "6.4mm",
+            "--speed",
+            "1km/s",
+            "--tension-cutoff=-1GPa",
+            "--name",
+            "x",
+            "--out",
+        ])
+        .arg(fresh.path())
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        err.contains("tension cutoff") && err.contains("positive pressure"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_dir(fresh.path()).unwrap().count(), 0, "nothing written");
     assert!(!dir.path().join("x_shots.csv").exists());
     // Noses: a bad one and a profile file are refused before any run, and an
     // acceleration correction outside [0, 1] too.

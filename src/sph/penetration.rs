@@ -127,6 +127,7 @@ impl Penetration {
                 },
                 shear_modulus: target.youngs_modulus() / (2.0 * (1.0 + target.poisson_ratio())),
                 yield_stress: target.yield_stress(),
+                tension_cutoff: f64::INFINITY,
             },
             mass,
             diameter,
@@ -425,5 +426,6 @@ pub fn aluminium(yield_stress: f64) -> Material {
         },
         shear_modulus: e / (2.0 * (1.0 + nu)),
         yield_stress,
+        tension_cutoff: f64::INFINITY,
     }
 }

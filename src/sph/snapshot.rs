@@ -26,7 +26,7 @@ pub fn csv(particles: &Particles, material: &Material) -> String {
     out.push('\n');
     for i in 0..p.len() {
         let s = p.s[i];
-        let pressure = material.eos.pressure(p.rho[i], p.e[i]);
+        let pressure = material.pressure(p.rho[i], p.e[i]);
         let _ = writeln!(
             out,
             "{:.6},{:.6},{:.4},{:.4},{:.3},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.4}",

@@ -49,6 +49,12 @@ pub struct Material {
     pub shear_modulus: f64,
     /// Yield stress Y0 (Pa); infinity for an elastic solid.
     pub yield_stress: f64,
+    /// The most tension the equation of state may give (Pa, > 0): the pressure
+    /// is floored at minus this, as a hydrocode's spall or "hydro tensile"
+    /// limit. Infinity for none (the default). Mie-Gruneisen's expansion branch
+    /// is unbounded: an axis particle torn to 13% of its density under a flat
+    /// face at 2.5 km/s reached -4 TPa and took the run down.
+    pub tension_cutoff: f64,
 }
 
 impl Material {
@@ -64,6 +70,12 @@ impl Material {
                 self.shear_modulus
             )));
         }
+        if self.tension_cutoff.is_nan() || self.tension_cutoff <= 0.0 {
+            return Err(SphError::Parameter(format!(
+                "tension cutoff = {} Pa: expected a positive pressure (infinity for none)",
+                self.tension_cutoff
+            )));
+        }
         if self.yield_stress.is_nan() || self.yield_stress <= 0.0 {
             return Err(SphError::Parameter(format!(
                 "yield stress Y0 = {} Pa: expected a positive stress (infinity for elastic)",
@@ -71,6 +83,13 @@ impl Material {
             )));
         }
         Ok(())
+    }
+
+    /// The pressure (Pa) at density rho and specific energy e: the equation of
+    /// state's, but no more tensile than the cutoff.
+    #[inline]
+    pub fn pressure(&self, rho: f64, e: f64) -> f64 {
+        self.eos.pressure(rho, e).max(-self.tension_cutoff)
     }
 
     /// The longitudinal (P-wave) speed at density rho and specific energy e,
@@ -866,7 +885,7 @@ impl Simulation {
         // Per particle: sigma/rho^2, the artificial stress, sound speed and volume.
         let threads = self.settings.threads.clamp(1, 64);
         let pre: Vec<Pre> = par_map(all, threads, |i| {
-            let pr = m.eos.pressure(p.rho[i], p.e[i]);
+            let pr = m.pressure(p.rho[i], p.e[i]);
             let sigma = [p.s[i][0] - pr, p.s[i][1] - pr, p.s[i][2]];
             let r2 = p.rho[i] * p.rho[i];
             Pre {
@@ -1326,6 +1345,7 @@ mod tests {
             },
             shear_modulus: 25.9e9,
             yield_stress: f64::INFINITY,
+            tension_cutoff: f64::INFINITY,
         }
     }
 

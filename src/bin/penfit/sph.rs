@@ -137,6 +137,11 @@ pub struct SceneArgs {
     /// it removes (0: none; 1: all of it).
     #[arg(long, default_value_t = 0.0)]
     acceleration_correction: f64,
+    /// The most tension the equation of state may give, e.g. 1.5GPa (a spall
+    /// or hydro tensile limit; default: none). Mie-Gruneisen's expansion
+    /// branch is unbounded, so a torn particle's tension can run away.
+    #[arg(long)]
+    tension_cutoff: Option<String>,
     /// A free side and a rigid support under the target instead of the
     /// default absorbing (non-reflecting) side and bottom.
     #[arg(long)]
@@ -235,6 +240,9 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
     scene.viscosity = (a.alpha, a.beta);
     scene.acceleration_correction = a.acceleration_correction;
     scene.absorbing = !a.reflecting;
+    if let Some(t) = &a.tension_cutoff {
+        scene.material.tension_cutoff = quantity("tension-cutoff", t, Quantity::Pressure)?;
+    }
     scene.validate()?;
     let threads = a
         .threads
