@@ -65,6 +65,21 @@ fn log_tail(k: f64, f: f64, s: f64) -> f64 {
     s * (hfsq + r) + k * LN2_LO - hfsq + f + k * LN2_HI
 }
 
+/// The table logarithms' reduction: x = 2^k z with z in [0.6875, 1.375), and
+/// the index of z's table interval.
+#[inline(always)]
+fn table_reduce(x: f64) -> (f64, f64, usize) {
+    const OFF: u64 = 0x3FE6_0000_0000_0000;
+    let bits = x.to_bits();
+    let tmp = bits.wrapping_sub(OFF);
+    let i = ((tmp >> 45) & 127) as usize;
+    let k = (tmp as i64) >> 52;
+    // k in [-1023, 1024]: shifted to a small positive integer and converted through 2^52.
+    let k = f64::from_bits(((k + 1024) as u64) | TWO52.to_bits()) - (TWO52 + 1024.0);
+    let z = f64::from_bits(bits.wrapping_sub(tmp & (0xFFF << 52)));
+    (k, z, i)
+}
+
 /// ln x for normal, finite x >= 1.5, without a division: the scheme of ARM's
 /// optimized-routines `log` (Szabolcs Nagy, 2018) without FMA. x = 2^k z with
 /// z in [0.6875, 1.375); a 128-entry table gives c near z with ln c, and
@@ -74,14 +89,7 @@ fn log_tail(k: f64, f: f64, s: f64) -> f64 {
 /// table's ln c and r cancel, hence the domain; there use [`ln_normal`].
 #[inline(always)]
 pub fn ln_above_1_5(x: f64) -> f64 {
-    const OFF: u64 = 0x3FE6_0000_0000_0000;
-    let bits = x.to_bits();
-    let tmp = bits.wrapping_sub(OFF);
-    let i = ((tmp >> 45) & 127) as usize;
-    let k = (tmp as i64) >> 52;
-    // k in [-1023, 1024]: shifted to a small positive integer and converted through 2^52.
-    let k = f64::from_bits(((k + 1024) as u64) | TWO52.to_bits()) - (TWO52 + 1024.0);
-    let z = f64::from_bits(bits.wrapping_sub(tmp & (0xFFF << 52)));
+    let (k, z, i) = table_reduce(x);
     let [invc, logc, chi, clo] = LN_TABLE[i];
     // z and chi lie in one binade interval, so z - chi is exact (Sterbenz).
     let r = ((z - chi) - clo) * invc;
@@ -103,13 +111,7 @@ pub fn ln_above_1_5(x: f64) -> f64 {
 /// (elsewhere it is a library call: correct, but slow).
 #[inline(always)]
 pub fn ln_above_1_5_fma(x: f64) -> f64 {
-    const OFF: u64 = 0x3FE6_0000_0000_0000;
-    let bits = x.to_bits();
-    let tmp = bits.wrapping_sub(OFF);
-    let i = ((tmp >> 45) & 127) as usize;
-    let k = (tmp as i64) >> 52;
-    let k = f64::from_bits(((k + 1024) as u64) | TWO52.to_bits()) - (TWO52 + 1024.0);
-    let z = f64::from_bits(bits.wrapping_sub(tmp & (0xFFF << 52)));
+    let (k, z, i) = table_reduce(x);
     let [invc, logc, _, _] = LN_TABLE[i];
     let r = z.mul_add(invc, -1.0);
     let w = k.mul_add(LN2_HI, logc);
