@@ -466,23 +466,8 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
     let err = String::from_utf8_lossy(&bad.stderr);
     assert!(err.contains("steel-x") && err.contains("--c0"), "{err}");
     let fresh = tempfile::tempdir().unwrap();
-    let bad = common::penfit()
-        .args([
-            "sph",
-            "run",
-            "--target",
-            "aluminium-1",
-            "--mass",
-            "3.6g",
-            "--diameter",
-            "6.4mm",
-            "--speed",
-            "1km/s",
-            "--tension-cutoff=-1GPa",
-            "--name",
-            "x",
-            "--out",
-        ])
+    let bad = sph_run_al1()
+        .args(["--speed", "1km/s", "--tension-cutoff=-1GPa", "--name", "x", "--out"])
         .arg(fresh.path())
         .output()
         .unwrap();
