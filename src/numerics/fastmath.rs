@@ -327,18 +327,24 @@ mod tests {
         assert!(ulps(ln_normal(f64::MAX), f64::MAX.ln()) <= 1);
     }
 
-    #[test]
-    fn table_ln_is_within_two_ulp_above_one_and_a_half() {
+    /// A table logarithm within 2 ulp of the C library's over [1.5, max] and
+    /// [1.5, 4], and within 1 at ln 2 and the top of the range.
+    fn check_above_1_5(what: &str, ln: impl Fn(f64) -> f64) {
         let mut worst = 0;
         for x in arguments(1.5, f64::MAX, 1_000_000)
             .into_iter()
             .chain(arguments(1.5, 4.0, 1_000_000))
         {
-            worst = worst.max(ulps(ln_above_1_5(x), x.ln()));
+            worst = worst.max(ulps(ln(x), x.ln()));
         }
-        assert!(worst <= 2, "table ln: {worst} ulp");
-        assert!(ulps(ln_above_1_5(2.0), std::f64::consts::LN_2) <= 1);
-        assert!(ulps(ln_above_1_5(f64::MAX), f64::MAX.ln()) <= 1);
+        assert!(worst <= 2, "{what}: {worst} ulp");
+        assert!(ulps(ln(2.0), std::f64::consts::LN_2) <= 1);
+        assert!(ulps(ln(f64::MAX), f64::MAX.ln()) <= 1);
+    }
+
+    #[test]
+    fn table_ln_is_within_two_ulp_above_one_and_a_half() {
+        check_above_1_5("table ln", ln_above_1_5);
     }
 
     #[test]
@@ -362,16 +368,7 @@ mod tests {
         };
         #[cfg(not(target_arch = "x86_64"))]
         let ln = ln_above_1_5_fma;
-        let mut worst = 0;
-        for x in arguments(1.5, f64::MAX, 1_000_000)
-            .into_iter()
-            .chain(arguments(1.5, 4.0, 1_000_000))
-        {
-            worst = worst.max(ulps(ln(x), x.ln()));
-        }
-        assert!(worst <= 2, "fused table ln: {worst} ulp");
-        assert!(ulps(ln(2.0), std::f64::consts::LN_2) <= 1);
-        assert!(ulps(ln(f64::MAX), f64::MAX.ln()) <= 1);
+        check_above_1_5("fused table ln", ln);
     }
 
     #[test]
