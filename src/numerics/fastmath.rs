@@ -66,18 +66,26 @@ fn log_tail(k: f64, f: f64, s: f64) -> f64 {
 }
 
 /// The table logarithms' reduction: x = 2^k z with z in [0.6875, 1.375), and
-/// the index of z's table interval.
+/// where z's table row starts in the flattened table (4 i for row i). k is
+/// left an integer, in [-1023, 1024]: each caller converts it the way its code
+/// runs fastest.
 #[inline(always)]
-fn table_reduce(x: f64) -> (f64, f64, usize) {
+fn table_reduce(x: f64) -> (i64, f64, usize) {
     const OFF: u64 = 0x3FE6_0000_0000_0000;
     let bits = x.to_bits();
     let tmp = bits.wrapping_sub(OFF);
-    let i = ((tmp >> 45) & 127) as usize;
+    // Row i = bits 45..52 of tmp; 4 i taken as one shift and one mask.
+    let j = ((tmp >> 43) & (127 << 2)) as usize;
     let k = (tmp as i64) >> 52;
-    // k in [-1023, 1024]: shifted to a small positive integer and converted through 2^52.
-    let k = f64::from_bits(((k + 1024) as u64) | TWO52.to_bits()) - (TWO52 + 1024.0);
     let z = f64::from_bits(bits.wrapping_sub(tmp & (0xFFF << 52)));
-    (k, z, i)
+    (k, z, j)
+}
+
+/// Row j/4 of [`LN_TABLE`] from [`table_reduce`]'s j.
+#[inline(always)]
+fn table_row(j: usize) -> [f64; 4] {
+    let flat = LN_TABLE.as_flattened();
+    [flat[j], flat[j + 1], flat[j + 2], flat[j + 3]]
 }
 
 /// ln x for normal, finite x >= 1.5, without a division: the scheme of ARM's
@@ -89,8 +97,11 @@ fn table_reduce(x: f64) -> (f64, f64, usize) {
 /// table's ln c and r cancel, hence the domain; there use [`ln_normal`].
 #[inline(always)]
 pub fn ln_above_1_5(x: f64) -> f64 {
-    let (k, z, i) = table_reduce(x);
-    let [invc, logc, chi, clo] = LN_TABLE[i];
+    let (k, z, j) = table_reduce(x);
+    // Shifted to a small positive integer and converted through 2^52: AVX2 has
+    // no vector conversion from 64-bit integers, and callers' loops vectorise it.
+    let k = f64::from_bits(((k + 1024) as u64) | TWO52.to_bits()) - (TWO52 + 1024.0);
+    let [invc, logc, chi, clo] = table_row(j);
     // z and chi lie in one binade interval, so z - chi is exact (Sterbenz).
     let r = ((z - chi) - clo) * invc;
     let w = k * LN2_HI + logc;
@@ -111,19 +122,25 @@ pub fn ln_above_1_5(x: f64) -> f64 {
 /// (elsewhere it is a library call: correct, but slow).
 #[inline(always)]
 pub fn ln_above_1_5_fma(x: f64) -> f64 {
-    let (k, z, i) = table_reduce(x);
-    let [invc, logc, _, _] = LN_TABLE[i];
+    let (k, z, j) = table_reduce(x);
+    // Scalar code: one `cvtsi2sd` instead of the vector loops' 2^52 trick
+    // (four integer instructions, a move and a subtraction).
+    let k = k as f64;
+    let [invc, logc, _, _] = table_row(j);
     let r = z.mul_add(invc, -1.0);
     let w = k.mul_add(LN2_HI, logc);
     let hi = w + r;
-    let lo = (w - hi) + r + k * LN2_LO;
+    // hi's rounding error plus k ln2's low part, the addition that waits for
+    // hi last, so that lo is ready before the polynomial is.
+    let lo = (w - hi) + k.mul_add(LN2_LO, r);
     // ln(1 + r) - r to r^6: |r| < 1/256 and ln x > 0.4 here, so the omitted
-    // r^7/7 is below 5e-18 relative (0.04 ulp).
+    // r^7/7 is below 5e-18 relative (0.04 ulp). lo, 1e-16 of hi at most,
+    // joins the polynomial's fused steps instead of taking an addition of its own.
     let r2 = r * r;
     let r4 = r2 * r2;
     let q = r2.mul_add(-1.0 / 6.0, r.mul_add(0.2, -0.25));
-    let p = r2.mul_add(r.mul_add(1.0 / 3.0, -0.5), r4 * q);
-    (lo + p) + hi
+    let p = r2.mul_add(r.mul_add(1.0 / 3.0, -0.5), r4.mul_add(q, lo));
+    p + hi
 }
 
 /// ln x for any x: [`ln_normal`] on its domain, the standard library elsewhere

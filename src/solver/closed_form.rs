@@ -116,16 +116,18 @@ impl DepthKernel {
     /// compiled with the `fma` target feature only.
     #[inline(always)]
     pub fn depth_common_x_fma(&self, v0: f64, x_per_v2: f64) -> Option<f64> {
-        // 1.5 <= 1 + x < 1e15 (x >= 0.5 is the fused logarithm's domain) and a
-        // v0 with its sign bit clear, tested on the bits: for positive doubles
-        // their order is the bits' order, and NaN and negative values fall
-        // outside, so one unsigned comparison replaces three floating ones.
+        // 1.5 <= 1 + x < 1e15 (x >= 0.5 is the fused logarithm's domain),
+        // tested on the bits: for positive doubles their order is the bits'
+        // order, and NaN and negative values fall outside, so one unsigned
+        // comparison replaces three floating ones.
         const LO: u64 = 0x3FF8_0000_0000_0000; // 1.5
         const HI: u64 = 0x430C_6BF5_2634_0000; // 1e15
 
-        // 1 + x in one rounding (the fused form is also the more exact).
-        let u = x_per_v2.mul_add(v0 * v0, 1.0);
-        if u.to_bits().wrapping_sub(LO) < HI - LO && (v0.to_bits() >> 63) == 0 {
+        // 1 + x in one rounding (the fused form is also the more exact), with
+        // v0 |v0| for v0^2: the same number for v0 >= 0, and for a negative v0
+        // (or -0) 1 + x falls below 1.5, so the range test also refuses it.
+        let u = x_per_v2.mul_add(v0 * v0.abs(), 1.0);
+        if u.to_bits().wrapping_sub(LO) < HI - LO {
             Some(fastmath::ln_above_1_5_fma(u) * (self.half_mass_per_f0 / x_per_v2))
         } else {
             self.depth_common_x(v0, x_per_v2)
@@ -341,7 +343,12 @@ mod tests {
             }
         }
         assert!(n > 1000, "{n} common-path depths checked");
-        assert_eq!(kernel.depth_common_x_fma(-1.0, 1e-3), None);
-        assert_eq!(kernel.depth_common_x_fma(f64::NAN, 1e-3), None);
+        for v0 in [-1.0, -1e3, -0.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            assert_eq!(kernel.depth_common_x_fma(v0, 1e-3), None, "v0 {v0}");
+            assert_eq!(kernel.depth_common_x(v0, 1e-3), None, "v0 {v0}");
+        }
+        for x_per_v2 in [-1e-3, -0.0, f64::NAN, f64::INFINITY] {
+            assert_eq!(kernel.depth_common_x_fma(1e3, x_per_v2), None, "x/v0^2 {x_per_v2}");
+        }
     }
 }
