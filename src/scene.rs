@@ -69,43 +69,69 @@ pub struct PreparedScene {
     strength_force: f64,
     inertia_per_b0: f64,
     kernel: DepthKernel,
-    fast_b0: FastB0,
-    /// Whether the processor has fused multiply-add (x86-64, checked once
-    /// here): [`PreparedScene::depth`] then runs a version compiled for it.
-    fma: bool,
+    /// The b0 law as a quartic, read only when `path` is not `Checked`.
+    quartic: QuarticB0,
+    path: DepthPath,
 }
 
-/// b0 laws set by the impact speed, copied out of the law so the hot path of
-/// [`PreparedScene::depth`] reads no heap memory and takes no branch on the law.
+/// A b0 law set by the impact speed, copied out of the law so the hot path of
+/// [`PreparedScene::depth`] reads no heap memory and takes no branch on the law:
+/// a polynomial of degree <= 4 (constants included), zero-padded, with its
+/// coefficients multiplied by k_per_b0/F0 so that it gives x/v0^2 (x = k v0^2/F0).
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum FastB0 {
-    /// A polynomial of degree <= 4 (constants included), zero-padded, with its
-    /// coefficients multiplied by k_per_b0/F0 so that it gives x/v0^2 (x = k v0^2/F0).
-    Quartic { c: [f64; 5], center: f64, inv_scale: f64 },
-    /// Anything else goes through [`PreparedScene::predict`].
-    General,
+struct QuarticB0 {
+    c: [f64; 5],
+    center: f64,
+    inv_scale: f64,
+    /// -center/scale, so that u = v0/scale - center/scale is one fused step.
+    u_at_rest: f64,
 }
 
-impl FastB0 {
-    fn new(law: &B0Law, solver: SolverChoice, x_per_b0_v2: f64) -> Self {
+impl QuarticB0 {
+    /// What `PreparedScene::quartic` holds when no quartic applies (never read).
+    const UNUSED: QuarticB0 = QuarticB0 {
+        c: [f64::NAN; 5],
+        center: f64::NAN,
+        inv_scale: f64::NAN,
+        u_at_rest: f64::NAN,
+    };
+
+    /// None for a law that is not a polynomial of degree <= 4 in the impact
+    /// speed, or for a forced solver.
+    fn new(law: &B0Law, solver: SolverChoice, x_per_b0_v2: f64) -> Option<Self> {
         if solver != SolverChoice::Auto {
-            return FastB0::General;
+            return None;
         }
         let (coefficients, center, scale) = match law {
             B0Law::Constant(c) => (vec![c.value()], 0.0, 1.0),
             B0Law::Polynomial(p) if p.degree() <= 4 => (p.coefficients().to_vec(), p.center(), p.scale()),
-            _ => return FastB0::General,
+            _ => return None,
         };
         let mut c = [0.0; 5];
         for (slot, b) in c.iter_mut().zip(&coefficients) {
             *slot = b * x_per_b0_v2;
         }
-        FastB0::Quartic {
+        Some(QuarticB0 {
             c,
             center,
             inv_scale: 1.0 / scale,
-        }
+            u_at_rest: -center / scale,
+        })
     }
+}
+
+/// The path [`PreparedScene::depth`] takes, chosen once when the scene is
+/// prepared so that a call tests one byte.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum DepthPath {
+    /// The quartic, compiled for fused multiply-add (the processor has it).
+    #[cfg(target_arch = "x86_64")]
+    QuarticFma,
+    /// The quartic, portable.
+    Quartic,
+    /// [`PreparedScene::predict`]: an instantaneous law, a forced solver, a
+    /// polynomial of degree > 4 or the bounded form.
+    Checked,
 }
 
 impl PreparedScene {
@@ -128,18 +154,20 @@ impl PreparedScene {
         let strength_force = p.area() * factors.ka * strength;
         let inertia_per_b0 = p.area() * factors.kb * scene.target.density();
         let kernel = DepthKernel::new(scene.projectile.mass(), strength_force);
-        let fast_b0 = FastB0::new(
+        let quartic = QuarticB0::new(
             &scene.b0.law,
             scene.solver,
             inertia_per_b0 * kernel.inverse_strength_force(),
         );
-        #[cfg(target_arch = "x86_64")]
-        let fma = std::arch::is_x86_feature_detected!("fma");
-        #[cfg(not(target_arch = "x86_64"))]
-        let fma = false;
+        let path = match quartic {
+            None => DepthPath::Checked,
+            #[cfg(target_arch = "x86_64")]
+            Some(_) if std::arch::is_x86_feature_detected!("fma") => DepthPath::QuarticFma,
+            Some(_) => DepthPath::Quartic,
+        };
         Ok(PreparedScene {
-            fma,
-            fast_b0,
+            quartic: quartic.unwrap_or(QuarticB0::UNUSED),
+            path,
             scene,
             factors,
             a0,
@@ -206,19 +234,31 @@ impl PreparedScene {
     #[inline(always)]
     pub fn depth(&self, v0: f64) -> Result<Option<f64>, PhysicsError> {
         #[cfg(target_arch = "x86_64")]
-        if self.fma {
+        if self.path == DepthPath::QuarticFma {
             // SAFETY: the processor has FMA, checked when the scene was prepared.
             return match unsafe { self.depth_common_fma(v0) } {
                 Some(depth) => Ok(Some(depth)),
                 None => self.depth_slow(v0),
             };
         }
-        if let FastB0::Quartic {
-            c: [c0, c1, c2, c3, c4],
-            center,
-            inv_scale,
-        } = self.fast_b0
-        {
+        self.depth_portable(v0)
+    }
+
+    /// [`PreparedScene::depth`] without FMA: the quartic in plain arithmetic,
+    /// or the checked path. On x86-64 it is kept out of line, so that a loop
+    /// over `depth` stays one test and one call on a processor with FMA (with
+    /// it inlined, the compiler kept this path's values live across the FMA
+    /// call and the prepared Lf took 11.9 ns against 11.1).
+    #[cfg_attr(target_arch = "x86_64", inline(never))]
+    #[cfg_attr(not(target_arch = "x86_64"), inline(always))]
+    fn depth_portable(&self, v0: f64) -> Result<Option<f64>, PhysicsError> {
+        if self.path == DepthPath::Quartic {
+            let QuarticB0 {
+                c: [c0, c1, c2, c3, c4],
+                center,
+                inv_scale,
+                ..
+            } = self.quartic;
             // The coefficients carry k_per_b0/F0, so the polynomial gives x/v0^2
             // directly: Lf = (m/(2 F0)) (v0^2/x) ln(1 + x).
             let u = (v0 - center) * inv_scale;
@@ -246,7 +286,10 @@ impl PreparedScene {
     /// If `out` and `speeds` differ in length.
     pub fn depths_into(&self, speeds: &[f64], out: &mut [f64]) -> Result<(), PhysicsError> {
         assert_eq!(speeds.len(), out.len(), "depths_into: one output per speed");
-        if let FastB0::Quartic { c, center, inv_scale } = self.fast_b0 {
+        if self.path != DepthPath::Checked {
+            let QuarticB0 {
+                c, center, inv_scale, ..
+            } = self.quartic;
             let lanes = SweepLanes {
                 c,
                 center,
@@ -290,20 +333,23 @@ impl PreparedScene {
     /// fuse, and everything is inlined into one call (the C library's
     /// logarithm is a call of its own, after which the caller reloads what the
     /// call may have clobbered). None outside the common case.
+    ///
+    /// # Safety
+    /// The processor must have FMA; `path` is `QuarticFma` only if it does.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "fma")]
     unsafe fn depth_common_fma(&self, v0: f64) -> Option<f64> {
-        let FastB0::Quartic {
+        let QuarticB0 {
             c: [c0, c1, c2, c3, c4],
-            center,
             inv_scale,
-        } = self.fast_b0
-        else {
-            return None;
-        };
-        let u = (v0 - center) * inv_scale;
+            u_at_rest,
+            ..
+        } = self.quartic;
+        // u in one fused step, and the quartic as a quadratic in u^2 whose
+        // coefficients are linear in u: 20 cycles from v0 with 5-cycle FMAs.
+        let u = v0.mul_add(inv_scale, u_at_rest);
         let u2 = u * u;
-        let x_per_v2 = (u2 * u2).mul_add(c4, u2.mul_add(c3.mul_add(u, c2), c1.mul_add(u, c0)));
+        let x_per_v2 = u2.mul_add(u2.mul_add(c4, c3.mul_add(u, c2)), c1.mul_add(u, c0));
         self.kernel.depth_common_x_fma(v0, x_per_v2)
     }
 
@@ -390,4 +436,81 @@ fn sweep(l: &SweepLanes, speeds: &[f64], out: &mut [f64]) {
 #[target_feature(enable = "avx2")]
 unsafe fn sweep_avx2(l: &SweepLanes, speeds: &[f64], out: &mut [f64]) {
     sweep(l, speeds, out);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::b0::LawLibrary;
+    use crate::nose::{Flat, Nose};
+    use crate::TargetLibrary;
+
+    /// Each quartic path, forced in turn on any machine (the FMA one only
+    /// where the processor has it), equals the checked prediction at every
+    /// speed of a dense sweep, and refuses what the checked path refuses.
+    #[test]
+    fn every_depth_path_equals_the_checked_prediction() {
+        // The shipped polynomials are in raw powers of v0 (center 0), so a
+        // centred quartic, as `penfit fit` writes them, is checked as well.
+        let centred = NamedLaw {
+            name: "centred quartic".into(),
+            source: "test".into(),
+            target: None,
+            law: B0Law::Polynomial(
+                crate::b0::Polynomial::centered(
+                    vec![1.0, 0.1, -0.05, 0.02, -0.01],
+                    1500.0,
+                    1000.0,
+                    Some((500.0, 2500.0)),
+                )
+                .unwrap(),
+            ),
+        };
+        let library = LawLibrary::shipped();
+        for (target, law) in [
+            ("aluminium-1", library.resolve("quartic", Some("aluminium-1")).unwrap()),
+            ("aluminium-2", library.resolve("linear", Some("aluminium-2")).unwrap()),
+            (
+                "aluminium-1",
+                library.resolve("forrestal1988", Some("aluminium-1")).unwrap(),
+            ),
+            ("aluminium-2", centred),
+        ] {
+            let t = TargetLibrary::shipped().get(target).unwrap().clone();
+            let p = Projectile::new(3.6e-3, 6.4e-3, Nose::Flat(Flat), 0.1).unwrap();
+            let prepared = PreparedScene::new(Scene::new(t, p, vec![], law, A0Law::Bishop)).unwrap();
+            assert_ne!(prepared.path, DepthPath::Checked, "{target}: a quartic law");
+            let mut paths = vec![DepthPath::Quartic];
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("fma") {
+                paths.push(DepthPath::QuarticFma);
+            }
+            for path in paths {
+                let s = PreparedScene {
+                    path,
+                    ..prepared.clone()
+                };
+                let mut speeds: Vec<f64> = (0..4000).map(|i| 0.77 * i as f64).collect();
+                speeds.extend([1e-9, 1e-3, 5e3, 1e5, f64::MAX]);
+                for v0 in speeds {
+                    let full = s.predict(v0).map(|p| p.result.stop.depth());
+                    match (s.depth(v0), full) {
+                        (Ok(Some(a)), Ok(Some(b))) => assert!(
+                            a == b || ((a - b) / b).abs() < 8.0 * f64::EPSILON,
+                            "{target} {path:?} v0 {v0}: {a} vs {b}"
+                        ),
+                        // Both refuse (b0 is not finite at f64::MAX; compared as
+                        // text, since the error holds that NaN), or both never stop.
+                        (fast, full) => {
+                            assert_eq!(format!("{fast:?}"), format!("{full:?}"), "{target} {path:?} v0 {v0}")
+                        }
+                    }
+                }
+                assert_eq!(s.depth(-0.0).unwrap(), Some(0.0), "{path:?}");
+                for bad in [-1.0, -1e-300, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    assert!(s.depth(bad).is_err(), "{target} {path:?}: v0 {bad} is refused");
+                }
+            }
+        }
+    }
 }
