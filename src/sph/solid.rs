@@ -234,6 +234,30 @@ pub enum Absorb {
 }
 
 impl Particles {
+    /// A copy with room for `extra` more particles in every column, so that
+    /// appending that many ghosts reallocates (and copies) nothing.
+    fn clone_with_room(&self, extra: usize) -> Particles {
+        fn col<T: Clone>(v: &[T], extra: usize) -> Vec<T> {
+            let mut out = Vec::with_capacity(v.len() + extra);
+            out.extend_from_slice(v);
+            out
+        }
+        Particles {
+            x: col(&self.x, extra),
+            y: col(&self.y, extra),
+            vx: col(&self.vx, extra),
+            vy: col(&self.vy, extra),
+            mass: col(&self.mass, extra),
+            rho: col(&self.rho, extra),
+            e: col(&self.e, extra),
+            s: col(&self.s, extra),
+            plastic_strain: col(&self.plastic_strain, extra),
+            fix_vy: col(&self.fix_vy, extra),
+            fix_vx: col(&self.fix_vx, extra),
+            absorb: col(&self.absorb, extra),
+        }
+    }
+
     /// Appends a ghost of particle i of `src` at state [x, y, vx, vy] with this
     /// mass and deviator; the rest of its state is i's.
     fn push_ghost(&mut self, src: &Particles, i: usize, state: [f64; 4], mass: f64, s: [f64; 3]) {
@@ -572,26 +596,45 @@ fn contact_kinetic(p: &Particles, i: usize, punch: &Punch) -> f64 {
 /// `f(0), ..., f(n - 1)` computed by `threads` workers on contiguous ranges, in order.
 /// The calling thread takes the first range itself, so a call spawns one
 /// thread fewer (a spawn and join cost about 40 us here, several times a step).
+///
+/// Each worker writes its range straight into the one output vector: no
+/// per-worker vectors to copy in afterwards and no reallocation as they are
+/// appended (together 2-3% of a step's samples, all on one thread).
 fn par_map<T: Send, F: Fn(usize) -> T + Sync>(n: usize, threads: usize, f: F) -> Vec<T> {
     let per = n.div_ceil(threads.max(1)).max(1);
     if per >= n {
         return (0..n).map(f).collect();
     }
+    let mut out: Vec<T> = Vec::with_capacity(n);
     std::thread::scope(|s| {
-        let handles: Vec<_> = (per..n)
-            .step_by(per)
-            .map(|lo| {
+        let mut chunks = out.spare_capacity_mut()[..n].chunks_mut(per).enumerate();
+        let first = chunks.next();
+        let handles: Vec<_> = chunks
+            .map(|(c, chunk)| {
                 let f = &f;
-                s.spawn(move || (lo..(lo + per).min(n)).map(f).collect::<Vec<T>>())
+                s.spawn(move || fill(chunk, c * per, f))
             })
             .collect();
-        let mut out: Vec<T> = (0..per).map(&f).collect();
-        // A worker's panic is a bug: re-raise it rather than return fewer rates.
-        for h in handles {
-            out.extend(h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)));
+        if let Some((_, chunk)) = first {
+            fill(chunk, 0, &f);
         }
-        out
-    })
+        // A worker's panic is a bug: re-raise it rather than return fewer rates
+        // (what the workers wrote is then leaked, not read).
+        for h in handles {
+            h.join().unwrap_or_else(|e| std::panic::resume_unwind(e));
+        }
+    });
+    // SAFETY: the chunks cover 0..n, and every worker has returned, so each of
+    // the first n slots was written exactly once by `fill`.
+    unsafe { out.set_len(n) };
+    out
+}
+
+/// Writes `f(lo + k)` into `chunk[k]` for every k.
+fn fill<T>(chunk: &mut [std::mem::MaybeUninit<T>], lo: usize, f: &impl Fn(usize) -> T) {
+    for (k, slot) in chunk.iter_mut().enumerate() {
+        slot.write(f(lo + k));
+    }
 }
 
 /// A plane-strain SPH simulation of one material.
@@ -790,7 +833,7 @@ impl Simulation {
     /// The particles plus their ghosts (last), from `map`; `punch` is the
     /// punch's (face, velocity) in this state.
     fn with_ghosts(&self, p: &Particles, map: &[(usize, Ghost)], punch: (f64, f64)) -> Particles {
-        let mut out = p.clone();
+        let mut out = p.clone_with_room(map.len());
         for &(i, g) in map {
             if let (Ghost::Side, Some(nose)) = (g, &self.nose) {
                 // Across r = R: the radial velocity reflected (the side does not
