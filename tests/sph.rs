@@ -663,3 +663,46 @@ fn pair_sums_conserve_momentum_and_do_not_depend_on_the_thread_count() {
     assert_eq!(vx1, vx3);
     assert_eq!(e1, e3);
 }
+
+#[test]
+fn a_yielding_block_does_not_depend_on_the_thread_count() {
+    // The particle update runs in fixed pieces shared among the threads and
+    // adds their plastic work in piece order, so one thread and three give the
+    // same bits: every column of the state and every energy tally. Aluminium-1
+    // with Mie-Gruneisen (Meyers 1994) and a shear velocity gradient strong
+    // enough to yield, as in `benches/sph.rs`.
+    let run = |threads: usize| {
+        let material = Material {
+            eos: Eos::MieGruneisen {
+                rho0: RHO,
+                c0: 5350.0,
+                s: 1.34,
+                gamma0: 2.0,
+            },
+            shear_modulus: E / (2.0 * (1.0 + NU)),
+            yield_stress: 0.4e9,
+            tension_cutoff: f64::INFINITY,
+        };
+        let dx = 0.2e-3;
+        let mut p = Particles::lattice(37, 41, dx, 0.0, 0.0, RHO);
+        for i in 0..p.len() {
+            p.vy[i] = -500.0 * (-(p.x[i] / 2e-3).powi(2)).exp() * (p.y[i] / 8e-3);
+        }
+        let settings = Settings {
+            threads,
+            ..Default::default()
+        };
+        let mut sim = Simulation::new(p, dx, material, settings).unwrap();
+        let dt = sim.stable_step();
+        for _ in 0..20 {
+            sim.step(dt);
+        }
+        let e = sim.energies();
+        let q = &sim.particles;
+        let state = [&q.x, &q.y, &q.vx, &q.vy, &q.rho, &q.e, &q.plastic_strain].map(|c| c.to_vec());
+        (state, q.s.clone(), [e.kinetic, e.internal, e.viscous, e.plastic])
+    };
+    let one = run(1);
+    assert!(one.2[3] > 0.0, "the block yields: plastic work {}", one.2[3]);
+    assert_eq!(one, run(3));
+}

@@ -593,6 +593,19 @@ fn contact_kinetic(p: &Particles, i: usize, punch: &Punch) -> f64 {
     }
 }
 
+/// The columns [`Simulation::advance`] writes, for particles `lo..lo + x.len()`.
+struct Advancing<'a> {
+    lo: usize,
+    x: &'a mut [f64],
+    y: &'a mut [f64],
+    vx: &'a mut [f64],
+    vy: &'a mut [f64],
+    rho: &'a mut [f64],
+    e: &'a mut [f64],
+    s: &'a mut [Deviator],
+    plastic_strain: &'a mut [f64],
+}
+
 /// `f(0), ..., f(n - 1)` computed by `threads` workers on contiguous ranges, in order.
 /// The calling thread takes the first range itself, so a call spawns one
 /// thread fewer (a spawn and join cost about 40 us here, several times a step).
@@ -1217,29 +1230,72 @@ impl Simulation {
 
     /// Advances base by dt with the given rates into a new state; returns it and
     /// the plastic work done (J/m).
+    ///
+    /// The particles are updated in `ADVANCE_PIECES` fixed contiguous pieces
+    /// shared among the threads (a serial update was 3-5% of a step's samples,
+    /// with the other core idle), and the pieces' plastic work is added in
+    /// piece order, so the result does not depend on the thread count.
     fn advance(&self, base: &Particles, rates: &[Rates], v_for_x: &Particles, dt: f64) -> (Particles, f64) {
+        const ADVANCE_PIECES: usize = 16;
         let mut out = base.clone();
         let m = &self.material;
-        let mut plastic = 0.0;
-        for (i, r) in rates.iter().enumerate() {
-            out.x[i] += dt * v_for_x.vx[i];
-            out.y[i] += dt * v_for_x.vy[i];
-            out.vx[i] = if base.fix_vx[i] { 0.0 } else { base.vx[i] + dt * r.ax };
-            out.vy[i] = if base.fix_vy[i] { 0.0 } else { base.vy[i] + dt * r.ay };
-            out.rho[i] += dt * r.drho;
-            let (s, dep) = strength::update(&base.s[i], &r.grad_v, r.d_out, dt, m.shear_modulus, m.yield_stress);
-            out.s[i] = s;
-            out.plastic_strain[i] += dep;
-            // The elastic energy the return removes is dissipated: Y0 dep per volume.
-            let dw = if dep > 0.0 {
-                m.yield_stress * dep / base.rho[i]
-            } else {
-                0.0
-            };
-            out.e[i] += dt * r.de;
-            plastic += base.mass[i] * dw;
-        }
-        (out, plastic)
+        let n = rates.len();
+        let per = n.div_ceil(ADVANCE_PIECES).max(1);
+        let o = &mut out;
+        let pieces: Vec<std::sync::Mutex<Option<Advancing>>> = o.x[..n]
+            .chunks_mut(per)
+            .zip(o.y[..n].chunks_mut(per))
+            .zip(o.vx[..n].chunks_mut(per))
+            .zip(o.vy[..n].chunks_mut(per))
+            .zip(o.rho[..n].chunks_mut(per))
+            .zip(o.e[..n].chunks_mut(per))
+            .zip(o.s[..n].chunks_mut(per))
+            .zip(o.plastic_strain[..n].chunks_mut(per))
+            .enumerate()
+            .map(|(c, (((((((x, y), vx), vy), rho), e), s), plastic_strain))| {
+                std::sync::Mutex::new(Some(Advancing {
+                    lo: c * per,
+                    x,
+                    y,
+                    vx,
+                    vy,
+                    rho,
+                    e,
+                    s,
+                    plastic_strain,
+                }))
+            })
+            .collect();
+        let threads = self.settings.threads.clamp(1, 64).min(pieces.len());
+        let work = par_map(pieces.len(), threads, |c| {
+            // Each piece is taken once, by the one worker whose range holds c.
+            let piece = pieces[c].lock().unwrap_or_else(|e| e.into_inner()).take();
+            let Some(a) = piece else { return 0.0 };
+            let mut plastic = 0.0;
+            for k in 0..a.x.len() {
+                let i = a.lo + k;
+                let r = &rates[i];
+                a.x[k] += dt * v_for_x.vx[i];
+                a.y[k] += dt * v_for_x.vy[i];
+                a.vx[k] = if base.fix_vx[i] { 0.0 } else { base.vx[i] + dt * r.ax };
+                a.vy[k] = if base.fix_vy[i] { 0.0 } else { base.vy[i] + dt * r.ay };
+                a.rho[k] += dt * r.drho;
+                let (s, dep) = strength::update(&base.s[i], &r.grad_v, r.d_out, dt, m.shear_modulus, m.yield_stress);
+                a.s[k] = s;
+                a.plastic_strain[k] += dep;
+                // The elastic energy the return removes is dissipated: Y0 dep per volume.
+                let dw = if dep > 0.0 {
+                    m.yield_stress * dep / base.rho[i]
+                } else {
+                    0.0
+                };
+                a.e[k] += dt * r.de;
+                plastic += base.mass[i] * dw;
+            }
+            plastic
+        });
+        drop(pieces);
+        (out, work.iter().sum())
     }
 
     /// One step of dt (s): midpoint predictor-corrector, neighbours found once.
