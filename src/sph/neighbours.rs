@@ -139,6 +139,9 @@ impl Neighbours {
             );
             parts
         });
+        // The first part's list becomes the whole list, with room for the
+        // others: only their pairs are copied, and nothing is reallocated.
+        let total: usize = parts.iter().map(|(_, part)| part.len()).sum();
         let mut start = Vec::with_capacity(n + 1);
         start.push(0);
         let mut list = Vec::new();
@@ -146,7 +149,12 @@ impl Neighbours {
             for l in lens {
                 start.push(start[start.len() - 1] + l);
             }
-            list.extend(part);
+            if list.is_empty() {
+                list = part;
+                list.reserve_exact(total - list.len());
+            } else {
+                list.extend_from_slice(&part);
+            }
         }
         // The particles beyond the owners have no list.
         start.resize(n + 1, list.len());
