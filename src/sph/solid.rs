@@ -545,7 +545,7 @@ fn block_sums<T: Clone + Send + Sync>(
     threads: usize,
     zero: T,
     particle: impl Fn(usize, &mut [T], usize) + Sync,
-    add: impl Fn(&mut T, &T),
+    add: impl Fn(&mut T, &T) + Sync,
 ) -> Vec<T> {
     let per = n.div_ceil(CHUNKS);
     let blocks: Vec<(usize, Vec<T>)> = par_map(CHUNKS, threads.min(CHUNKS), |c| {
@@ -560,13 +560,18 @@ fn block_sums<T: Clone + Send + Sync>(
         }
         (lo, acc)
     });
-    let mut sums = vec![zero; n];
-    for (lo, b) in &blocks {
-        for (t, v) in sums[*lo..].iter_mut().zip(b) {
-            add(t, v);
+    // Each particle's sum, from zero through the blocks in block order (the
+    // same additions in the same order as adding whole buffers), computed in
+    // parallel over the particles: done serially, this was 2% of a step's samples.
+    par_map(n, threads, |i| {
+        let mut t = zero.clone();
+        for (lo, b) in &blocks {
+            if let Some(v) = i.checked_sub(*lo).and_then(|k| b.get(k)) {
+                add(&mut t, v);
+            }
         }
-    }
-    sums
+        t
+    })
 }
 
 /// Monaghan's artificial viscosity Pi_ij = (-alpha c_bar mu + beta mu^2)/rho_bar
