@@ -320,8 +320,11 @@ fn sph_run_al1() -> std::process::Command {
 fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
     // Shaw (2012) Table 3, SPH column: 3.6 g, 6.4 mm flat nose into aluminium-1
     // at 1.0 km/s stops at 20 mm. At the coarse 0.8 mm spacing (eight particles
-    // across the nose) in a 20 x 40 mm absorbing-walled target penfit gets 15.9
-    // mm (0.64 mm: 16.8 mm; 0.4 mm: 18.7 mm): within 25% here.
+    // across the nose) in a 20 x 40 mm absorbing-walled target penfit gets
+    // 14.52 mm with the default 1.5 GPa tension cutoff and 15.25 mm without
+    // (0.4 mm: 18.86 mm; 0.2 mm: 21.26 mm, both without; the paper spacing,
+    // 0.25 mm, gives 19.73 mm with the cutoff): within 30% here, the coarse
+    // spacing's shortfall.
     let dir = tempfile::tempdir().unwrap();
     let run = |extra: &[&str]| {
         sph_run_al1()
@@ -354,12 +357,36 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
         .parse()
         .unwrap();
     assert!(
-        (depth / 20.0 - 1.0).abs() < 0.25,
+        (depth / 20.0 - 1.0).abs() < 0.3,
         "final depth {depth} mm against the paper's SPH 20 mm"
     );
     assert!(
         text.contains("energy balance") && text.contains("particle-steps/s") && text.contains("of the impact momentum"),
         "{text}"
+    );
+    // The default tension cutoff (1.5 GPa) can be turned off: 15.25 mm then,
+    // 5% deeper.
+    let plain = tempfile::tempdir().unwrap();
+    let none = sph_run_al1()
+        .args(["--speed", "1km/s", "--target-radius", "20mm", "--target-depth", "40mm"])
+        .args(["--name", "al1", "--quiet", "--tension-cutoff", "none", "--out"])
+        .arg(plain.path())
+        .output()
+        .unwrap();
+    assert!(none.status.success(), "{}", String::from_utf8_lossy(&none.stderr));
+    let none_text = String::from_utf8_lossy(&none.stdout).to_string();
+    let none_depth: f64 = none_text
+        .split("final depth ")
+        .nth(1)
+        .unwrap()
+        .split(" mm")
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(
+        none_depth > depth && none_depth < 1.08 * depth,
+        "{none_depth} mm without a cutoff, {depth} with"
     );
     let shots = dir.path().join("al1_shots.csv");
     let hist = dir.path().join("al1_histories.csv");

@@ -13,6 +13,15 @@ use crate::data::{Observation, Shot, ShotHistory, Source, Uncertainty};
 use crate::nose::{Flat, Nose};
 use crate::{Projectile, Target};
 
+/// The tension cutoff (Pa) of a penetration scene unless one is given: the
+/// pressure is floored at -1.5 GPa, a typical spall strength of aluminium
+/// alloys and of the order of copper's and steel's. Mie-Gruneisen's expansion
+/// branch is unbounded, so without a floor a torn particle's tension can run
+/// away: aluminium-1 at 2.5 km/s at `paper` resolution lost a finite state at
+/// 26 us. In the nine Table 3 shots that also run without it, the cutoff moves
+/// the depth by 0.1-1.5% and cuts the step count by up to 62% (README, SPH).
+pub const DEFAULT_TENSION_CUTOFF: f64 = 1.5e9;
+
 /// One penetration scene (SI).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Penetration {
@@ -127,7 +136,7 @@ impl Penetration {
                 },
                 shear_modulus: target.youngs_modulus() / (2.0 * (1.0 + target.poisson_ratio())),
                 yield_stress: target.yield_stress(),
-                tension_cutoff: f64::INFINITY,
+                tension_cutoff: DEFAULT_TENSION_CUTOFF,
             },
             mass,
             diameter,

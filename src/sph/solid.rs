@@ -51,7 +51,8 @@ pub struct Material {
     pub yield_stress: f64,
     /// The most tension the equation of state may give (Pa, > 0): the pressure
     /// is floored at minus this, as a hydrocode's spall or "hydro tensile"
-    /// limit. Infinity for none (the default). Mie-Gruneisen's expansion branch
+    /// limit. Infinity for none (a penetration scene's default is
+    /// `penetration::DEFAULT_TENSION_CUTOFF`). Mie-Gruneisen's expansion branch
     /// is unbounded: an axis particle torn to 13% of its density under a flat
     /// face at 2.5 km/s reached -4 TPa and took the run down.
     pub tension_cutoff: f64,

@@ -137,9 +137,10 @@ pub struct SceneArgs {
     /// it removes (0: none; 1: all of it).
     #[arg(long, default_value_t = 0.0)]
     acceleration_correction: f64,
-    /// The most tension the equation of state may give, e.g. 1.5GPa (a spall
-    /// or hydro tensile limit; default: none). Mie-Gruneisen's expansion
-    /// branch is unbounded, so a torn particle's tension can run away.
+    /// The most tension the equation of state may give (a spall or hydro
+    /// tensile limit), e.g. 2GPa, or `none` (default: 1.5GPa, the library's
+    /// `penetration::DEFAULT_TENSION_CUTOFF`). Mie-Gruneisen's expansion branch
+    /// is unbounded, so without one a torn particle's tension can run away.
     #[arg(long)]
     tension_cutoff: Option<String>,
     /// A free side and a rigid support under the target instead of the
@@ -240,8 +241,10 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
     scene.viscosity = (a.alpha, a.beta);
     scene.acceleration_correction = a.acceleration_correction;
     scene.absorbing = !a.reflecting;
-    if let Some(t) = &a.tension_cutoff {
-        scene.material.tension_cutoff = quantity("tension-cutoff", t, Quantity::Pressure)?;
+    match a.tension_cutoff.as_deref() {
+        None => {}
+        Some("none") => scene.material.tension_cutoff = f64::INFINITY,
+        Some(t) => scene.material.tension_cutoff = quantity("tension-cutoff", t, Quantity::Pressure)?,
     }
     scene.validate()?;
     let threads = a
