@@ -326,7 +326,7 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
     // 0.25 mm, gives 19.73 mm with the cutoff): within 30% here, the coarse
     // spacing's shortfall.
     let dir = tempfile::tempdir().unwrap();
-    let run = |extra: &[&str]| {
+    let run = |out: &std::path::Path, extra: &[&str]| {
         sph_run_al1()
             .args(["--speed", "1km/s"])
             .args([
@@ -339,23 +339,20 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
                 "--quiet",
                 "--out",
             ])
-            .arg(dir.path())
+            .arg(out)
             .args(extra)
             .output()
             .unwrap()
     };
-    let out = run(&[]);
+    // The depth `sph run` prints.
+    let final_depth = |text: &str| -> f64 {
+        let after = text.split("final depth ").nth(1).expect("a final depth");
+        after.split(" mm").next().unwrap().parse().unwrap()
+    };
+    let out = run(dir.path(), &[]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8_lossy(&out.stdout).to_string();
-    let depth: f64 = text
-        .split("final depth ")
-        .nth(1)
-        .unwrap()
-        .split(" mm")
-        .next()
-        .unwrap()
-        .parse()
-        .unwrap();
+    let depth = final_depth(&text);
     assert!(
         (depth / 20.0 - 1.0).abs() < 0.3,
         "final depth {depth} mm against the paper's SPH 20 mm"
@@ -367,23 +364,9 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
     // The default tension cutoff (1.5 GPa) can be turned off: 15.25 mm then,
     // 5% deeper.
     let plain = tempfile::tempdir().unwrap();
-    let none = sph_run_al1()
-        .args(["--speed", "1km/s", "--target-radius", "20mm", "--target-depth", "40mm"])
-        .args(["--name", "al1", "--quiet", "--tension-cutoff", "none", "--out"])
-        .arg(plain.path())
-        .output()
-        .unwrap();
+    let none = run(plain.path(), &["--tension-cutoff", "none"]);
     assert!(none.status.success(), "{}", String::from_utf8_lossy(&none.stderr));
-    let none_text = String::from_utf8_lossy(&none.stdout).to_string();
-    let none_depth: f64 = none_text
-        .split("final depth ")
-        .nth(1)
-        .unwrap()
-        .split(" mm")
-        .next()
-        .unwrap()
-        .parse()
-        .unwrap();
+    let none_depth = final_depth(&String::from_utf8_lossy(&none.stdout));
     assert!(
         none_depth > depth && none_depth < 1.08 * depth,
         "{none_depth} mm without a cutoff, {depth} with"
@@ -443,7 +426,7 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
     let svg = std::fs::read_to_string(dir.path().join("al1_crater.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("projectile") && svg.contains("radius r (mm)"));
     // A second run refuses to replace the shot, before spending the run's time.
-    let again = run(&[]);
+    let again = run(dir.path(), &[]);
     assert!(!again.status.success());
     assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
     // Bad input names the flag and what it expected.
