@@ -88,12 +88,13 @@ struct QuarticB0 {
 }
 
 impl QuarticB0 {
-    /// What `PreparedScene::quartic` holds when no quartic applies (never read).
+    /// What `PreparedScene::quartic` holds when no quartic applies (never
+    /// read; zeros, not NaN, so that equal scenes compare equal).
     const UNUSED: QuarticB0 = QuarticB0 {
-        c: [f64::NAN; 5],
-        center: f64::NAN,
-        inv_scale: f64::NAN,
-        u_at_rest: f64::NAN,
+        c: [0.0; 5],
+        center: 0.0,
+        inv_scale: 0.0,
+        u_at_rest: 0.0,
     };
 
     /// None for a law that is not a polynomial of degree <= 4 in the impact
@@ -444,6 +445,23 @@ mod tests {
     use crate::b0::LawLibrary;
     use crate::nose::{Flat, Nose};
     use crate::TargetLibrary;
+
+    /// A law with no quartic (Masri-Durban's depends on the instantaneous
+    /// speed) takes the checked path, and two such scenes compare equal.
+    #[test]
+    fn a_scene_without_a_quartic_takes_the_checked_path_and_equals_itself() {
+        let t = TargetLibrary::shipped().get("aluminium-1").unwrap().clone();
+        let law = LawLibrary::shipped()
+            .resolve("masri-durban", Some("aluminium-1"))
+            .unwrap();
+        let p = Projectile::new(3.6e-3, 6.4e-3, Nose::Flat(Flat), 0.0).unwrap();
+        let scene = Scene::new(t, p, vec![], law, A0Law::Bishop);
+        let a = PreparedScene::new(scene.clone()).unwrap();
+        assert_eq!(a.path, DepthPath::Checked);
+        assert_eq!(a, PreparedScene::new(scene).unwrap());
+        let d = a.depth(1000.0).unwrap().unwrap();
+        assert_eq!(Some(d), a.predict(1000.0).unwrap().result.stop.depth());
+    }
 
     /// Each quartic path, forced in turn on any machine (the FMA one only
     /// where the processor has it), equals the checked prediction at every
