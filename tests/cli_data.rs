@@ -223,13 +223,14 @@ fn every_shipped_data_file_passes() {
         assert_eq!(code, 0, "{set:?}:\n{out}");
         assert!(out.starts_with("0 error(s), 0 warning(s)"), "{set:?}:\n{out}");
     }
-    // penfit's own SPH shots into copper: clean but for one warning per shot,
-    // that the flat face's impact shock slows the projectile at once, which the
-    // rigid model's initial slope does not show.
+    // penfit's own SPH shots into copper: clean but for one warning per shot
+    // from 1 to 2.5 km/s, that the flat face's impact shock slows the
+    // projectile at once, which the rigid model's initial slope does not show
+    // (17-22%; at 0.5 km/s the slope is within the loader's tolerance).
     let (code, out, _) = check(&["data/sph/copper-ofhc_shots.csv", "data/sph/copper-ofhc_histories.csv"]);
     assert_eq!(code, 0, "{out}");
-    assert!(out.contains("0 error(s), 5 warning(s)"), "{out}");
-    assert_eq!(out.matches("initial slope").count(), 5, "{out}");
+    assert!(out.contains("0 error(s), 4 warning(s)"), "{out}");
+    assert_eq!(out.matches("initial slope").count(), 4, "{out}");
 }
 
 #[test]

@@ -37,7 +37,7 @@ impl Default for ReportOptions {
 }
 
 /// How data/sph/copper-ofhc_* were made (README, SPH section).
-const COPPER_HOW: &str = "The 3.6 g, 6.4 mm flat-nosed projectile of Shaw's Table 3 into OFHC copper (data/targets.csv; Mie-Gruneisen constants in data/sph_eos.csv) at 0.5 to 2.5 km/s, 0.4 mm spacing in a 20 x 40 mm target with absorbing walls: `penfit sph sweep --targets copper-ofhc --speeds 0.5:2.5:0.5km/s --mass 3.6g --diameter 6.4mm --spacing 0.4mm --target-radius 20mm --target-depth 40mm --out cu`, then `penfit sph merge cu --name copper-ofhc` (5 minutes on 2 cores). The 2.5 km/s shot stops 7 mm above the target's bottom. The loader warns that each history's initial slope is 16-27% below the impact speed: the flat face's impact shock slows the projectile within the first microsecond, which the rigid model does not describe.";
+const COPPER_HOW: &str = "The 3.6 g, 6.4 mm flat-nosed projectile of Shaw's Table 3 into OFHC copper (data/targets.csv; Mie-Gruneisen constants in data/sph_eos.csv) at 0.5 to 2.5 km/s, 0.4 mm spacing in a 20 x 40 mm target with absorbing walls: `penfit sph sweep --targets copper-ofhc --speeds 0.5:2.5:0.5km/s --mass 3.6g --diameter 6.4mm --spacing 0.4mm --target-radius 20mm --target-depth 40mm --out cu`, then `penfit sph merge cu --name copper-ofhc` (97 s on 2 cores, with the default 1.5 GPa tension cutoff). The 2.5 km/s shot stops 7 mm above the target's bottom. The loader warns that the histories' initial slopes are 17-22% below the impact speed from 1 to 2.5 km/s: the flat face's impact shock slows the projectile within the first microsecond, which the rigid model does not describe.";
 
 const COLORS: [&str; 6] = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#7f7f7f"];
 
