@@ -612,6 +612,28 @@ struct Advancing<'a> {
     plastic_strain: &'a mut [f64],
 }
 
+/// `f(&mut items[0]), ...` computed by `threads` workers on contiguous groups
+/// of items, the results in order. The calling thread takes the first group.
+fn par_each_mut<T: Send, R: Send>(items: &mut [T], threads: usize, f: impl Fn(&mut T) -> R + Sync) -> Vec<R> {
+    let per = items.len().div_ceil(threads.max(1)).max(1);
+    std::thread::scope(|s| {
+        let mut groups = items.chunks_mut(per);
+        let first = groups.next();
+        let handles: Vec<_> = groups
+            .map(|group| {
+                let f = &f;
+                s.spawn(move || group.iter_mut().map(f).collect::<Vec<R>>())
+            })
+            .collect();
+        let mut out: Vec<R> = first.map_or_else(Vec::new, |group| group.iter_mut().map(&f).collect());
+        // A worker's panic is a bug: re-raise it rather than return fewer results.
+        for h in handles {
+            out.extend(h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)));
+        }
+        out
+    })
+}
+
 /// `f(0), ..., f(n - 1)` computed by `threads` workers on contiguous ranges, in order.
 /// The calling thread takes the first range itself, so a call spawns one
 /// thread fewer (a spawn and join cost about 40 us here, several times a step).
@@ -1248,7 +1270,7 @@ impl Simulation {
         let n = rates.len();
         let per = n.div_ceil(ADVANCE_PIECES).max(1);
         let o = &mut out;
-        let pieces: Vec<std::sync::Mutex<Option<Advancing>>> = o.x[..n]
+        let mut pieces: Vec<Advancing> = o.x[..n]
             .chunks_mut(per)
             .zip(o.y[..n].chunks_mut(per))
             .zip(o.vx[..n].chunks_mut(per))
@@ -1258,25 +1280,20 @@ impl Simulation {
             .zip(o.s[..n].chunks_mut(per))
             .zip(o.plastic_strain[..n].chunks_mut(per))
             .enumerate()
-            .map(|(c, (((((((x, y), vx), vy), rho), e), s), plastic_strain))| {
-                std::sync::Mutex::new(Some(Advancing {
-                    lo: c * per,
-                    x,
-                    y,
-                    vx,
-                    vy,
-                    rho,
-                    e,
-                    s,
-                    plastic_strain,
-                }))
+            .map(|(c, (((((((x, y), vx), vy), rho), e), s), plastic_strain))| Advancing {
+                lo: c * per,
+                x,
+                y,
+                vx,
+                vy,
+                rho,
+                e,
+                s,
+                plastic_strain,
             })
             .collect();
-        let threads = self.settings.threads.clamp(1, 64).min(pieces.len());
-        let work = par_map(pieces.len(), threads, |c| {
-            // Each piece is taken once, by the one worker whose range holds c.
-            let piece = pieces[c].lock().unwrap_or_else(|e| e.into_inner()).take();
-            let Some(a) = piece else { return 0.0 };
+        let threads = self.settings.threads.clamp(1, 64);
+        let work = par_each_mut(&mut pieces, threads, |a| {
             let mut plastic = 0.0;
             for k in 0..a.x.len() {
                 let i = a.lo + k;
