@@ -301,6 +301,19 @@ fn curved_noses_penetrate_deeper_than_a_flat_one_and_nothing_passes_them() {
     );
 }
 
+/// `sph run` into aluminium-1 with these arguments, named x and written to
+/// `out`, which must fail: its standard error.
+fn sph_run_al1_refused(args: &[&str], out: &std::path::Path) -> String {
+    let bad = sph_run_al1()
+        .args(args)
+        .args(["--name", "x", "--out"])
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(!bad.status.success(), "{args:?} is refused");
+    String::from_utf8_lossy(&bad.stderr).into_owned()
+}
+
 fn sph_run_al1() -> std::process::Command {
     let mut c = common::penfit();
     c.args([
@@ -430,22 +443,9 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
     assert!(!again.status.success());
     assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
     // Bad input names the flag and what it expected.
-    let bad = sph_run_al1()
-        .arg("--speed=-1km/s")
-        .args(["--name", "x", "--out"])
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    assert!(!bad.status.success());
-    let err = String::from_utf8_lossy(&bad.stderr);
+    let err = sph_run_al1_refused(&["--speed=-1km/s"], dir.path());
     assert!(err.contains("impact speed (m/s)"), "{err}");
-    let bad = sph_run_al1()
-        .args(["--speed", "1km/s", "--alpha=-0.5", "--name", "x", "--out"])
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    assert!(!bad.status.success());
-    let err = String::from_utf8_lossy(&bad.stderr);
+    let err = sph_run_al1_refused(&["--speed", "1km/s", "--alpha=-0.5"], dir.path());
     assert!(err.contains("artificial viscosity alpha"), "{err}");
     assert!(!dir.path().join("x_shots.csv").exists());
     // A target of the user's own with no shock constants needs them as flags.
@@ -476,13 +476,7 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
     let err = String::from_utf8_lossy(&bad.stderr);
     assert!(err.contains("steel-x") && err.contains("--c0"), "{err}");
     let fresh = tempfile::tempdir().unwrap();
-    let bad = sph_run_al1()
-        .args(["--speed", "1km/s", "--tension-cutoff=-1GPa", "--name", "x", "--out"])
-        .arg(fresh.path())
-        .output()
-        .unwrap();
-    assert!(!bad.status.success());
-    let err = String::from_utf8_lossy(&bad.stderr);
+    let err = sph_run_al1_refused(&["--speed", "1km/s", "--tension-cutoff=-1GPa"], fresh.path());
     assert!(
         err.contains("tension cutoff") && err.contains("positive pressure"),
         "{err}"
@@ -498,13 +492,7 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
         ("--nose", profile.to_str().unwrap(), "profile nose cannot be written"),
         ("--acceleration-correction", "2", "acceleration correction"),
     ] {
-        let bad = sph_run_al1()
-            .args(["--speed", "1km/s", flag, value, "--name", "x", "--out"])
-            .arg(dir.path())
-            .output()
-            .unwrap();
-        assert!(!bad.status.success(), "{flag} {value}");
-        let err = String::from_utf8_lossy(&bad.stderr);
+        let err = sph_run_al1_refused(&["--speed", "1km/s", flag, value], dir.path());
         assert!(err.contains(want), "{flag} {value}: {err}");
         assert!(!dir.path().join("x_shots.csv").exists());
     }
