@@ -1,29 +1,41 @@
 //! The at-rest interface stress study of the README (SPH section): a flat
-//! punch of 6.4 mm driven at constant speed into aluminium-1 (Shaw 2012,
-//! Table 1), with the mean interface stress F/(pi R^2) in eight depth windows
-//! and over the last 40% of the depth. Shaw's Table 2 has 1.45-1.48 GPa when
-//! the nose comes to rest; Bishop's A0 Y0 is 1.4535 GPa.
+//! punch of 6.4 mm driven into aluminium-1 (Shaw 2012, Table 1) at constant
+//! speed to a depth, then, if asked, slowed linearly to rest and held still
+//! ([`penfit::sph::indentation::Drive`]). It prints the mean interface stress
+//! F/(pi R^2) in eight depth windows of the constant-speed part, over its
+//! last 40%, and over the second half of the hold. Shaw's Table 2 has
+//! 1.45-1.48 GPa when the nose comes to rest; Bishop's A0 Y0 is 1.4535 GPa.
 //!
 //! ```text
-//! cargo run --release --example indent -- SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM
-//! cargo run --release --example indent -- 0.4 100 8 0.5 1 20
+//! cargo run --release --example indent -- SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US]
+//! cargo run --release --example indent -- 0.4 100 16 1 2 20
+//! cargo run --release --example indent -- 0.4 50 8 1 2 20 40 100
 //! ```
-//! The target is twice as thick as its radius, with absorbing side and bottom.
+//! The target is twice as thick as its radius, with absorbing side and bottom,
+//! and the shots' default tension cutoff (1.5 GPa).
 
 use penfit::nose::{Flat, Nose};
-use penfit::sph::penetration::{aluminium, Penetration};
+use penfit::sph::indentation::Drive;
+use penfit::sph::penetration::{aluminium, Penetration, DEFAULT_TENSION_CUTOFF};
+use penfit::sph::solid::Material;
 
 fn main() -> Result<(), String> {
-    const USAGE: &str = "usage: indent SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM";
+    const USAGE: &str = "usage: indent SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US]";
     let a: Vec<f64> = std::env::args()
         .skip(1)
         .map(|x| x.parse::<f64>().map_err(|e| format!("{x:?}: {e}; {USAGE}")))
         .collect::<Result<_, _>>()?;
-    let [dx, speed, depth, alpha, beta, radius] = a[..] else {
-        return Err(USAGE.into());
+    let (&[dx, speed, depth, alpha, beta, radius], (ramp, hold)) = match a.len() {
+        6 => (a.first_chunk::<6>().ok_or(USAGE)?, (0.0, 0.0)),
+        8 => (a.first_chunk::<6>().ok_or(USAGE)?, (a[6], a[7])),
+        _ => return Err(USAGE.into()),
     };
     let scene = Penetration {
-        material: aluminium(0.4e9),
+        // The shots' default tension floor, as `sph run` uses.
+        material: Material {
+            tension_cutoff: DEFAULT_TENSION_CUTOFF,
+            ..aluminium(0.4e9)
+        },
         mass: 1.0,
         diameter: 6.4e-3,
         nose: Nose::Flat(Flat),
@@ -37,25 +49,32 @@ fn main() -> Result<(), String> {
         acceleration_correction: 0.0,
         absorbing: true,
     };
+    let drive = Drive {
+        depth: depth * 1e-3,
+        ramp: ramp * 1e-6,
+        hold: hold * 1e-6,
+    };
     let start = std::time::Instant::now();
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let series = scene.indent(depth * 1e-3, threads).map_err(|e| e.to_string())?;
-    let mean = |lo: f64, hi: f64| {
-        let w: Vec<f64> = series
-            .iter()
-            .filter(|(d, _)| *d > lo * 1e-3 && *d <= hi * 1e-3)
-            .map(|(_, p)| *p)
-            .collect();
+    let series = scene.indent(&drive, threads).map_err(|e| e.to_string())?;
+    let t_drive = drive.depth / speed;
+    let mean = |keep: &dyn Fn(&penfit::sph::indentation::IndentSample) -> bool| {
+        let w: Vec<f64> = series.iter().filter(|x| keep(x)).map(|x| x.stress).collect();
         w.iter().sum::<f64>() / w.len().max(1) as f64 / 1e9
     };
+    let window = |lo: f64, hi: f64| mean(&|x| x.time <= t_drive && x.depth > lo * 1e-3 && x.depth <= hi * 1e-3);
     for k in 0..8 {
         let (lo, hi) = (k as f64 * depth / 8.0, (k + 1) as f64 * depth / 8.0);
-        println!("depth {lo:5.2}-{hi:5.2} mm: {:.3} GPa", mean(lo, hi));
+        println!("depth {lo:5.2}-{hi:5.2} mm: {:.3} GPa", window(lo, hi));
     }
-    println!(
-        "mean over the last 40%: {:.3} GPa ({:.1} s)",
-        mean(0.6 * depth, depth),
-        start.elapsed().as_secs_f64()
-    );
+    println!("mean over the last 40%: {:.3} GPa", window(0.6 * depth, depth));
+    if hold > 0.0 {
+        let rest_from = t_drive + drive.ramp + 0.5 * drive.hold;
+        println!(
+            "held at rest, second half of the hold: {:.3} GPa",
+            mean(&|x| x.time > rest_from)
+        );
+    }
+    println!("({:.1} s)", start.elapsed().as_secs_f64());
     Ok(())
 }

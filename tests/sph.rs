@@ -567,13 +567,15 @@ fn a_sharded_sweep_merges_into_one_data_set_with_no_loss_or_duplication() {
 }
 
 #[test]
-fn a_driven_punch_keeps_its_speed_and_is_pushed_back() {
-    // The driven (infinite-mass) punch moves at exactly its speed, and the
-    // target pushes back on it on average. Whether the push reaches Shaw's
-    // (2012) Table 2 stress, A0 Y0 = 1.45-1.48 GPa, is not yet shown: over the
-    // first 8 mm the mean ranges from 1.1 to 1.9 GPa with the speed, the
-    // spacing and the viscosity (README, SPH section).
+fn a_driven_punch_follows_its_programme_and_is_held_at_rest() {
+    // The driven (infinite-mass) punch follows its programme exactly: its
+    // speed to 4 mm, down to rest over 10 us (0.5 mm more), held 10 us; the
+    // target pushes back on it while it moves and holds it at rest. Whether
+    // the push reaches Shaw's (2012) Table 2 stress, A0 Y0 = 1.45-1.48 GPa, is
+    // not shown: moving, it grows with the speed (1.5-2.1 GPa at 12.5-100 m/s,
+    // 0.4 mm); held at rest it is about 1.0 GPa (README, SPH section).
     use penfit::nose::{Flat, Nose};
+    use penfit::sph::indentation::Drive;
     use penfit::sph::penetration::{aluminium, Penetration};
     let scene = Penetration {
         material: aluminium(0.4e9),
@@ -591,16 +593,35 @@ fn a_driven_punch_keeps_its_speed_and_is_pushed_back() {
         absorbing: true,
     };
     assert!(scene
-        .indent(-1.0, 2)
+        .indent(&Drive::to_depth(-1.0), 2)
         .unwrap_err()
         .to_string()
         .contains("indentation depth"));
-    let s = scene.indent(0.004, 2).unwrap();
-    assert!(s.windows(2).all(|w| w[1].0 > w[0].0));
-    let (last_depth, _) = *s.last().unwrap();
-    assert!((last_depth - 0.004).abs() < 0.1e-3, "depth {last_depth}");
-    let mean = s.iter().map(|(_, p)| p).sum::<f64>() / s.len() as f64;
-    assert!(mean > 0.2e9 && mean < 5e9, "mean interface stress {mean:e} Pa");
+    let drive = Drive {
+        depth: 0.004,
+        ramp: 10e-6,
+        hold: 10e-6,
+    };
+    let s = scene.indent(&drive, 2).unwrap();
+    assert!(s.windows(2).all(|w| w[1].time > w[0].time && w[1].depth >= w[0].depth));
+    let t_drive = 0.004 / 100.0;
+    let moving: Vec<_> = s.iter().filter(|x| x.time <= t_drive).collect();
+    // Held: the steps that began after the ramp (a step is at most 0.8 us here).
+    let held: Vec<_> = s.iter().filter(|x| x.time > t_drive + 11e-6).collect();
+    assert!(moving.iter().all(|x| x.speed == 100.0) && held.iter().all(|x| x.speed == 0.0));
+    let last = s.last().unwrap();
+    assert!((last.time - 60e-6).abs() < 1e-12, "ends at {} s", last.time);
+    // 4 mm, then the ramp's 100 m/s * 10 us / 2 = 0.5 mm, then still.
+    assert!((last.depth - 0.0045).abs() < 0.01e-3, "depth {}", last.depth);
+    assert!(held.iter().all(|x| x.depth == last.depth));
+    let mean = |w: &[&penfit::sph::indentation::IndentSample]| w.iter().map(|x| x.stress).sum::<f64>() / w.len() as f64;
+    let (push, rest) = (mean(&moving), mean(&held));
+    assert!(push > 0.2e9 && push < 5e9, "mean interface stress {push:e} Pa");
+    // Held still, the target keeps pushing (it does not let go of the face).
+    assert!(
+        rest > 0.1e9 && rest < push,
+        "at rest {rest:e} Pa against {push:e} Pa moving"
+    );
 }
 
 #[test]

@@ -7,17 +7,20 @@
 //!   the hoop rate included;
 //! - [`solid`]: the SPH solid in plane strain or axisymmetry (artificial
 //!   viscosity and stress, midpoint predictor-corrector, CFL step, mirror
-//!   ghosts at the axis and at a rigid punch's face, absorbing boundaries);
-//! - [`penetration`]: a rigid flat-nosed projectile into an axisymmetric
-//!   target, written out as a shot the loader reads;
-//! - [`sweep`]: sweeps over targets and speeds split into shards (Slurm arrays).
+//!   ghosts at the axis and at a rigid punch's face, absorbing boundaries,
+//!   Shaw and Reid's acceleration correction of the viscosity);
+//! - [`nose_surface`]: any nose of the physics core as a sampled surface for
+//!   the contact's mirror ghosts;
+//! - [`penetration`]: a rigid projectile into an axisymmetric target,
+//!   written out as a shot the loader reads;
+//! - [`indentation`]: the projectile driven by a programme (a speed, a ramp
+//!   to rest, a hold), for the at-rest interface stress;
+//! - [`sweep`]: sweeps over targets and speeds split into shards (Slurm arrays);
 //! - [`shock_library`]: Mie-Gruneisen constants by target name (data/sph_eos.csv);
 //! - [`snapshot`]: the final state as CSV and the crater as an SVG chart.
-//!
-//! Not built yet: curved noses in the contact and the kinetic-energy
-//! correction for the viscosity.
 
 pub mod eos;
+pub mod indentation;
 pub mod kernel;
 pub mod neighbours;
 pub mod nose_surface;

@@ -199,7 +199,7 @@ impl Penetration {
 
     /// The target cylinder (rings on a rigid support, original surface at z = 0)
     /// and the projectile as a punch whose face touches it.
-    fn simulation(&self, threads: usize) -> Result<Simulation, SphError> {
+    pub(super) fn simulation(&self, threads: usize) -> Result<Simulation, SphError> {
         let dx = self.spacing;
         let nr = (self.target_radius / dx).round() as usize;
         let nz = (self.target_depth / dx).round() as usize;
@@ -247,7 +247,7 @@ impl Penetration {
     }
 
     /// An error if any particle's state stopped being finite.
-    fn check_finite(&self, sim: &Simulation) -> Result<(), SphError> {
+    pub(super) fn check_finite(&self, sim: &Simulation) -> Result<(), SphError> {
         let p = &sim.particles;
         match (0..p.len())
             .find(|&i| !(p.vx[i].is_finite() && p.vy[i].is_finite() && p.rho[i] > 0.0 && p.e[i].is_finite()))
@@ -375,48 +375,6 @@ impl Penetration {
             correction_share: sim.correction_impulse / (self.mass * self.speed),
             target: sim.particles,
         })
-    }
-
-    /// The projectile driven at constant speed (as if of infinite mass; `mass`
-    /// and `max_time` are not used) to `to_depth` (m): the interface stress
-    /// F/(pi D^2/4) (Pa) against the depth (m), one pair every ten steps.
-    ///
-    /// Driven slowly, deep enough into a large enough target, the stress tends
-    /// to the quasi-static cavity-expansion value A0 Y0 (Shaw 2012, Table 2),
-    /// once the artificial viscosity's share is small: that share grows with
-    /// the speed and with alpha and beta (README, SPH section).
-    ///
-    /// # Errors
-    /// As [`Penetration::run`], and [`SphError::Parameter`] for a depth that is
-    /// not positive and finite.
-    pub fn indent(&self, to_depth: f64, threads: usize) -> Result<Vec<(f64, f64)>, SphError> {
-        if !(to_depth.is_finite() && to_depth > 0.0) {
-            return Err(SphError::Parameter(format!(
-                "indentation depth {to_depth} m: expected a positive, finite value"
-            )));
-        }
-        let scene = Penetration {
-            mass: 1.0,
-            max_time: to_depth / self.speed,
-            ..self.clone()
-        };
-        scene.validate()?;
-        let mut sim = scene.simulation(threads)?;
-        if let Some(p) = &mut sim.punch {
-            p.mass = f64::INFINITY;
-        }
-        let area = std::f64::consts::PI * scene.diameter * scene.diameter / 4.0;
-        let mut out = Vec::new();
-        while sim.time < scene.max_time {
-            let dt = sim.stable_step().min(0.1 * scene.spacing / scene.speed);
-            sim.step(dt);
-            scene.check_finite(&sim)?;
-            if sim.steps % 10 == 0 {
-                let p = sim.punch.unwrap_or_else(|| unreachable!("the punch was set"));
-                out.push((-p.face, p.force / area));
-            }
-        }
-        Ok(out)
     }
 }
 

@@ -1,0 +1,174 @@
+//! A driven flat punch: the at-rest interface stress study (Shaw 2012, Table
+//! 2, has 1.45-1.48 GPa for aluminium-1 when the nose comes to rest; Bishop's
+//! A0 Y0 is 1.4535 GPa).
+//!
+//! The projectile of a [`Penetration`] scene is driven as if of infinite mass
+//! by a programme, [`Drive`]: at the scene's speed to a depth, slowed linearly
+//! to rest, then held still. The force on it while moving is the resistance
+//! at that speed; the force while held is the stress at rest, with the
+//! artificial viscosity's share (which needs motion) gone.
+
+use super::penetration::Penetration;
+use super::SphError;
+
+/// A driven punch's programme (SI): at the scene's speed to `depth` (m), then
+/// slowed linearly to rest over `ramp` (s), then held still for `hold` (s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Drive {
+    /// Depth of the face at the end of the constant-speed part (m).
+    pub depth: f64,
+    /// Time over which the speed then falls linearly to zero (s, >= 0); the
+    /// face moves on by speed * ramp / 2.
+    pub ramp: f64,
+    /// Time held at rest after the ramp (s, >= 0).
+    pub hold: f64,
+}
+
+impl Drive {
+    /// Constant speed to `depth` (m), no ramp and no hold.
+    pub fn to_depth(depth: f64) -> Self {
+        Drive {
+            depth,
+            ramp: 0.0,
+            hold: 0.0,
+        }
+    }
+
+    /// Checks the programme.
+    ///
+    /// # Errors
+    /// [`SphError::Parameter`] naming the bad part and its unit.
+    pub fn validate(&self) -> Result<(), SphError> {
+        if !(self.depth.is_finite() && self.depth > 0.0) {
+            return Err(SphError::Parameter(format!(
+                "indentation depth {} m: expected a positive, finite value",
+                self.depth
+            )));
+        }
+        for (what, v) in [("ramp", self.ramp), ("hold", self.hold)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(SphError::Parameter(format!(
+                    "indentation {what} time {v} s: expected a finite time >= 0"
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// The punch's speed (m/s, into the target) at time t (s) for `speed`.
+    pub fn speed_at(&self, speed: f64, t: f64) -> f64 {
+        let t_drive = self.depth / speed;
+        if t < t_drive {
+            speed
+        } else if t < t_drive + self.ramp {
+            speed * (1.0 - (t - t_drive) / self.ramp)
+        } else {
+            0.0
+        }
+    }
+
+    /// When the programme ends (s) for `speed` (m/s).
+    pub fn duration(&self, speed: f64) -> f64 {
+        self.depth / speed + self.ramp + self.hold
+    }
+}
+
+/// One recorded instant of a driven punch.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IndentSample {
+    /// Time since contact (s).
+    pub time: f64,
+    /// Depth of the face below the original surface (m).
+    pub depth: f64,
+    /// The punch's speed over the step just taken (m/s, into the target).
+    pub speed: f64,
+    /// The interface stress F/(pi D^2/4) (Pa), F the particles' push on the
+    /// punch over that step.
+    pub stress: f64,
+}
+
+impl Penetration {
+    /// The projectile driven by `drive` (as if of infinite mass; `mass` and
+    /// `max_time` are not used): the interface stress every ten steps and at
+    /// the end.
+    ///
+    /// Measured (README, SPH section): while the punch moves, the stress
+    /// grows with the speed (the artificial viscosity's share); held at rest
+    /// it falls to well under A0 Y0.
+    ///
+    /// # Errors
+    /// As [`Penetration::run`], and [`Drive::validate`]'s.
+    pub fn indent(&self, drive: &Drive, threads: usize) -> Result<Vec<IndentSample>, SphError> {
+        drive.validate()?;
+        let end = drive.duration(self.speed);
+        let scene = Penetration {
+            mass: 1.0,
+            max_time: end,
+            ..self.clone()
+        };
+        scene.validate()?;
+        let mut sim = scene.simulation(threads)?;
+        let area = std::f64::consts::PI * scene.diameter * scene.diameter / 4.0;
+        // The step is also kept to a tenth of a spacing's travel.
+        let travel_step = 0.1 * scene.spacing / scene.speed;
+        let mut out = Vec::new();
+        while sim.time < end {
+            let speed = drive.speed_at(scene.speed, sim.time);
+            let p = sim
+                .punch
+                .as_mut()
+                .unwrap_or_else(|| unreachable!("a penetration scene has a punch"));
+            p.mass = f64::INFINITY;
+            p.velocity = -speed;
+            let dt = sim.stable_step().min(travel_step).min(end - sim.time);
+            sim.step(dt);
+            scene.check_finite(&sim)?;
+            if sim.steps % 10 == 0 || sim.time >= end {
+                let p = sim
+                    .punch
+                    .unwrap_or_else(|| unreachable!("a penetration scene has a punch"));
+                out.push(IndentSample {
+                    time: sim.time,
+                    depth: -p.face,
+                    speed,
+                    stress: p.force / area,
+                });
+            }
+        }
+        Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_programme_ramps_to_rest_and_holds() {
+        let d = Drive {
+            depth: 4e-3,
+            ramp: 10e-6,
+            hold: 5e-6,
+        };
+        let v = 100.0;
+        assert_eq!(d.speed_at(v, 0.0), v);
+        assert_eq!(d.speed_at(v, 39.9e-6), v);
+        assert!((d.speed_at(v, 45e-6) - 50.0).abs() < 1e-9);
+        assert_eq!(d.speed_at(v, 50e-6), 0.0);
+        assert_eq!(d.speed_at(v, 54e-6), 0.0);
+        assert!((d.duration(v) - 55e-6).abs() < 1e-15);
+        assert!(Drive::to_depth(1e-3).validate().is_ok());
+        for bad in [
+            Drive::to_depth(-1e-3),
+            Drive::to_depth(f64::NAN),
+            Drive { ramp: -1e-6, ..d },
+            Drive {
+                hold: f64::INFINITY,
+                ..d
+            },
+        ] {
+            let e = bad.validate().unwrap_err().to_string();
+            assert!(e.contains("indentation") && e.contains("expected"), "{e}");
+        }
+    }
+}
