@@ -725,3 +725,92 @@ fn a_yielding_block_does_not_depend_on_the_thread_count() {
     assert!(one.2[3] > 0.0, "the block yields: plastic work {}", one.2[3]);
     assert_eq!(one, run(3));
 }
+
+#[test]
+fn a_cylinder_upset_between_frictionless_platens_flows_at_the_yield_stress() {
+    // Uniaxial stress in axisymmetry: an aluminium-1 cylinder (Y0 0.4 GPa) of
+    // 24 rings by 48 layers (9.6 x 19.2 mm), standing on a frictionless support
+    // (v_z held at 0 in the lowest layer) and pressed by a frictionless platen
+    // (the punch's face, wider than the cylinder), flows at sigma_zz = -Y0
+    // once past the elastic strain Y0/E = 0.6%. The hoop stress takes part:
+    // S_rr = S_tt = Y0/3 and S_zz = -2 Y0/3, so a yield test or a hoop rate
+    // that left S_tt out would flow at another stress. The platen speeds up
+    // to 20 m/s over 5 us, so the stress wave it sends (rho c_L v = 0.35 GPa
+    // at full speed if started at once) is small; the stresses are means over
+    // strains of 2-4%, about three wave round trips. Measured: the platen
+    // stress F/A (A = A0 L0/L, incompressible) 0.3966 GPa (-0.9%), the
+    // mid-height sigma_zz -0.3975 GPa (-0.6%), von Mises 0.4000 GPa; the
+    // platen's 0.392 and 0.396 GPa with 12 and 48 rings (a scratch run).
+    use penfit::sph::penetration::aluminium;
+    use penfit::sph::solid::{Geometry, Punch};
+    use penfit::sph::strength::von_mises;
+    let (dx, nr, nz) = (0.4e-3, 24, 48);
+    let y0 = 0.4e9;
+    let mut p = Particles::rings(nr, nz, dx, 0.5 * dx, RHO);
+    for i in 0..p.len() {
+        p.fix_vy[i] = p.y[i] < dx;
+    }
+    let settings = Settings {
+        geometry: Geometry::Axisymmetric,
+        threads: 2,
+        ..Default::default()
+    };
+    let mut sim = Simulation::new(p, dx, aluminium(y0), settings).unwrap();
+    let l0 = nz as f64 * dx;
+    sim.punch = Some(Punch {
+        mass: f64::INFINITY,
+        radius: 10.0 * nr as f64 * dx,
+        face: l0,
+        velocity: 0.0,
+        deceleration: 0.0,
+        force: 0.0,
+    });
+    let a0 = std::f64::consts::PI * (nr as f64 * dx).powi(2);
+    let (v, ramp) = (20.0, 5e-6);
+    let (mut platen, mut middle, mut mises) = (Vec::new(), Vec::new(), Vec::new());
+    loop {
+        let face = sim.punch.unwrap().face;
+        let strain = 1.0 - face / l0;
+        if strain > 0.04 {
+            break;
+        }
+        if let Some(punch) = &mut sim.punch {
+            punch.velocity = -v * (sim.time / ramp).min(1.0);
+        }
+        let dt = sim.stable_step();
+        sim.step(dt);
+        if strain > 0.02 && sim.steps % 10 == 0 {
+            let punch = sim.punch.unwrap();
+            platen.push(punch.force / (a0 * l0 / punch.face));
+            let q = &sim.particles;
+            let (mut vol, mut szz, mut vm) = (0.0, 0.0, 0.0);
+            for i in (0..q.len()).filter(|&i| q.y[i] > 0.33 * face && q.y[i] < 0.67 * face) {
+                let w = q.mass[i] / q.rho[i];
+                vol += w;
+                szz += w * (q.s[i][1] - sim.material.pressure(q.rho[i], q.e[i]));
+                vm += w * von_mises(&q.s[i]);
+            }
+            middle.push(szz / vol);
+            mises.push(vm / vol);
+        }
+    }
+    let mean = |x: &[f64]| x.iter().sum::<f64>() / x.len() as f64;
+    let (f, s, m) = (mean(&platen), mean(&middle), mean(&mises));
+    eprintln!(
+        "upset: platen {:.4} GPa, mid-height sigma_zz {:.4} GPa, von Mises {:.4} GPa ({} samples)",
+        f / 1e9,
+        s / 1e9,
+        m / 1e9,
+        platen.len()
+    );
+    assert!(platen.len() >= 20);
+    assert!(
+        (f / y0 - 1.0).abs() < 0.02,
+        "platen stress {f:e} Pa against Y0 {y0:e} Pa"
+    );
+    assert!((-s / y0 - 1.0).abs() < 0.02, "mid-height sigma_zz {s:e} Pa against -Y0");
+    assert!(
+        (m / y0 - 1.0).abs() < 0.01,
+        "mid-height von Mises stress {m:e} Pa: not at yield"
+    );
+}
