@@ -9,6 +9,7 @@
 //! artificial viscosity's share (which needs motion) gone.
 
 use super::penetration::Penetration;
+use super::solid::{Punch, Simulation};
 use super::SphError;
 
 /// A driven punch's programme (SI): at the scene's speed to `depth` (m), then
@@ -108,25 +109,19 @@ impl Penetration {
         };
         scene.validate()?;
         let mut sim = scene.simulation(threads)?;
+        punch(&mut sim).mass = f64::INFINITY;
         let area = std::f64::consts::PI * scene.diameter * scene.diameter / 4.0;
         // The step is also kept to a tenth of a spacing's travel.
         let travel_step = 0.1 * scene.spacing / scene.speed;
         let mut out = Vec::new();
         while sim.time < end {
             let speed = drive.speed_at(scene.speed, sim.time);
-            let p = sim
-                .punch
-                .as_mut()
-                .unwrap_or_else(|| unreachable!("a penetration scene has a punch"));
-            p.mass = f64::INFINITY;
-            p.velocity = -speed;
+            punch(&mut sim).velocity = -speed;
             let dt = sim.stable_step().min(travel_step).min(end - sim.time);
             sim.step(dt);
             scene.check_finite(&sim)?;
             if sim.steps % 10 == 0 || sim.time >= end {
-                let p = sim
-                    .punch
-                    .unwrap_or_else(|| unreachable!("a penetration scene has a punch"));
+                let p = *punch(&mut sim);
                 out.push(IndentSample {
                     time: sim.time,
                     depth: -p.face,
@@ -137,6 +132,13 @@ impl Penetration {
         }
         Ok(out)
     }
+}
+
+/// The punch of a simulation built from a penetration scene, which always has one.
+fn punch(sim: &mut Simulation) -> &mut Punch {
+    sim.punch
+        .as_mut()
+        .unwrap_or_else(|| unreachable!("a penetration scene has a punch"))
 }
 
 #[cfg(test)]
