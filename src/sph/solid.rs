@@ -647,24 +647,11 @@ fn par_map<T: Send, F: Fn(usize) -> T + Sync>(n: usize, threads: usize, f: F) ->
         return (0..n).map(f).collect();
     }
     let mut out: Vec<T> = Vec::with_capacity(n);
-    std::thread::scope(|s| {
-        let mut chunks = out.spare_capacity_mut()[..n].chunks_mut(per).enumerate();
-        let first = chunks.next();
-        let handles: Vec<_> = chunks
-            .map(|(c, chunk)| {
-                let f = &f;
-                s.spawn(move || fill(chunk, c * per, f))
-            })
-            .collect();
-        if let Some((_, chunk)) = first {
-            fill(chunk, 0, &f);
-        }
-        // A worker's panic is a bug: re-raise it rather than return fewer rates
-        // (what the workers wrote is then leaked, not read).
-        for h in handles {
-            h.join().unwrap_or_else(|e| std::panic::resume_unwind(e));
-        }
-    });
+    // One range per worker, through the same scoped workers as the update's
+    // pieces; a worker's panic is re-raised there (what the workers wrote is
+    // then leaked, not read).
+    let mut chunks: Vec<_> = out.spare_capacity_mut()[..n].chunks_mut(per).enumerate().collect();
+    par_each_mut(&mut chunks, threads, |(c, chunk)| fill(chunk, *c * per, &f));
     // SAFETY: the chunks cover 0..n, and every worker has returned, so each of
     // the first n slots was written exactly once by `fill`.
     unsafe { out.set_len(n) };
