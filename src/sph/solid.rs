@@ -1105,18 +1105,24 @@ impl Simulation {
                 let (srr, srz) = (p.s[i][0] - pr, p.s[i][2]);
                 let stt = -(p.s[i][0] + p.s[i][1]) - pr;
                 // Within h of the axis, v_r/r -> dv_r/dr (v_r is odd in r) and the
-                // hoop force fades (sigma_rr = sigma_tt on the axis): a blend by
-                // w = r/h keeps 1/r from amplifying noise there.
+                // radial hoop force fades ((sigma_rr - sigma_tt)/r -> 0, the two
+                // equal on the axis): a blend by w = r/h keeps 1/r from
+                // amplifying noise there.
                 let w = (rr / h).min(1.0);
                 let hoop = w * p.vx[i] / rr + (1.0 - w) * r.grad_v[0][0];
                 r.d_out = hoop;
                 r.drho -= rho * hoop;
                 r.ax += w * (srr - stt) / (rho * rr);
-                r.ay += w * srz / (rho * rr);
+                // The axial one is kept whole: sigma_rz is odd in r, so
+                // sigma_rz/r -> d sigma_rz/dr, half the shear that holds a ring
+                // on the axis, not 0. Faded, a flat punch held at rest let the
+                // column along the axis slide away from it at 2-3 m/s,
+                // feeding noise and relaxing the held stress (README, SPH).
+                r.ay += srz / (rho * rr);
                 // The hoop forces' work leaves the internal energy, so the total
                 // is conserved; with the pair term's r_j/r_i this sums to the hoop
                 // stress power sigma_tt v_r / (rho r) in the continuum.
-                r.de -= w * (p.vx[i] * (srr - stt) + p.vy[i] * srz) / (rho * rr);
+                r.de -= (w * p.vx[i] * (srr - stt) + p.vy[i] * srz) / (rho * rr);
             }
             if p.absorb[i] != Absorb::No {
                 // Dashpots at the particle's state velocity; c from the
@@ -1621,6 +1627,28 @@ mod tests {
                 r[c].ax
             );
             assert!(r[c].ay.abs() < 1e-6 * want);
+        }
+        // A shear S_rz = k r, odd in r as symmetry demands: the axial divergence
+        // d S_rz/dr + S_rz/r = 2 k at every ring, the innermost included (the
+        // axial hoop force must not fade there: it is half of the shear's push).
+        let mut p = Particles::rings(20, 21, dx, 0.0, 2710.0);
+        let k = 1e11;
+        for i in 0..p.len() {
+            p.s[i] = [0.0, 0.0, k * p.x[i]];
+        }
+        let sim = Simulation::new(p, dx, solid(), axisymmetric()).unwrap();
+        let ext = sim.with_ghosts(&sim.particles, &sim.ghost_map(&sim.particles), (0.0, 0.0));
+        let nb = Neighbours::build(&ext.x, &ext.y, sim.kernel.support(), 1);
+        let r = sim.rates(&ext, &nb, sim.particles.len(), &[], 0.0);
+        let want = 2.0 * k / 2710.0;
+        for ring in 0..15 {
+            let c = 10 * 20 + ring;
+            assert!(
+                (r[c].ay / want - 1.0).abs() < 0.01,
+                "a_z at ring {ring}: {} vs {want}",
+                r[c].ay
+            );
+            assert!(r[c].ax.abs() < 1e-6 * want, "a_r at ring {ring}: {}", r[c].ax);
         }
         assert!(Simulation::new(
             Particles::lattice(3, 3, dx, 0.0, 0.0, 2710.0),
