@@ -3,16 +3,18 @@
 //! speed to a depth, then, if asked, slowed linearly to rest and held still
 //! ([`penfit::sph::indentation::Drive`]). It prints the mean interface stress
 //! F/(pi R^2) in eight depth windows of the constant-speed part, over its
-//! last 40%, and over the second half of the hold. Shaw's Table 2 has
-//! 1.45-1.48 GPa when the nose comes to rest; Bishop's A0 Y0 is 1.4535 GPa.
+//! last 40%, and over each quarter and the second half of the hold. Shaw's
+//! Table 2 has 1.45-1.48 GPa when the nose comes to rest; Bishop's A0 Y0 is
+//! 1.4535 GPa.
 //!
 //! ```text
-//! cargo run --release --example indent -- SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US]
+//! cargo run --release --example indent -- SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US] [rigid]
 //! cargo run --release --example indent -- 0.4 100 16 1 2 20
-//! cargo run --release --example indent -- 0.4 50 8 1 2 20 40 100
+//! cargo run --release --example indent -- 0.4 50 8 1 2 20 40 100 rigid
 //! ```
-//! The target is twice as thick as its radius, with absorbing side and bottom,
-//! and the shots' default tension cutoff (1.5 GPa).
+//! The target is twice as thick as its radius, with absorbing side and bottom
+//! (or, with `rigid`, a free side on a rigid support), and the shots' default
+//! tension cutoff (1.5 GPa).
 
 use penfit::nose::{Flat, Nose};
 use penfit::sph::indentation::Drive;
@@ -20,9 +22,17 @@ use penfit::sph::penetration::{aluminium, Penetration, DEFAULT_TENSION_CUTOFF};
 use penfit::sph::solid::Material;
 
 fn main() -> Result<(), String> {
-    const USAGE: &str = "usage: indent SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US]";
-    let a: Vec<f64> = std::env::args()
-        .skip(1)
+    const USAGE: &str =
+        "usage: indent SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US] [rigid]";
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    // A free side and a rigid support instead of the absorbing walls, which
+    // carry a static load only by letting the target drift (README, SPH).
+    let rigid = args.last().is_some_and(|x| x == "rigid");
+    if rigid {
+        args.pop();
+    }
+    let a: Vec<f64> = args
+        .iter()
         .map(|x| x.parse::<f64>().map_err(|e| format!("{x:?}: {e}; {USAGE}")))
         .collect::<Result<_, _>>()?;
     let (&[dx, speed, depth, alpha, beta, radius], (ramp, hold)) = match a.len() {
@@ -47,7 +57,7 @@ fn main() -> Result<(), String> {
         cfl: 0.3,
         viscosity: (alpha, beta),
         acceleration_correction: 0.0,
-        absorbing: true,
+        absorbing: !rigid,
     };
     let drive = Drive {
         depth: depth * 1e-3,
@@ -69,10 +79,20 @@ fn main() -> Result<(), String> {
     }
     println!("mean over the last 40%: {:.3} GPa", window(0.6 * depth, depth));
     if hold > 0.0 {
-        let rest_from = t_drive + drive.ramp + 0.5 * drive.hold;
+        let rest = t_drive + drive.ramp;
+        // The held stress is not steady (README, SPH): in quarters of the hold.
+        for q in 0..4 {
+            let (lo, hi) = (rest + q as f64 * hold * 0.25e-6, rest + (q + 1) as f64 * hold * 0.25e-6);
+            println!(
+                "held at rest, {:5.1}-{:5.1} us into the hold: {:.3} GPa",
+                (lo - rest) * 1e6,
+                (hi - rest) * 1e6,
+                mean(&|x| x.time > lo && x.time <= hi)
+            );
+        }
         println!(
             "held at rest, second half of the hold: {:.3} GPa",
-            mean(&|x| x.time > rest_from)
+            mean(&|x| x.time > rest + 0.5 * drive.hold)
         );
     }
     println!("({:.1} s)", start.elapsed().as_secs_f64());
