@@ -81,8 +81,9 @@ fn main() -> Result<(), String> {
     if hold > 0.0 {
         let rest = t_drive + drive.ramp;
         // The held stress is not steady (README, SPH): in quarters of the hold.
+        let quarter = 0.25 * drive.hold;
         for q in 0..4 {
-            let (lo, hi) = (rest + q as f64 * hold * 0.25e-6, rest + (q + 1) as f64 * hold * 0.25e-6);
+            let (lo, hi) = (rest + q as f64 * quarter, rest + (q + 1) as f64 * quarter);
             println!(
                 "held at rest, {:5.1}-{:5.1} us into the hold: {:.3} GPa",
                 (lo - rest) * 1e6,
