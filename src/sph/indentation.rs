@@ -95,7 +95,9 @@ impl Penetration {
     ///
     /// Measured (README, SPH section): while the punch moves, the stress
     /// grows with the speed (the artificial viscosity's share); held at rest
-    /// it falls to well under A0 Y0.
+    /// it keeps falling, to well under A0 Y0 (absorbing walls carry a static
+    /// load only by letting the target drift away, so a held study wants
+    /// `absorbing: false`).
     ///
     /// # Errors
     /// As [`Penetration::run`], and [`Drive::validate`]'s.
