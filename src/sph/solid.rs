@@ -1577,15 +1577,21 @@ mod tests {
         // the hoop rate v_r/r), at every ring, the innermost included (mirror
         // ghosts complete its kernel).
         let dx = 1e-3;
-        let mut p = Particles::rings(20, 21, dx, 0.0, 2710.0);
+        // 20 rings by 21 layers at rest, `set` on each particle, and their rates
+        // with the axis ghosts.
+        let rates_of = |set: &dyn Fn(&mut Particles, usize)| {
+            let mut p = Particles::rings(20, 21, dx, 0.0, 2710.0);
+            for i in 0..p.len() {
+                set(&mut p, i);
+            }
+            let sim = Simulation::new(p, dx, solid(), axisymmetric()).unwrap();
+            let ext = sim.with_ghosts(&sim.particles, &sim.ghost_map(&sim.particles), (0.0, 0.0));
+            let nb = Neighbours::build(&ext.x, &ext.y, sim.kernel.support(), 1);
+            let r = sim.rates(&ext, &nb, sim.particles.len(), &[], 0.0);
+            (sim, r)
+        };
         let a = 1e3;
-        for i in 0..p.len() {
-            p.vx[i] = a * p.x[i];
-        }
-        let sim = Simulation::new(p, dx, solid(), axisymmetric()).unwrap();
-        let ext = sim.with_ghosts(&sim.particles, &sim.ghost_map(&sim.particles), (0.0, 0.0));
-        let nb = Neighbours::build(&ext.x, &ext.y, sim.kernel.support(), 1);
-        let r = sim.rates(&ext, &nb, sim.particles.len(), &[], 0.0);
+        let (sim, r) = rates_of(&|p, i| p.vx[i] = a * p.x[i]);
         for ring in 0..15 {
             let c = 10 * 20 + ring;
             // v_r/r exactly off the axis; within h of it, blended with dv_r/dr.
@@ -1609,15 +1615,8 @@ mod tests {
         }
         // A uniform deviator S_rr = s, S_zz = 0 (so S_tt = -s): the divergence in
         // cylindrical coordinates is (sigma_rr - sigma_tt)/r = 2 s / r.
-        let mut p = Particles::rings(20, 21, dx, 0.0, 2710.0);
         let s = 1e8;
-        for i in 0..p.len() {
-            p.s[i] = [s, 0.0, 0.0];
-        }
-        let sim = Simulation::new(p, dx, solid(), axisymmetric()).unwrap();
-        let ext = sim.with_ghosts(&sim.particles, &sim.ghost_map(&sim.particles), (0.0, 0.0));
-        let nb = Neighbours::build(&ext.x, &ext.y, sim.kernel.support(), 1);
-        let r = sim.rates(&ext, &nb, sim.particles.len(), &[], 0.0);
+        let (sim, r) = rates_of(&|p, i| p.s[i] = [s, 0.0, 0.0]);
         for ring in 3..15 {
             let c = 10 * 20 + ring;
             let want = 2.0 * s / (2710.0 * sim.particles.x[c]);
@@ -1631,15 +1630,8 @@ mod tests {
         // A shear S_rz = k r, odd in r as symmetry demands: the axial divergence
         // d S_rz/dr + S_rz/r = 2 k at every ring, the innermost included (the
         // axial hoop force must not fade there: it is half of the shear's push).
-        let mut p = Particles::rings(20, 21, dx, 0.0, 2710.0);
         let k = 1e11;
-        for i in 0..p.len() {
-            p.s[i] = [0.0, 0.0, k * p.x[i]];
-        }
-        let sim = Simulation::new(p, dx, solid(), axisymmetric()).unwrap();
-        let ext = sim.with_ghosts(&sim.particles, &sim.ghost_map(&sim.particles), (0.0, 0.0));
-        let nb = Neighbours::build(&ext.x, &ext.y, sim.kernel.support(), 1);
-        let r = sim.rates(&ext, &nb, sim.particles.len(), &[], 0.0);
+        let (_, r) = rates_of(&|p, i| p.s[i] = [0.0, 0.0, k * p.x[i]]);
         let want = 2.0 * k / 2710.0;
         for ring in 0..15 {
             let c = 10 * 20 + ring;
