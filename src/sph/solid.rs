@@ -1113,16 +1113,26 @@ impl Simulation {
                 r.d_out = hoop;
                 r.drho -= rho * hoop;
                 r.ax += w * (srr - stt) / (rho * rr);
-                // The axial one is kept whole: sigma_rz is odd in r, so
+                // The axial one must not fade: sigma_rz is odd in r, so
                 // sigma_rz/r -> d sigma_rz/dr, half the shear that holds a ring
                 // on the axis, not 0. Faded, a flat punch held at rest let the
                 // column along the axis slide away from it at 2-3 m/s,
                 // feeding noise and relaxing the held stress (README, SPH).
-                r.ay += srz / (rho * rr);
+                // Within h of the axis it blends, by the same w, into that
+                // limit, d sigma_rz/dr from i's neighbours (the axis mirrors
+                // carry -S_rz), so 1/r does not amplify the inner rings' noise
+                // either: kept whole, aluminium-1 at 2.5 km/s lost a finite
+                // state at CFL 0.3.
+                let shear = if w < 1.0 {
+                    w * srz / rr + (1.0 - w) * self.d_dr_shear(p, nb, &pre, i)
+                } else {
+                    srz / rr
+                };
+                r.ay += shear / rho;
                 // The hoop forces' work leaves the internal energy, so the total
                 // is conserved; with the pair term's r_j/r_i this sums to the hoop
                 // stress power sigma_tt v_r / (rho r) in the continuum.
-                r.de -= (w * p.vx[i] * (srr - stt) + p.vy[i] * srz) / (rho * rr);
+                r.de -= (w * p.vx[i] * (srr - stt) / rr + p.vy[i] * shear) / rho;
             }
             if p.absorb[i] != Absorb::No {
                 // Dashpots at the particle's state velocity; c from the
@@ -1148,6 +1158,23 @@ impl Simulation {
             r
         };
         par_map(n, threads, post)
+    }
+
+    /// d S_rz/dr at particle i, sum_j V_j (S_rz,j - S_rz,i) dW/dr_i over its
+    /// neighbours, ghosts included (the same SPH gradient as grad v's).
+    fn d_dr_shear(&self, p: &Particles, nb: &Neighbours, pre: &[Pre], i: usize) -> f64 {
+        let si = p.s[i][2];
+        let mut d = 0.0;
+        for &j in nb.of(i) {
+            let j = j as usize;
+            let (dx, dy) = (p.x[i] - p.x[j], p.y[i] - p.y[j]);
+            let dist = (dx * dx + dy * dy).sqrt();
+            if dist == 0.0 {
+                continue;
+            }
+            d += pre[j].vol * (p.s[j][2] - si) * self.kernel.dw_dr(dist) / dist * dx;
+        }
+        d
     }
 
     /// Shaw and Reid's (2009) acceleration correction on the summed rates of
