@@ -399,8 +399,9 @@ enum Ghost {
     Nose,
     /// That, mirrored across the axis too.
     NoseMirror,
-    /// Mirrored across the shank's side r = R, above a curved nose's shoulder:
-    /// material that slid up the nose meets the side there.
+    /// Mirrored across the shank's side r = R, above a curved nose's shoulder
+    /// (material that slid up the nose meets the side there) or above a flat
+    /// face's images (the crater wall closes on the shank).
     Side,
 }
 
@@ -853,6 +854,14 @@ impl Simulation {
                         map.push((i, Ghost::MirrorWall));
                     }
                 }
+                // Beside the shank (or just inside it), above where the face's
+                // images end: the crater wall that closes on the shank meets
+                // its side there. Below face + reach the face's images already
+                // fill the shank, so each place in it is filled once.
+                let side = p.x[i] - punch.radius;
+                if p.y[i] >= punch.face + reach && side > -0.5 * reach && side < reach {
+                    map.push((i, Ghost::Side));
+                }
             }
         }
         map
@@ -863,10 +872,15 @@ impl Simulation {
     fn with_ghosts(&self, p: &Particles, map: &[(usize, Ghost)], punch: (f64, f64)) -> Particles {
         let mut out = p.clone_with_room(map.len());
         for &(i, g) in map {
-            if let (Ghost::Side, Some(nose)) = (g, &self.nose) {
+            if let Ghost::Side = g {
                 // Across r = R: the radial velocity reflected (the side does not
                 // move radially), the axial kept (free slip), S_rz's sign.
-                let x = 2.0 * nose.radius() - p.x[i];
+                let radius = match (&self.nose, &self.punch) {
+                    (Some(nose), _) => nose.radius(),
+                    (None, Some(punch)) => punch.radius,
+                    (None, None) => continue,
+                };
+                let x = 2.0 * radius - p.x[i];
                 let mass = p.mass[i] * x.abs() / p.x[i];
                 out.push_ghost(
                     p,
@@ -917,7 +931,7 @@ impl Simulation {
                     2.0 * punch.1 - p.vy[i],
                     p.s[i][2],
                 ),
-                // Without a nose surface there are no nose or side ghosts.
+                // Without a nose surface there are no nose ghosts.
                 Ghost::Nose | Ghost::NoseMirror | Ghost::Side => continue,
             };
             out.push_ghost(p, i, [x, y, vx, vy], p.mass[i], [p.s[i][0], p.s[i][1], s2]);
@@ -1508,7 +1522,17 @@ mod tests {
     /// p0 pi R^2. Uniform pressure pushes any body of revolution by p0 times its
     /// projected area, whatever its nose.
     fn hydrostatic_force_ratio(nose: Option<&crate::nose::Nose>, dx: f64) -> f64 {
-        let radius = 3.2e-3;
+        let (sim, r, p0) = hydrostatic(nose, dx);
+        Simulation::punch_force(&sim.particles, &r) / (p0 * std::f64::consts::PI * HYDROSTATIC_RADIUS.powi(2))
+    }
+
+    /// The shank's radius in [`hydrostatic`] (m).
+    const HYDROSTATIC_RADIUS: f64 = 3.2e-3;
+
+    /// The set-up of [`hydrostatic_force_ratio`]: the simulation with its punch,
+    /// the particles' rates and the uniform pressure p0 (Pa).
+    fn hydrostatic(nose: Option<&crate::nose::Nose>, dx: f64) -> (Simulation, Vec<Rates>, f64) {
+        let radius = HYDROSTATIC_RADIUS;
         let tip = -12e-3;
         let surface = nose.map(|n| NoseSurface::new(n, radius).unwrap());
         let (nr, nz) = ((24e-3 / dx) as usize, (32e-3 / dx) as usize);
@@ -1545,7 +1569,35 @@ mod tests {
         let nb = Neighbours::build_forward(&ext.x, &ext.y, sim.kernel.support(), 1, n);
         let r = sim.rates(&ext, &nb, n, &walls, 0.0);
         let p0 = solid().eos.pressure(2710.0 * 1.01, 0.0);
-        Simulation::punch_force(&sim.particles, &r) / (p0 * std::f64::consts::PI * radius * radius)
+        (sim, r, p0)
+    }
+
+    #[test]
+    fn a_uniform_pressure_holds_the_crater_wall_against_a_flat_shank() {
+        // The crater wall beside a flat punch's shank, at uniform pressure p0,
+        // is at rest: the side's mirror ghosts balance the pressure that would
+        // otherwise push the wall's first layers into the shank.
+        let dx = 0.4e-3;
+        let (sim, r, p0) = hydrostatic(None, dx);
+        let (face, reach) = (sim.punch.unwrap().face, sim.kernel.support());
+        // The pressure gradient across one spacing: the scale of the push.
+        let scale = p0 / (2710.0 * dx);
+        let mut checked = 0;
+        for i in 0..sim.particles.len() {
+            let (x, y) = (sim.particles.x[i], sim.particles.y[i]);
+            if x > HYDROSTATIC_RADIUS && x < HYDROSTATIC_RADIUS + 2.0 * dx && y > face + reach && y < -reach {
+                // Without the side's ghosts: -0.87 of the scale on the first
+                // layer, -0.11 on the second (checked).
+                assert!(
+                    r[i].ax.abs() < 1e-9 * scale && r[i].ay.abs() < 1e-9 * scale,
+                    "crater wall at r {x} m, z {y} m: a = ({}, {}) m/s^2, against {scale}",
+                    r[i].ax,
+                    r[i].ay
+                );
+                checked += 1;
+            }
+        }
+        assert!(checked > 40, "{checked} wall particles checked");
     }
 
     #[test]
@@ -1577,11 +1629,14 @@ mod tests {
         // spacing falls (the error is the particles' uneven distance from a
         // surface the lattice does not follow). Measured, F/(p0 pi R^2):
         //   spacing  flat   hemisphere  cone 30 deg  ogive CRH 3
-        //   0.8 mm   0.886  1.240       1.328        1.382
-        //   0.4 mm   0.934  0.815       1.175        1.144
-        //   0.2 mm   0.961  0.905       1.040        0.979
+        //   0.8 mm   1.024  1.240       1.328        1.382
+        //   0.4 mm   0.999  0.815       1.175        1.144
+        //   0.2 mm   0.993  0.905       1.040        0.979
         // so curved-nose runs need 0.2 mm (R/16) for a contact force within
-        // 10% (README, SPH section).
+        // 10% (README, SPH section). The flat face's follows the lattice; it
+        // read 0.886, 0.934 and 0.961 before its shank had side ghosts, which
+        // fill the shank above the face's images, so each place in the
+        // projectile is filled once.
         use crate::nose::{Cone, Hemisphere, Nose, Ogive};
         let noses = [
             None,
@@ -1593,6 +1648,7 @@ mod tests {
             for nose in &noses {
                 let ratio = hydrostatic_force_ratio(nose.as_ref(), dx);
                 let name = nose.as_ref().map_or("flat face".to_string(), |n| n.describe());
+                let tol = if nose.is_none() { 0.01 } else { tol };
                 assert!((ratio - 1.0).abs() < tol, "{name} at {dx} m: F / (p0 pi R^2) = {ratio}");
             }
         }
