@@ -11,7 +11,11 @@
 //! cargo run --release --example indent -- SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US] [rigid]
 //! cargo run --release --example indent -- 0.4 100 16 1 2 20
 //! cargo run --release --example indent -- 0.4 50 8 1 2 20 40 100 rigid
+//! cargo run --release --example indent -- 0.4 50 16 1 2 40 40 200 rigid
 //! ```
+//! The last is the README's at-rest check (1,219 s on 2 cores shared with
+//! another run): the 40 mm radius matters, since a 20 mm one holds 9% less
+//! (README, SPH).
 //! The target is twice as thick as its radius, with absorbing side and bottom
 //! (or, with `rigid`, a free side on a rigid support), and the shots' default
 //! tension cutoff (1.5 GPa).

@@ -95,8 +95,10 @@ impl Penetration {
     ///
     /// Measured (README, SPH section): while the punch moves, the stress
     /// grows with the speed (the artificial viscosity's share); held at rest
-    /// it keeps falling, to well under A0 Y0 (absorbing walls carry a static
-    /// load only by letting the target drift away, so a held study wants
+    /// on a rigid support in a 40 x 80 mm target it is within 5% of A0 Y0
+    /// over 100-200 us of the hold, still falling by about 1% per 50 us, and
+    /// 9-17% low in a 20 x 40 mm one (absorbing walls carry a static load
+    /// only by letting the target drift away, so a held study wants
     /// `absorbing: false`).
     ///
     /// # Errors
