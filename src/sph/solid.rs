@@ -1583,16 +1583,16 @@ mod tests {
         // The pressure gradient across one spacing: the scale of the push.
         let scale = p0 / (2710.0 * dx);
         let mut checked = 0;
-        for i in 0..sim.particles.len() {
+        for (i, ri) in r.iter().enumerate() {
             let (x, y) = (sim.particles.x[i], sim.particles.y[i]);
             if x > HYDROSTATIC_RADIUS && x < HYDROSTATIC_RADIUS + 2.0 * dx && y > face + reach && y < -reach {
                 // Without the side's ghosts: -0.87 of the scale on the first
                 // layer, -0.11 on the second (checked).
                 assert!(
-                    r[i].ax.abs() < 1e-9 * scale && r[i].ay.abs() < 1e-9 * scale,
+                    ri.ax.abs() < 1e-9 * scale && ri.ay.abs() < 1e-9 * scale,
                     "crater wall at r {x} m, z {y} m: a = ({}, {}) m/s^2, against {scale}",
-                    r[i].ax,
-                    r[i].ay
+                    ri.ax,
+                    ri.ay
                 );
                 checked += 1;
             }
