@@ -3,19 +3,24 @@
 //! speed to a depth, then, if asked, slowed linearly to rest and held still
 //! ([`penfit::sph::indentation::Drive`]). It prints the mean interface stress
 //! F/(pi R^2) in eight depth windows of the constant-speed part, over its
-//! last 40%, and over each quarter and the second half of the hold. Shaw's
-//! Table 2 has 1.45-1.48 GPa when the nose comes to rest; Bishop's A0 Y0 is
-//! 1.4535 GPa.
+//! last 40%, and over each quarter and the second half of the hold, with
+//! the target's mean kinetic energy and the plastic work, the viscosity's
+//! work and what the hold's damping took in each quarter. Shaw's Table 2 has
+//! 1.45-1.48 GPa when the nose comes to rest; Bishop's A0 Y0 is 1.4535 GPa.
 //!
 //! ```text
-//! cargo run --release --example indent -- SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US] [rigid]
+//! cargo run --release --example indent -- SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US [DAMPING_PER_MS]] [rigid] [as=EPS] [cutoff=GPA]
 //! cargo run --release --example indent -- 0.4 100 16 1 2 20
-//! cargo run --release --example indent -- 0.4 50 8 1 2 20 40 100 rigid
+//! cargo run --release --example indent -- 0.4 50 24 1 2 20 40 200 100 rigid
+//! cargo run --release --example indent -- 0.4 50 24 1 2 20 40 200 rigid as=0.15
 //! cargo run --release --example indent -- 0.4 50 16 1 2 40 40 200 rigid
 //! ```
 //! The last is the README's at-rest check (1,219 s on 2 cores shared with
 //! another run): the 40 mm radius matters, since a 20 mm one holds 9% less
-//! (README, SPH).
+//! (README, SPH). DAMPING_PER_MS damps the target's velocities during the
+//! hold ([`penfit::sph::indentation::Drive::damping`], in 1/ms); `as=` sets
+//! the artificial stress's coefficient (0.3, the shots', unless given) and
+//! `cutoff=` the tension cutoff in GPa (`inf` for none).
 //! The target is twice as thick as its radius, with absorbing side and bottom
 //! (or, with `rigid`, a free side on a rigid support), and the shots' default
 //! tension cutoff (1.5 GPa).
@@ -27,27 +32,39 @@ use penfit::sph::solid::Material;
 
 fn main() -> Result<(), String> {
     const USAGE: &str =
-        "usage: indent SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US] [rigid]";
-    let mut args: Vec<String> = std::env::args().skip(1).collect();
+        "usage: indent SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US [DAMPING_PER_MS]] [rigid] [as=EPS] [cutoff=GPA]";
     // A free side and a rigid support instead of the absorbing walls, which
-    // carry a static load only by letting the target drift (README, SPH).
-    let rigid = args.last().is_some_and(|x| x == "rigid");
-    if rigid {
-        args.pop();
+    // carry a static load only by letting the target drift (README, SPH);
+    // the artificial stress's coefficient (0.3 unless given) and the tension
+    // cutoff (1.5 GPa unless given; inf for none).
+    let (mut rigid, mut eps, mut cutoff) = (false, 0.3, DEFAULT_TENSION_CUTOFF);
+    let mut numbers = Vec::new();
+    for x in std::env::args().skip(1) {
+        let value = |v: &str| v.parse::<f64>().map_err(|e| format!("{x:?}: {e}; {USAGE}"));
+        if x == "rigid" {
+            rigid = true;
+        } else if let Some(v) = x.strip_prefix("as=") {
+            eps = value(v)?;
+        } else if let Some(v) = x.strip_prefix("cutoff=") {
+            cutoff = value(v)? * 1e9;
+        } else {
+            numbers.push(x);
+        }
     }
-    let a: Vec<f64> = args
+    let a: Vec<f64> = numbers
         .iter()
         .map(|x| x.parse::<f64>().map_err(|e| format!("{x:?}: {e}; {USAGE}")))
         .collect::<Result<_, _>>()?;
-    let (&[dx, speed, depth, alpha, beta, radius], (ramp, hold)) = match a.len() {
-        6 => (a.first_chunk::<6>().ok_or(USAGE)?, (0.0, 0.0)),
-        8 => (a.first_chunk::<6>().ok_or(USAGE)?, (a[6], a[7])),
+    let (&[dx, speed, depth, alpha, beta, radius], (ramp, hold, damping)) = match a.len() {
+        6 => (a.first_chunk::<6>().ok_or(USAGE)?, (0.0, 0.0, 0.0)),
+        8 => (a.first_chunk::<6>().ok_or(USAGE)?, (a[6], a[7], 0.0)),
+        9 => (a.first_chunk::<6>().ok_or(USAGE)?, (a[6], a[7], a[8])),
         _ => return Err(USAGE.into()),
     };
     let scene = Penetration {
         // The shots' default tension floor, as `sph run` uses.
         material: Material {
-            tension_cutoff: DEFAULT_TENSION_CUTOFF,
+            tension_cutoff: cutoff,
             ..aluminium(0.4e9)
         },
         mass: 1.0,
@@ -61,12 +78,14 @@ fn main() -> Result<(), String> {
         cfl: 0.3,
         viscosity: (alpha, beta),
         acceleration_correction: 0.0,
+        artificial_stress: eps,
         absorbing: !rigid,
     };
     let drive = Drive {
         depth: depth * 1e-3,
         ramp: ramp * 1e-6,
         hold: hold * 1e-6,
+        damping: damping * 1e3,
     };
     let start = std::time::Instant::now();
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
@@ -86,13 +105,22 @@ fn main() -> Result<(), String> {
         let rest = t_drive + drive.ramp;
         // The held stress is not steady (README, SPH): in quarters of the hold.
         let quarter = 0.25 * drive.hold;
+        // The energies at the last sample at or before time t.
+        let at = |t: f64| *series.iter().rev().find(|x| x.time <= t).unwrap_or(&series[0]);
         for q in 0..4 {
             let (lo, hi) = (rest + q as f64 * quarter, rest + (q + 1) as f64 * quarter);
+            let (a, b) = (at(lo), at(hi));
+            let kinetic = series.iter().filter(|x| x.time > lo && x.time <= hi).map(|x| x.kinetic);
+            let (n, sum) = kinetic.fold((0usize, 0.0), |(n, s), k| (n + 1, s + k));
             println!(
-                "held at rest, {:5.1}-{:5.1} us into the hold: {:.3} GPa",
+                "held at rest, {:5.1}-{:5.1} us into the hold: {:.3} GPa; target kinetic {:.3} J (mean), plastic work {:.3} J, viscous {:.3} J, damped {:.3} J in the quarter",
                 (lo - rest) * 1e6,
                 (hi - rest) * 1e6,
-                mean(&|x| x.time > lo && x.time <= hi)
+                mean(&|x| x.time > lo && x.time <= hi),
+                sum / n.max(1) as f64,
+                b.plastic - a.plastic,
+                b.viscous - a.viscous,
+                b.damped - a.damped,
             );
         }
         println!(

@@ -210,6 +210,7 @@ fn coarse_al1(nose: penfit::nose::Nose, speed: f64) -> penfit::sph::penetration:
         cfl: 0.3,
         viscosity: (1.0, 2.0),
         acceleration_correction: 0.0,
+        artificial_stress: 0.3,
         absorbing: true,
     }
 }
@@ -496,6 +497,17 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
         assert!(err.contains(want), "{flag} {value}: {err}");
         assert!(!dir.path().join("x_shots.csv").exists());
     }
+    for value in ["-0.1", "NaN"] {
+        let err = sph_run_al1_refused(
+            &["--speed", "1km/s", &format!("--artificial-stress={value}")],
+            dir.path(),
+        );
+        assert!(
+            err.contains("artificial stress coefficient") && err.contains(">= 0"),
+            "{value}: {err}"
+        );
+        assert!(!dir.path().join("x_shots.csv").exists());
+    }
 }
 
 #[test]
@@ -593,6 +605,7 @@ fn a_driven_punch_follows_its_programme_and_is_held_at_rest() {
         cfl: 0.3,
         viscosity: (1.0, 2.0),
         acceleration_correction: 0.0,
+        artificial_stress: 0.3,
         absorbing: true,
     };
     assert!(scene
@@ -604,6 +617,7 @@ fn a_driven_punch_follows_its_programme_and_is_held_at_rest() {
         depth: 0.004,
         ramp: 10e-6,
         hold: 10e-6,
+        damping: 0.0,
     };
     let s = scene.indent(&drive, 2).unwrap();
     assert!(s.windows(2).all(|w| w[1].time > w[0].time && w[1].depth >= w[0].depth));
@@ -624,6 +638,79 @@ fn a_driven_punch_follows_its_programme_and_is_held_at_rest() {
     assert!(
         rest > 0.1e9 && rest < push,
         "at rest {rest:e} Pa against {push:e} Pa moving"
+    );
+}
+
+#[test]
+fn a_held_punch_books_its_work_and_the_hold_damping_takes_only_kinetic_energy() {
+    // A driven punch on a rigid support (no absorbing walls, so nothing leaves),
+    // with the shots' tension cutoff: its work on the target, F v dt summed, is
+    // the target's kinetic and internal energy plus what the hold's damping
+    // took. The damping (dynamic relaxation, 2e5/s here) takes the target's
+    // ringing, so over the last 5 us of the hold the target moves less than
+    // undamped, and what it took is booked.
+    use penfit::nose::{Flat, Nose};
+    use penfit::sph::indentation::{Drive, IndentSample};
+    use penfit::sph::penetration::{aluminium, Penetration, DEFAULT_TENSION_CUTOFF};
+    use penfit::sph::solid::Material;
+    let scene = Penetration {
+        material: Material {
+            tension_cutoff: DEFAULT_TENSION_CUTOFF,
+            ..aluminium(0.4e9)
+        },
+        mass: 1.0,
+        diameter: 6.4e-3,
+        nose: Nose::Flat(Flat),
+        speed: 100.0,
+        spacing: 0.8e-3,
+        target_radius: 0.0128,
+        target_depth: 0.0256,
+        max_time: 1.0,
+        cfl: 0.3,
+        viscosity: (1.0, 2.0),
+        acceleration_correction: 0.0,
+        artificial_stress: 0.3,
+        absorbing: false,
+    };
+    let run = |damping: f64| {
+        let drive = Drive {
+            depth: 0.002,
+            ramp: 10e-6,
+            hold: 20e-6,
+            damping,
+        };
+        let s = scene.indent(&drive, 2).unwrap();
+        let end = drive.duration(scene.speed);
+        let late: Vec<f64> = s.iter().filter(|x| x.time > end - 5e-6).map(|x| x.kinetic).collect();
+        (*s.last().unwrap(), late.iter().sum::<f64>() / late.len() as f64)
+    };
+    let ((free, free_late), (damped, damped_late)) = (run(0.0), run(2e5));
+    let show = |s: &IndentSample| {
+        format!(
+            "work {:.3} J, kinetic {:.4} J, internal {:.3} J, damped {:.4} J, plastic {:.3} J, viscous {:.3} J",
+            s.work, s.kinetic, s.internal, s.damped, s.plastic, s.viscous
+        )
+    };
+    eprintln!("undamped: {}; last 5 us kinetic {free_late:.4} J", show(&free));
+    eprintln!("damped: {}; last 5 us kinetic {damped_late:.4} J", show(&damped));
+    for (what, s) in [("undamped", free), ("damped", damped)] {
+        let books = s.kinetic + s.internal + s.damped;
+        assert!(s.work > 1.0, "{what}: the punch does work: {}", show(&s));
+        assert!(
+            (books / s.work - 1.0).abs() < 0.01,
+            "{what}: kinetic + internal + damped {books} J: {}",
+            show(&s)
+        );
+        // (The plastic and viscous works are booked in the pair form, which
+        // also carries energy between rings, so they are not bounded by the
+        // internal energy: README, SPH.)
+        assert!(s.plastic > 0.0 && s.viscous > 0.0, "{what}: {}", show(&s));
+    }
+    assert_eq!(free.damped, 0.0);
+    assert!(damped.damped > 0.0, "the damping takes energy: {}", show(&damped));
+    assert!(
+        damped_late < 0.5 * free_late,
+        "the target rings less: kinetic {damped_late} J damped against {free_late} J"
     );
 }
 

@@ -23,6 +23,16 @@ pub struct Drive {
     pub ramp: f64,
     /// Time held at rest after the ramp (s, >= 0).
     pub hold: f64,
+    /// Mass-proportional damping of the target's velocities during the hold
+    /// (1/s, >= 0; 0 for none): each step multiplies every particle's velocity
+    /// by exp(-damping dt), booked as [`IndentSample::damped`]. This is dynamic
+    /// relaxation, the explicit codes' way to a static state: the force is
+    /// zero at rest, so the static solution is unchanged, but the target's
+    /// elastic ringing, which the artificial viscosity hardly damps, dies out.
+    /// Measured (README, SPH: at rest): at 1e5/s it cut the held target's
+    /// kinetic energy about fivefold and left the held stress's creep as it
+    /// was, so the ringing does not drive the creep.
+    pub damping: f64,
 }
 
 impl Drive {
@@ -32,6 +42,7 @@ impl Drive {
             depth,
             ramp: 0.0,
             hold: 0.0,
+            damping: 0.0,
         }
     }
 
@@ -52,6 +63,12 @@ impl Drive {
                     "indentation {what} time {v} s: expected a finite time >= 0"
                 )));
             }
+        }
+        if !(self.damping.is_finite() && self.damping >= 0.0) {
+            return Err(SphError::Parameter(format!(
+                "hold damping {} 1/s: expected a finite rate >= 0",
+                self.damping
+            )));
         }
         Ok(())
     }
@@ -86,6 +103,18 @@ pub struct IndentSample {
     /// The interface stress F/(pi D^2/4) (Pa), F the particles' push on the
     /// punch over that step.
     pub stress: f64,
+    /// The punch's work on the target so far, the sum of F v dt (J).
+    pub work: f64,
+    /// The target's kinetic energy (J).
+    pub kinetic: f64,
+    /// The target's internal energy, strain energy and heat (J).
+    pub internal: f64,
+    /// Plastic work so far (J).
+    pub plastic: f64,
+    /// The artificial viscosity's work so far (J).
+    pub viscous: f64,
+    /// Kinetic energy taken by the hold's damping so far (J).
+    pub damped: f64,
 }
 
 impl Penetration {
@@ -95,11 +124,13 @@ impl Penetration {
     ///
     /// Measured (README, SPH section): while the punch moves, the stress
     /// grows with the speed (the artificial viscosity's share); held at rest
-    /// on a rigid support in a 40 x 80 mm target it is within 5% of A0 Y0
-    /// over 100-200 us of the hold, still falling by about 1% per 50 us, and
-    /// 9-17% low in a 20 x 40 mm one (absorbing walls carry a static load
-    /// only by letting the target drift away, so a held study wants
-    /// `absorbing: false`).
+    /// on a rigid support it creeps down, in a 40 x 80 mm target through
+    /// A0 Y0 (1.396 GPa over 100-200 us of the hold, 1.28 GPa at 225-300
+    /// us), and the creep's plastic work grows with the artificial stress's
+    /// coefficient (absorbing walls carry a static load only by letting the
+    /// target drift away, so a held study wants `absorbing: false`). The
+    /// samples carry the punch's work and the target's energies, which close
+    /// with what the hold's damping took (test).
     ///
     /// # Errors
     /// As [`Penetration::run`], and [`Drive::validate`]'s.
@@ -117,6 +148,8 @@ impl Penetration {
         let area = std::f64::consts::PI * scene.diameter * scene.diameter / 4.0;
         // The step is also kept to a tenth of a spacing's travel.
         let travel_step = 0.1 * scene.spacing / scene.speed;
+        let rest = end - drive.hold;
+        let (mut damped, mut work) = (0.0, 0.0);
         let mut out = Vec::new();
         while sim.time < end {
             let speed = drive.speed_at(scene.speed, sim.time);
@@ -124,13 +157,31 @@ impl Penetration {
             let dt = sim.stable_step().min(travel_step).min(end - sim.time);
             sim.step(dt);
             scene.check_finite(&sim)?;
+            work += punch(&mut sim).force * speed * dt;
+            if drive.damping > 0.0 && sim.time > rest {
+                let keep = (-drive.damping * dt).exp();
+                let p = &mut sim.particles;
+                for i in 0..p.len() {
+                    let v2 = p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i];
+                    damped += 0.5 * p.mass[i] * v2 * (1.0 - keep * keep);
+                    p.vx[i] *= keep;
+                    p.vy[i] *= keep;
+                }
+            }
             if sim.steps % 10 == 0 || sim.time >= end {
                 let p = *punch(&mut sim);
+                let energies = sim.energies();
                 out.push(IndentSample {
                     time: sim.time,
                     depth: -p.face,
                     speed,
                     stress: p.force / area,
+                    work,
+                    kinetic: energies.kinetic,
+                    internal: energies.internal,
+                    plastic: energies.plastic,
+                    viscous: energies.viscous,
+                    damped,
                 });
             }
         }
@@ -155,6 +206,7 @@ mod tests {
             depth: 4e-3,
             ramp: 10e-6,
             hold: 5e-6,
+            damping: 0.0,
         };
         let v = 100.0;
         assert_eq!(d.speed_at(v, 0.0), v);
@@ -172,9 +224,14 @@ mod tests {
                 hold: f64::INFINITY,
                 ..d
             },
+            Drive { damping: -1.0, ..d },
+            Drive { damping: f64::NAN, ..d },
         ] {
             let e = bad.validate().unwrap_err().to_string();
-            assert!(e.contains("indentation") && e.contains("expected"), "{e}");
+            assert!(
+                (e.contains("indentation") || e.contains("hold damping")) && e.contains("expected"),
+                "{e}"
+            );
         }
     }
 }

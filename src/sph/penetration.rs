@@ -51,6 +51,10 @@ pub struct Penetration {
     /// Shaw and Reid's acceleration correction of the viscosity, a fraction in
     /// [0, 1] ([`Settings::acceleration_correction`]); 0 (none) by default.
     pub acceleration_correction: f64,
+    /// The artificial stress's coefficient, the tensile instability's control
+    /// ([`Settings::artificial_stress`]); Gray et al.'s 0.3 by default. The
+    /// held flat punch's stress depends on it strongly (README, SPH: at rest).
+    pub artificial_stress: f64,
     /// The target's outer side and bottom absorb outgoing waves (viscous
     /// dashpots, [`Absorb`]), standing in for a semi-infinite target; if false
     /// the side is free and the bottom rests on a rigid support, which
@@ -150,6 +154,7 @@ impl Penetration {
             cfl: Settings::default().cfl,
             viscosity: (Settings::default().alpha, Settings::default().beta),
             acceleration_correction: 0.0,
+            artificial_stress: Settings::default().artificial_stress,
             absorbing: true,
         };
         p.validate()?;
@@ -229,6 +234,7 @@ impl Penetration {
             alpha: self.viscosity.0,
             beta: self.viscosity.1,
             acceleration_correction: self.acceleration_correction,
+            artificial_stress: self.artificial_stress,
             ..Default::default()
         };
         let mut sim = Simulation::new(target, dx, self.material, settings)?;
@@ -311,6 +317,7 @@ impl Penetration {
             alpha: self.viscosity.0,
             beta: self.viscosity.1,
             acceleration_correction: self.acceleration_correction,
+            artificial_stress: self.artificial_stress,
             ..Default::default()
         }
         .validate()?;

@@ -150,6 +150,12 @@ impl Settings {
                 )));
             }
         }
+        if !(self.artificial_stress.is_finite() && self.artificial_stress >= 0.0) {
+            return Err(SphError::Parameter(format!(
+                "artificial stress coefficient {}: expected a finite value >= 0 (0 for none; Gray et al. use 0.3)",
+                self.artificial_stress
+            )));
+        }
         if !(0.0..=1.0).contains(&self.acceleration_correction) {
             return Err(SphError::Parameter(format!(
                 "acceleration correction {}: expected a fraction in [0, 1] (0 for none, 1 for Shaw and Reid's full correction)",

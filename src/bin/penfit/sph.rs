@@ -137,6 +137,10 @@ pub struct SceneArgs {
     /// it removes (0: none; 1: all of it).
     #[arg(long, default_value_t = 0.0)]
     acceleration_correction: f64,
+    /// The artificial stress's coefficient (Gray, Monaghan and Swift 2001), the
+    /// control of the tensile instability; 0 for none.
+    #[arg(long, default_value_t = 0.3)]
+    artificial_stress: f64,
     /// The most tension the equation of state may give (a spall or hydro
     /// tensile limit), e.g. 2GPa, or `none` (default: 1.5GPa, the library's
     /// `penetration::DEFAULT_TENSION_CUTOFF`). Mie-Gruneisen's expansion branch
@@ -240,6 +244,7 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
     scene.cfl = a.cfl;
     scene.viscosity = (a.alpha, a.beta);
     scene.acceleration_correction = a.acceleration_correction;
+    scene.artificial_stress = a.artificial_stress;
     scene.absorbing = !a.reflecting;
     match a.tension_cutoff.as_deref() {
         None => {}
