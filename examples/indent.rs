@@ -9,7 +9,7 @@
 //! 1.45-1.48 GPa when the nose comes to rest; Bishop's A0 Y0 is 1.4535 GPa.
 //!
 //! ```text
-//! cargo run --release --example indent -- SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US [DAMPING_PER_MS]] [rigid] [as=EPS] [cutoff=GPA]
+//! cargo run --release --example indent -- SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US [DAMPING_PER_MS]] [rigid] [as=EPS] [cutoff=GPA] [map=STEM]
 //! cargo run --release --example indent -- 0.4 100 16 1 2 20
 //! cargo run --release --example indent -- 0.4 50 24 1 2 20 40 200 100 rigid
 //! cargo run --release --example indent -- 0.4 50 24 1 2 20 40 200 rigid as=0.15
@@ -20,7 +20,9 @@
 //! (README, SPH). DAMPING_PER_MS damps the target's velocities during the
 //! hold ([`penfit::sph::indentation::Drive::damping`], in 1/ms); `as=` sets
 //! the artificial stress's coefficient (0.3, the shots', unless given) and
-//! `cutoff=` the tension cutoff in GPa (`inf` for none).
+//! `cutoff=` the tension cutoff in GPa (`inf` for none). `map=STEM` writes the
+//! target's particles when the hold began and at its end (STEM_held.csv,
+//! STEM_end.csv, the shots' snapshot columns, particles in the same order).
 //! The target is twice as thick as its radius, with absorbing side and bottom
 //! (or, with `rigid`, a free side on a rigid support), and the shots' default
 //! tension cutoff (1.5 GPa).
@@ -32,12 +34,13 @@ use penfit::sph::solid::Material;
 
 fn main() -> Result<(), String> {
     const USAGE: &str =
-        "usage: indent SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US [DAMPING_PER_MS]] [rigid] [as=EPS] [cutoff=GPA]";
+        "usage: indent SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US [DAMPING_PER_MS]] [rigid] [as=EPS] [cutoff=GPA] [map=STEM]";
     // A free side and a rigid support instead of the absorbing walls, which
     // carry a static load only by letting the target drift (README, SPH);
     // the artificial stress's coefficient (0.3 unless given) and the tension
     // cutoff (1.5 GPa unless given; inf for none).
     let (mut rigid, mut eps, mut cutoff) = (false, 0.3, DEFAULT_TENSION_CUTOFF);
+    let mut map = None;
     let mut numbers = Vec::new();
     for x in std::env::args().skip(1) {
         let value = |v: &str| v.parse::<f64>().map_err(|e| format!("{x:?}: {e}; {USAGE}"));
@@ -45,6 +48,8 @@ fn main() -> Result<(), String> {
             rigid = true;
         } else if let Some(v) = x.strip_prefix("as=") {
             eps = value(v)?;
+        } else if let Some(v) = x.strip_prefix("map=") {
+            map = Some(v.to_string());
         } else if let Some(v) = x.strip_prefix("cutoff=") {
             cutoff = value(v)? * 1e9;
         } else {
@@ -89,7 +94,20 @@ fn main() -> Result<(), String> {
     };
     let start = std::time::Instant::now();
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let series = scene.indent(&drive, threads).map_err(|e| e.to_string())?;
+    let run = scene.indent_states(&drive, threads).map_err(|e| e.to_string())?;
+    if let Some(stem) = &map {
+        // The target's particles when the hold began and at its end, in the
+        // shots' snapshot form, to map what moved and flowed while held.
+        for (what, state) in [("held", run.held.as_ref()), ("end", Some(&run.end))] {
+            if let Some(p) = state {
+                let file = format!("{stem}_{what}.csv");
+                std::fs::write(&file, penfit::sph::snapshot::csv(p, &scene.material))
+                    .map_err(|e| format!("{file}: {e}"))?;
+                println!("wrote {file}");
+            }
+        }
+    }
+    let series = run.samples;
     let t_drive = drive.depth / speed;
     let mean = |keep: &dyn Fn(&penfit::sph::indentation::IndentSample) -> bool| {
         let w: Vec<f64> = series.iter().filter(|x| keep(x)).map(|x| x.stress).collect();

@@ -619,7 +619,23 @@ fn a_driven_punch_follows_its_programme_and_is_held_at_rest() {
         hold: 10e-6,
         damping: 0.0,
     };
-    let s = scene.indent(&drive, 2).unwrap();
+    let run = scene.indent_states(&drive, 2).unwrap();
+    // The target's state when the hold began: the same particles, whose
+    // plastic strain the hold can only add to.
+    let held = run.held.as_ref().expect("a hold was asked for");
+    assert_eq!(held.len(), run.end.len());
+    assert!(held.plastic_strain.iter().any(|&e| e > 0.0));
+    assert!(held
+        .plastic_strain
+        .iter()
+        .zip(&run.end.plastic_strain)
+        .all(|(a, b)| b >= a));
+    assert!(
+        held.y.iter().zip(&run.end.y).any(|(a, b)| a != b),
+        "the held target still moves"
+    );
+    assert!(scene.indent_states(&Drive::to_depth(0.001), 2).unwrap().held.is_none());
+    let s = run.samples;
     assert!(s.windows(2).all(|w| w[1].time > w[0].time && w[1].depth >= w[0].depth));
     let t_drive = 0.004 / 100.0;
     let moving: Vec<_> = s.iter().filter(|x| x.time <= t_drive).collect();

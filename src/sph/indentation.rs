@@ -9,7 +9,7 @@
 //! artificial viscosity's share (which needs motion) gone.
 
 use super::penetration::Penetration;
-use super::solid::{Punch, Simulation};
+use super::solid::{Particles, Punch, Simulation};
 use super::SphError;
 
 /// A driven punch's programme (SI): at the scene's speed to `depth` (m), then
@@ -135,6 +135,15 @@ impl Penetration {
     /// # Errors
     /// As [`Penetration::run`], and [`Drive::validate`]'s.
     pub fn indent(&self, drive: &Drive, threads: usize) -> Result<Vec<IndentSample>, SphError> {
+        Ok(self.indent_states(drive, threads)?.samples)
+    }
+
+    /// As [`Penetration::indent`], with the target's state when the hold
+    /// began and at the end, to map where it moved and flowed while held.
+    ///
+    /// # Errors
+    /// As [`Penetration::indent`].
+    pub fn indent_states(&self, drive: &Drive, threads: usize) -> Result<Indentation, SphError> {
         drive.validate()?;
         let end = drive.duration(self.speed);
         let scene = Penetration {
@@ -150,9 +159,13 @@ impl Penetration {
         let travel_step = 0.1 * scene.spacing / scene.speed;
         let rest = end - drive.hold;
         let (mut damped, mut work) = (0.0, 0.0);
+        let mut held = None;
         let mut out = Vec::new();
         while sim.time < end {
             let speed = drive.speed_at(scene.speed, sim.time);
+            if held.is_none() && sim.time >= rest && drive.hold > 0.0 {
+                held = Some(sim.particles.clone());
+            }
             punch(&mut sim).velocity = -speed;
             let dt = sim.stable_step().min(travel_step).min(end - sim.time);
             sim.step(dt);
@@ -185,8 +198,23 @@ impl Penetration {
                 });
             }
         }
-        Ok(out)
+        Ok(Indentation {
+            samples: out,
+            held,
+            end: sim.particles,
+        })
     }
+}
+
+/// A driven punch's run: its samples and the target's states.
+#[derive(Debug, Clone)]
+pub struct Indentation {
+    /// As [`Penetration::indent`].
+    pub samples: Vec<IndentSample>,
+    /// The target when the hold began (None without a hold).
+    pub held: Option<Particles>,
+    /// The target at the end.
+    pub end: Particles,
 }
 
 /// The punch of a simulation built from a penetration scene, which always has one.
