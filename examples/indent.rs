@@ -9,7 +9,7 @@
 //! 1.45-1.48 GPa when the nose comes to rest; Bishop's A0 Y0 is 1.4535 GPa.
 //!
 //! ```text
-//! cargo run --release --example indent -- SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US [DAMPING_PER_MS]] [rigid] [as=EPS] [cutoff=GPA] [map=STEM]
+//! cargo run --release --example indent -- SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US [DAMPING_PER_MS]] [rigid] [as=EPS] [cutoff=GPA] [gamma=G0] [map=STEM]
 //! cargo run --release --example indent -- 0.4 100 16 1 2 20
 //! cargo run --release --example indent -- 0.4 50 24 1 2 20 40 200 100 rigid
 //! cargo run --release --example indent -- 0.4 50 24 1 2 20 40 200 rigid as=0.15
@@ -20,7 +20,9 @@
 //! (README, SPH). DAMPING_PER_MS damps the target's velocities during the
 //! hold ([`penfit::sph::indentation::Drive::damping`], in 1/ms); `as=` sets
 //! the artificial stress's coefficient (0.3, the shots', unless given) and
-//! `cutoff=` the tension cutoff in GPa (`inf` for none). `map=STEM` writes the
+//! `cutoff=` the tension cutoff in GPa (`inf` for none), `gamma=` Gruneisen's
+//! Gamma0 (2 unless given; 0 makes the pressure blind to the internal
+//! energy). `map=STEM` writes the
 //! target's particles when the hold began and at its end (STEM_held.csv,
 //! STEM_end.csv, the shots' snapshot columns, particles in the same order).
 //! The target is twice as thick as its radius, with absorbing side and bottom
@@ -28,19 +30,21 @@
 //! tension cutoff (1.5 GPa).
 
 use penfit::nose::{Flat, Nose};
+use penfit::sph::eos::Eos;
 use penfit::sph::indentation::Drive;
 use penfit::sph::penetration::{aluminium, Penetration, DEFAULT_TENSION_CUTOFF};
 use penfit::sph::solid::Material;
 
 fn main() -> Result<(), String> {
     const USAGE: &str =
-        "usage: indent SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US [DAMPING_PER_MS]] [rigid] [as=EPS] [cutoff=GPA] [map=STEM]";
+        "usage: indent SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US [DAMPING_PER_MS]] [rigid] [as=EPS] [cutoff=GPA] [gamma=G0] [map=STEM]";
     // A free side and a rigid support instead of the absorbing walls, which
     // carry a static load only by letting the target drift (README, SPH);
     // the artificial stress's coefficient (0.3 unless given) and the tension
     // cutoff (1.5 GPa unless given; inf for none).
     let (mut rigid, mut eps, mut cutoff) = (false, 0.3, DEFAULT_TENSION_CUTOFF);
     let mut map = None;
+    let mut gamma = None;
     let mut numbers = Vec::new();
     for x in std::env::args().skip(1) {
         let value = |v: &str| v.parse::<f64>().map_err(|e| format!("{x:?}: {e}; {USAGE}"));
@@ -48,6 +52,8 @@ fn main() -> Result<(), String> {
             rigid = true;
         } else if let Some(v) = x.strip_prefix("as=") {
             eps = value(v)?;
+        } else if let Some(v) = x.strip_prefix("gamma=") {
+            gamma = Some(value(v)?);
         } else if let Some(v) = x.strip_prefix("map=") {
             map = Some(v.to_string());
         } else if let Some(v) = x.strip_prefix("cutoff=") {
@@ -66,11 +72,15 @@ fn main() -> Result<(), String> {
         9 => (a.first_chunk::<6>().ok_or(USAGE)?, (a[6], a[7], a[8])),
         _ => return Err(USAGE.into()),
     };
+    let mut material = aluminium(0.4e9);
+    if let (Some(g), Eos::MieGruneisen { gamma0, .. }) = (gamma, &mut material.eos) {
+        *gamma0 = g;
+    }
     let scene = Penetration {
         // The shots' default tension floor, as `sph run` uses.
         material: Material {
             tension_cutoff: cutoff,
-            ..aluminium(0.4e9)
+            ..material
         },
         mass: 1.0,
         diameter: 6.4e-3,
