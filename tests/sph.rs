@@ -585,10 +585,11 @@ fn a_driven_punch_follows_its_programme_and_is_held_at_rest() {
     // target pushes back on it while it moves and holds it at rest. Whether
     // the push reaches Shaw's (2012) Table 2 stress, A0 Y0 = 1.45-1.48 GPa, is
     // a study, not this test: moving, it grows with the speed (1.6-2.1 GPa at
-    // 12.5-100 m/s, 0.4 mm); held at rest on a rigid support at 16 mm it is
-    // 1.396 GPa over 100-200 us of the hold in a 40 x 80 mm target, still
-    // falling by about 1% per 50 us, and 1.21-1.32 GPa in a 20 x 40 mm one
-    // (README, SPH section).
+    // 12.5-100 m/s, 0.4 mm); held at rest on a rigid support at 16 mm in a
+    // 40 x 80 mm target it creeps down through A0 Y0 (1.396 GPa over 100-200
+    // us of the hold, 1.28 GPa at 225-300 us) with the shots' artificial
+    // stress of 0.3, and stays within 5% (1.435 GPa over 150-300 us) at 0.15;
+    // 1.21-1.32 GPa in a 20 x 40 mm one (README, SPH section).
     use penfit::nose::{Flat, Nose};
     use penfit::sph::indentation::Drive;
     use penfit::sph::penetration::{aluminium, Penetration};

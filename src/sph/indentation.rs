@@ -29,9 +29,10 @@ pub struct Drive {
     /// relaxation, the explicit codes' way to a static state: the force is
     /// zero at rest, so the static solution is unchanged, but the target's
     /// elastic ringing, which the artificial viscosity hardly damps, dies out.
-    /// Measured (README, SPH: at rest): at 1e5/s it cut the held target's
-    /// kinetic energy about fivefold and left the held stress's creep as it
-    /// was, so the ringing does not drive the creep.
+    /// Measured (README, SPH: at rest): at 1e5/s it took only a third of the
+    /// held target's kinetic energy (0.004-0.011 J left against 0.007-0.015
+    /// J) and left the held stress's creep as it was: that energy is
+    /// particle-scale motion, made again faster than the damping takes it.
     pub damping: f64,
 }
 
@@ -127,7 +128,8 @@ impl Penetration {
     /// on a rigid support it creeps down, in a 40 x 80 mm target through
     /// A0 Y0 (1.396 GPa over 100-200 us of the hold, 1.28 GPa at 225-300
     /// us), and the creep's plastic work grows with the artificial stress's
-    /// coefficient (absorbing walls carry a static load only by letting the
+    /// coefficient: at 0.15 instead of the shots' 0.3 the held stress stays
+    /// within 5% of A0 Y0 over 150-300 us of the hold (absorbing walls carry a static load only by letting the
     /// target drift away, so a held study wants `absorbing: false`). The
     /// samples carry the punch's work and the target's energies, which close
     /// with what the hold's damping took (test).
