@@ -22,12 +22,12 @@
 //! the artificial stress's coefficient (0.3, the shots', unless given) and
 //! `cutoff=` the tension cutoff in GPa (`inf` for none), `gamma=` Gruneisen's
 //! Gamma0 (2 unless given; 0 makes the pressure blind to the internal
-//! energy). `map=STEM` writes the
-//! target's particles when the hold began and at its end (STEM_held.csv,
-//! STEM_end.csv, the shots' snapshot columns, particles in the same order).
+//! energy). `map=STEM` writes the target's particles when the hold began and
+//! at its end (STEM_held.csv, STEM_end.csv, the shots' snapshot columns,
+//! particles in the same order).
 //! The target is twice as thick as its radius, with absorbing side and bottom
 //! (or, with `rigid`, a free side on a rigid support), and the shots' default
-//! tension cutoff (1.5 GPa).
+//! tension cutoff (1.5 GPa) unless `cutoff=` is given.
 
 use penfit::nose::{Flat, Nose};
 use penfit::sph::eos::Eos;
@@ -77,7 +77,8 @@ fn main() -> Result<(), String> {
         *gamma0 = g;
     }
     let scene = Penetration {
-        // The shots' default tension floor, as `sph run` uses.
+        // The tension floor: the shots' default, as `sph run` uses, unless
+        // `cutoff=` gives another.
         material: Material {
             tension_cutoff: cutoff,
             ..material

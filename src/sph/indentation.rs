@@ -129,8 +129,9 @@ impl Penetration {
     /// A0 Y0 (1.396 GPa over 100-200 us of the hold, 1.28 GPa at 225-300
     /// us), and the creep's plastic work grows with the artificial stress's
     /// coefficient: at 0.15 instead of the shots' 0.3 the held stress stays
-    /// within 5% of A0 Y0 over 150-300 us of the hold (absorbing walls carry a static load only by letting the
-    /// target drift away, so a held study wants `absorbing: false`). The
+    /// within 5% of A0 Y0 over 150-300 us of the hold (absorbing walls carry
+    /// a static load only by letting the target drift away, so a held study
+    /// wants `absorbing: false`). The
     /// samples carry the punch's work and the target's energies, which close
     /// with what the hold's damping took (test).
     ///
