@@ -59,13 +59,10 @@ fn main() -> Result<(), String> {
         } else if let Some(v) = x.strip_prefix("cutoff=") {
             cutoff = value(v)? * 1e9;
         } else {
-            numbers.push(x);
+            numbers.push(value(&x)?);
         }
     }
-    let a: Vec<f64> = numbers
-        .iter()
-        .map(|x| x.parse::<f64>().map_err(|e| format!("{x:?}: {e}; {USAGE}")))
-        .collect::<Result<_, _>>()?;
+    let a = numbers;
     let (&[dx, speed, depth, alpha, beta, radius], (ramp, hold, damping)) = match a.len() {
         6 => (a.first_chunk::<6>().ok_or(USAGE)?, (0.0, 0.0, 0.0)),
         8 => (a.first_chunk::<6>().ok_or(USAGE)?, (a[6], a[7], 0.0)),

@@ -227,17 +227,7 @@ impl Penetration {
                 target.fix_vy[i] = true;
             }
         }
-        let settings = Settings {
-            geometry: Geometry::Axisymmetric,
-            threads,
-            cfl: self.cfl,
-            alpha: self.viscosity.0,
-            beta: self.viscosity.1,
-            acceleration_correction: self.acceleration_correction,
-            artificial_stress: self.artificial_stress,
-            ..Default::default()
-        };
-        let mut sim = Simulation::new(target, dx, self.material, settings)?;
+        let mut sim = Simulation::new(target, dx, self.material, self.settings(threads))?;
         if !matches!(self.nose, Nose::Flat(_)) {
             sim.nose = Some(NoseSurface::new(&self.nose, 0.5 * self.diameter)?);
         }
@@ -312,7 +302,15 @@ impl Penetration {
         }
         // The numerical settings are checked here too, before any run's time
         // is spent, by the same rules the simulation applies.
+        self.settings(1).validate()?;
+        self.material.validate()
+    }
+
+    /// The simulation's numerical settings for this scene on `threads` workers.
+    fn settings(&self, threads: usize) -> Settings {
         Settings {
+            geometry: Geometry::Axisymmetric,
+            threads,
             cfl: self.cfl,
             alpha: self.viscosity.0,
             beta: self.viscosity.1,
@@ -320,8 +318,6 @@ impl Penetration {
             artificial_stress: self.artificial_stress,
             ..Default::default()
         }
-        .validate()?;
-        self.material.validate()
     }
 
     /// Runs the scene; `progress(time, max_time)` is called every few steps.
