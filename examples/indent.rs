@@ -9,7 +9,7 @@
 //! 1.45-1.48 GPa when the nose comes to rest; Bishop's A0 Y0 is 1.4535 GPa.
 //!
 //! ```text
-//! cargo run --release --example indent -- SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US [DAMPING_PER_MS]] [rigid] [as=EPS] [cutoff=GPA] [gamma=G0] [map=STEM]
+//! cargo run --release --example indent -- SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US [DAMPING_PER_MS]] [rigid] [as=EPS] [cutoff=GPA] [gamma=G0] [dd=DELTA] [map=STEM]
 //! cargo run --release --example indent -- 0.4 100 16 1 2 20
 //! cargo run --release --example indent -- 0.4 50 24 1 2 20 40 200 100 rigid
 //! cargo run --release --example indent -- 0.4 50 24 1 2 20 40 200 rigid as=0.15
@@ -22,7 +22,8 @@
 //! the artificial stress's coefficient (0.3, the shots', unless given) and
 //! `cutoff=` the tension cutoff in GPa (`inf` for none), `gamma=` Gruneisen's
 //! Gamma0 (2 unless given; 0 makes the pressure blind to the internal
-//! energy). `map=STEM` writes the target's particles when the hold began and
+//! energy), `dd=` density diffusion's delta (delta-SPH; 0, none, unless
+//! given). `map=STEM` writes the target's particles when the hold began and
 //! at its end (STEM_held.csv, STEM_end.csv, the shots' snapshot columns,
 //! particles in the same order).
 //! The target is twice as thick as its radius, with absorbing side and bottom
@@ -37,7 +38,7 @@ use penfit::sph::solid::Material;
 
 fn main() -> Result<(), String> {
     const USAGE: &str =
-        "usage: indent SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US [DAMPING_PER_MS]] [rigid] [as=EPS] [cutoff=GPA] [gamma=G0] [map=STEM]";
+        "usage: indent SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US [DAMPING_PER_MS]] [rigid] [as=EPS] [cutoff=GPA] [gamma=G0] [dd=DELTA] [map=STEM]";
     // A free side and a rigid support instead of the absorbing walls, which
     // carry a static load only by letting the target drift (README, SPH);
     // the artificial stress's coefficient (0.3 unless given) and the tension
@@ -45,6 +46,7 @@ fn main() -> Result<(), String> {
     let (mut rigid, mut eps, mut cutoff) = (false, 0.3, DEFAULT_TENSION_CUTOFF);
     let mut map = None;
     let mut gamma = None;
+    let mut diffusion = 0.0;
     let mut numbers = Vec::new();
     for x in std::env::args().skip(1) {
         let value = |v: &str| v.parse::<f64>().map_err(|e| format!("{x:?}: {e}; {USAGE}"));
@@ -52,6 +54,8 @@ fn main() -> Result<(), String> {
             rigid = true;
         } else if let Some(v) = x.strip_prefix("as=") {
             eps = value(v)?;
+        } else if let Some(v) = x.strip_prefix("dd=") {
+            diffusion = value(v)?;
         } else if let Some(v) = x.strip_prefix("gamma=") {
             gamma = Some(value(v)?);
         } else if let Some(v) = x.strip_prefix("map=") {
@@ -92,6 +96,7 @@ fn main() -> Result<(), String> {
         viscosity: (alpha, beta),
         acceleration_correction: 0.0,
         artificial_stress: eps,
+        density_diffusion: diffusion,
         absorbing: !rigid,
     };
     let drive = Drive {

@@ -211,6 +211,7 @@ fn coarse_al1(nose: penfit::nose::Nose, speed: f64) -> penfit::sph::penetration:
         viscosity: (1.0, 2.0),
         acceleration_correction: 0.0,
         artificial_stress: 0.3,
+        density_diffusion: 0.0,
         absorbing: true,
     }
 }
@@ -492,6 +493,7 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
         ("--nose", "cone:95deg", "half-angle"),
         ("--nose", profile.to_str().unwrap(), "profile nose cannot be written"),
         ("--acceleration-correction", "2", "acceleration correction"),
+        ("--density-diffusion", "1.5", "density diffusion delta"),
     ] {
         let err = sph_run_al1_refused(&["--speed", "1km/s", flag, value], dir.path());
         assert!(err.contains(want), "{flag} {value}: {err}");
@@ -607,6 +609,7 @@ fn a_driven_punch_follows_its_programme_and_is_held_at_rest() {
         viscosity: (1.0, 2.0),
         acceleration_correction: 0.0,
         artificial_stress: 0.3,
+        density_diffusion: 0.0,
         absorbing: true,
     };
     assert!(scene
@@ -687,6 +690,7 @@ fn a_held_punch_books_its_work_and_the_hold_damping_takes_only_kinetic_energy() 
         viscosity: (1.0, 2.0),
         acceleration_correction: 0.0,
         artificial_stress: 0.3,
+        density_diffusion: 0.0,
         absorbing: false,
     };
     let run = |damping: f64| {

@@ -55,6 +55,9 @@ pub struct Penetration {
     /// ([`Settings::artificial_stress`]); Gray et al.'s 0.3 by default. The
     /// held flat punch's stress depends on it strongly (README, SPH: at rest).
     pub artificial_stress: f64,
+    /// Density diffusion's delta, in [0, 1] ([`Settings::density_diffusion`]);
+    /// 0 (none) by default.
+    pub density_diffusion: f64,
     /// The target's outer side and bottom absorb outgoing waves (viscous
     /// dashpots, [`Absorb`]), standing in for a semi-infinite target; if false
     /// the side is free and the bottom rests on a rigid support, which
@@ -155,6 +158,7 @@ impl Penetration {
             viscosity: (Settings::default().alpha, Settings::default().beta),
             acceleration_correction: 0.0,
             artificial_stress: Settings::default().artificial_stress,
+            density_diffusion: Settings::default().density_diffusion,
             absorbing: true,
         };
         p.validate()?;
@@ -316,6 +320,7 @@ impl Penetration {
             beta: self.viscosity.1,
             acceleration_correction: self.acceleration_correction,
             artificial_stress: self.artificial_stress,
+            density_diffusion: self.density_diffusion,
             ..Default::default()
         }
     }

@@ -112,6 +112,16 @@ pub struct Settings {
     pub beta: f64,
     /// Artificial-stress coefficient (Gray et al. 2001 use 0.3); 0 for none.
     pub artificial_stress: f64,
+    /// Density diffusion's coefficient delta (Molteni and Colagrossi 2009, the
+    /// delta-SPH term), in [0, 1]; 0 (the default) for none. It adds
+    /// `delta h c0 sum_j 2 (rho_j - rho_i) (x_ij . grad_i W_ij)/|x_ij|^2 V_j` to
+    /// the continuity equation: the SPH Laplacian of the density, so a
+    /// particle's density cannot wander far from its neighbours' where the
+    /// solid has flowed. Uniform density feels nothing; ghosts carry their
+    /// source's density, so the axis, the projectile and a free surface see
+    /// no flux. Antisymmetric in the pair, it conserves sum V rho. c0 is the
+    /// bulk sound speed sqrt(K/rho0); 0.1 is the usual delta.
+    pub density_diffusion: f64,
     /// Courant number of the step, dt = cfl h / max(c + |v|).
     pub cfl: f64,
     /// Worker threads.
@@ -156,6 +166,12 @@ impl Settings {
                 self.artificial_stress
             )));
         }
+        if !(0.0..=1.0).contains(&self.density_diffusion) {
+            return Err(SphError::Parameter(format!(
+                "density diffusion delta {}: expected a value in [0, 1] (0 for none; 0.1 is usual)",
+                self.density_diffusion
+            )));
+        }
         if !(0.0..=1.0).contains(&self.acceleration_correction) {
             return Err(SphError::Parameter(format!(
                 "acceleration correction {}: expected a fraction in [0, 1] (0 for none, 1 for Shaw and Reid's full correction)",
@@ -182,6 +198,7 @@ impl Default for Settings {
             alpha: 1.0,
             beta: 2.0,
             artificial_stress: 0.3,
+            density_diffusion: 0.0,
             cfl: 0.3,
             threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
             periodic_y: None,
@@ -993,6 +1010,11 @@ impl Simulation {
         let (alpha, beta, h) = (self.settings.alpha, self.settings.beta, self.kernel.h());
         let axi = self.settings.geometry == Geometry::Axisymmetric;
         let flat_face = self.nose.is_none();
+        // delta-SPH's 2 delta h c0 (1/s times m^2/s over h: the flux's scale).
+        let diffuse = {
+            let rho0 = m.eos.rho0();
+            2.0 * self.settings.density_diffusion * h * (m.eos.bulk_modulus() / rho0).sqrt()
+        };
         // Each pair once: particle i takes its share and, when j is a real
         // particle (not a ghost), j takes the mirror share; the ghosts' own
         // rates are never needed. The particles are split into CHUNKS fixed
@@ -1065,7 +1087,7 @@ impl Simulation {
                     let r = &mut own;
                     r.ax += mj * fx;
                     r.ay += mj * fy;
-                    r.drho += mj * vg;
+                    r.drho += mj * vg + diffuse * (p.rho[i] - p.rho[j]) * dw * vol_j;
                     let wall = walls.get(j).copied().unwrap_or(false);
                     if wall {
                         r.ay_wall += mj * fy;
@@ -1100,7 +1122,7 @@ impl Simulation {
                     let r = &mut acc[j - base];
                     r.ax -= mi * fx;
                     r.ay -= mi * fy;
-                    r.drho += mi * vg;
+                    r.drho += mi * vg - diffuse * (p.rho[i] - p.rho[j]) * dw * vol_i;
                     r.de += 0.5 * mi * (ux * fx + uy * fy);
                     r.de_visc -= 0.5 * mi * pi * (ux * gx + uy * gy);
                     r.grad_v[0][0] -= vol_i * vx * gx;
@@ -1774,6 +1796,52 @@ mod tests {
             }
         }
         assert_eq!(artificial_stress(0.0, [1e9, 1e9, 1e9], 2710.0), [0.0; 3]);
+    }
+
+    #[test]
+    fn density_diffusion_is_the_laplacian_of_the_density_and_conserves_it() {
+        // A lattice at rest with a quadratic density rho0 (1 + a |x - x_c|^2):
+        // its Laplacian is 4 a rho0 everywhere, so delta-SPH's rate at an
+        // interior particle is delta h c0 4 a rho0 (Brookshaw's SPH Laplacian,
+        // second order on a lattice), and sum_i V_i drho_i is 0 (each pair's
+        // flux is antisymmetric). Uniform density feels nothing.
+        let (dx, rho0, a, delta) = (1e-3, 2710.0, 100.0, 0.1);
+        let c = 10 * 21 + 10;
+        let rates_for = |quadratic: bool, delta: f64| {
+            let mut p = Particles::lattice(21, 21, dx, 0.0, 0.0, rho0);
+            let (xc, yc) = (p.x[c], p.y[c]);
+            if quadratic {
+                for i in 0..p.len() {
+                    p.rho[i] = rho0 * (1.0 + a * ((p.x[i] - xc).powi(2) + (p.y[i] - yc).powi(2)));
+                }
+            }
+            let settings = Settings {
+                density_diffusion: delta,
+                ..Default::default()
+            };
+            let sim = Simulation::new(p, dx, solid(), settings).unwrap();
+            let nb = Neighbours::build(&sim.particles.x, &sim.particles.y, sim.kernel.support(), 1);
+            let r = sim.rates(&sim.particles, &nb, sim.particles.len(), &[], 0.0);
+            let p = &sim.particles;
+            let net: f64 = (0..p.len()).map(|i| p.mass[i] / p.rho[i] * r[i].drho).sum();
+            let scale: f64 = (0..p.len()).map(|i| (p.mass[i] / p.rho[i] * r[i].drho).abs()).sum();
+            (r[c].drho, net, scale, sim.h())
+        };
+        let c0 = (67.5e9_f64 / rho0).sqrt();
+        let (got, net, scale, h) = rates_for(true, delta);
+        let want = delta * h * c0 * 4.0 * a * rho0;
+        assert!((got / want - 1.0).abs() < 0.02, "drho {got} against {want}");
+        assert!(net.abs() < 1e-12 * scale, "net {net} of {scale}");
+        assert_eq!(rates_for(true, 0.0).0, 0.0);
+        assert_eq!(rates_for(false, delta).0, 0.0);
+        // Validated: a fraction in [0, 1].
+        for bad in [-0.1, 1.5, f64::NAN] {
+            let s = Settings {
+                density_diffusion: bad,
+                ..Default::default()
+            };
+            assert!(s.validate().unwrap_err().to_string().contains("density diffusion"));
+        }
     }
 
     #[test]

@@ -141,6 +141,11 @@ pub struct SceneArgs {
     /// control of the tensile instability; 0 for none.
     #[arg(long, default_value_t = 0.3)]
     artificial_stress: f64,
+    /// Density diffusion's delta (delta-SPH, Molteni and Colagrossi 2009), in
+    /// [0, 1]: smooths the density toward the neighbours' (0: none; 0.1 is
+    /// usual).
+    #[arg(long, default_value_t = 0.0)]
+    density_diffusion: f64,
     /// The most tension the equation of state may give (a spall or hydro
     /// tensile limit), e.g. 2GPa, or `none` (default: 1.5GPa, the library's
     /// `penetration::DEFAULT_TENSION_CUTOFF`). Mie-Gruneisen's expansion branch
@@ -245,6 +250,7 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
     scene.viscosity = (a.alpha, a.beta);
     scene.acceleration_correction = a.acceleration_correction;
     scene.artificial_stress = a.artificial_stress;
+    scene.density_diffusion = a.density_diffusion;
     scene.absorbing = !a.reflecting;
     match a.tension_cutoff.as_deref() {
         None => {}
