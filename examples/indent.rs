@@ -13,13 +13,14 @@
 //! cargo run --release --example indent -- 0.4 100 16 1 2 20
 //! cargo run --release --example indent -- 0.4 50 24 1 2 20 40 200 100 rigid
 //! cargo run --release --example indent -- 0.4 50 24 1 2 20 40 200 rigid as=0.15
-//! cargo run --release --example indent -- 0.4 50 16 1 2 40 40 200 rigid
+//! cargo run --release --example indent -- 0.4 50 16 1 2 40 40 300 rigid
 //! ```
-//! The last is the README's at-rest check (1,219 s on 2 cores shared with
-//! another run): the 40 mm radius matters, since a 20 mm one holds 9% less
-//! (README, SPH). DAMPING_PER_MS damps the target's velocities during the
+//! The last is the README's at-rest check with the shots' settings (1,689 s
+//! on 2 cores shared with another run; 1.435 GPa over the second half of the
+//! hold): the 40 mm radius matters, since a 20 mm one holds 9% less (README,
+//! SPH). DAMPING_PER_MS damps the target's velocities during the
 //! hold ([`penfit::sph::indentation::Drive::damping`], in 1/ms); `as=` sets
-//! the artificial stress's coefficient (0.3, the shots', unless given) and
+//! the artificial stress's coefficient (0.15, the shots', unless given) and
 //! `cutoff=` the tension cutoff in GPa (`inf` for none), `gamma=` Gruneisen's
 //! Gamma0 (2 unless given; 0 makes the pressure blind to the internal
 //! energy), `dd=` density diffusion's delta (delta-SPH; 0, none, unless
@@ -33,7 +34,7 @@
 use penfit::nose::{Flat, Nose};
 use penfit::sph::eos::Eos;
 use penfit::sph::indentation::Drive;
-use penfit::sph::penetration::{aluminium, Penetration, DEFAULT_TENSION_CUTOFF};
+use penfit::sph::penetration::{aluminium, Penetration, DEFAULT_ARTIFICIAL_STRESS, DEFAULT_TENSION_CUTOFF};
 use penfit::sph::solid::Material;
 
 fn main() -> Result<(), String> {
@@ -41,9 +42,9 @@ fn main() -> Result<(), String> {
         "usage: indent SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US [DAMPING_PER_MS]] [rigid] [as=EPS] [cutoff=GPA] [gamma=G0] [dd=DELTA] [map=STEM]";
     // A free side and a rigid support instead of the absorbing walls, which
     // carry a static load only by letting the target drift (README, SPH);
-    // the artificial stress's coefficient (0.3 unless given) and the tension
+    // the artificial stress's coefficient (the shots' 0.15 unless given) and the tension
     // cutoff (1.5 GPa unless given; inf for none).
-    let (mut rigid, mut eps, mut cutoff) = (false, 0.3, DEFAULT_TENSION_CUTOFF);
+    let (mut rigid, mut eps, mut cutoff) = (false, DEFAULT_ARTIFICIAL_STRESS, DEFAULT_TENSION_CUTOFF);
     let mut map = None;
     let mut gamma = None;
     let mut diffusion = 0.0;

@@ -210,7 +210,7 @@ fn coarse_al1(nose: penfit::nose::Nose, speed: f64) -> penfit::sph::penetration:
         cfl: 0.3,
         viscosity: (1.0, 2.0),
         acceleration_correction: 0.0,
-        artificial_stress: 0.3,
+        artificial_stress: penfit::sph::penetration::DEFAULT_ARTIFICIAL_STRESS,
         density_diffusion: 0.0,
         absorbing: true,
     }
@@ -589,9 +589,9 @@ fn a_driven_punch_follows_its_programme_and_is_held_at_rest() {
     // a study, not this test: moving, it grows with the speed (1.6-2.1 GPa at
     // 12.5-100 m/s, 0.4 mm); held at rest on a rigid support at 16 mm in a
     // 40 x 80 mm target it creeps down through A0 Y0 (1.396 GPa over 100-200
-    // us of the hold, 1.28 GPa at 225-300 us) with the shots' artificial
-    // stress of 0.3, and stays within 5% (1.435 GPa over 150-300 us) at 0.15;
-    // 1.21-1.32 GPa in a 20 x 40 mm one (README, SPH section).
+    // us of the hold, 1.28 GPa at 225-300 us) with Gray et al.'s artificial
+    // stress of 0.3, and stays within 5% (1.435 GPa over 150-300 us) at the
+    // shots' 0.15; 1.21-1.32 GPa in a 20 x 40 mm one (README, SPH section).
     use penfit::nose::{Flat, Nose};
     use penfit::sph::indentation::Drive;
     use penfit::sph::penetration::{aluminium, Penetration};
@@ -608,7 +608,7 @@ fn a_driven_punch_follows_its_programme_and_is_held_at_rest() {
         cfl: 0.3,
         viscosity: (1.0, 2.0),
         acceleration_correction: 0.0,
-        artificial_stress: 0.3,
+        artificial_stress: penfit::sph::penetration::DEFAULT_ARTIFICIAL_STRESS,
         density_diffusion: 0.0,
         absorbing: true,
     };
@@ -689,7 +689,7 @@ fn a_held_punch_books_its_work_and_the_hold_damping_takes_only_kinetic_energy() 
         cfl: 0.3,
         viscosity: (1.0, 2.0),
         acceleration_correction: 0.0,
-        artificial_stress: 0.3,
+        artificial_stress: penfit::sph::penetration::DEFAULT_ARTIFICIAL_STRESS,
         density_diffusion: 0.0,
         absorbing: false,
     };

@@ -22,6 +22,17 @@ use crate::{Projectile, Target};
 /// the depth by 0.1-1.5% and cuts the step count by up to 62% (README, SPH).
 pub const DEFAULT_TENSION_CUTOFF: f64 = 1.5e9;
 
+/// The artificial stress's coefficient of a penetration scene unless one is
+/// given: half Gray, Monaghan and Swift's (2001) 0.3. A flat punch held at
+/// rest in aluminium-1 creeps at a rate that grows with it (the artificial
+/// stress pumps particle-scale motion, and the plastic zone keeps flowing):
+/// held 300 us in a 40 x 80 mm target, its stress averages 1.435 GPa over the
+/// second half at 0.15 (-1.3% against A0 Y0, the at-rest check) against 1.325
+/// GPa at 0.3, while without any the tensile instability lets it fall to 0.6
+/// GPa. The ten Table 3 shots at `paper` move by at most 0.2% from 0.3 to 0.15
+/// (README, SPH).
+pub const DEFAULT_ARTIFICIAL_STRESS: f64 = 0.15;
+
 /// One penetration scene (SI).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Penetration {
@@ -52,7 +63,8 @@ pub struct Penetration {
     /// [0, 1] ([`Settings::acceleration_correction`]); 0 (none) by default.
     pub acceleration_correction: f64,
     /// The artificial stress's coefficient, the tensile instability's control
-    /// ([`Settings::artificial_stress`]); Gray et al.'s 0.3 by default. The
+    /// ([`Settings::artificial_stress`]); [`DEFAULT_ARTIFICIAL_STRESS`] (0.15)
+    /// by default. The
     /// held flat punch's stress depends on it strongly (README, SPH: at rest).
     pub artificial_stress: f64,
     /// Density diffusion's delta, in [0, 1] ([`Settings::density_diffusion`]);
@@ -157,7 +169,7 @@ impl Penetration {
             cfl: Settings::default().cfl,
             viscosity: (Settings::default().alpha, Settings::default().beta),
             acceleration_correction: 0.0,
-            artificial_stress: Settings::default().artificial_stress,
+            artificial_stress: DEFAULT_ARTIFICIAL_STRESS,
             density_diffusion: Settings::default().density_diffusion,
             absorbing: true,
         };

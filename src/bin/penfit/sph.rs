@@ -138,8 +138,10 @@ pub struct SceneArgs {
     #[arg(long, default_value_t = 0.0)]
     acceleration_correction: f64,
     /// The artificial stress's coefficient (Gray, Monaghan and Swift 2001), the
-    /// control of the tensile instability; 0 for none.
-    #[arg(long, default_value_t = 0.3)]
+    /// control of the tensile instability; 0 for none (default: 0.15, the
+    /// library's `penetration::DEFAULT_ARTIFICIAL_STRESS`, half Gray et al.'s
+    /// 0.3: a held punch creeps less).
+    #[arg(long, default_value_t = penfit::sph::penetration::DEFAULT_ARTIFICIAL_STRESS)]
     artificial_stress: f64,
     /// Density diffusion's delta (delta-SPH, Molteni and Colagrossi 2009), in
     /// [0, 1]: smooths the density toward the neighbours' (0: none; 0.1 is
