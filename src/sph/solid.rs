@@ -121,6 +121,11 @@ pub struct Settings {
     /// source's density, so the axis, the projectile and a free surface see
     /// no flux. Antisymmetric in the pair, it conserves sum V rho. c0 is the
     /// bulk sound speed sqrt(K/rho0); 0.1 is the usual delta.
+    ///
+    /// An experiment's switch, not a validated setting: in a held flat punch
+    /// (README, SPH) delta = 0.1 cut the density's noise under the face
+    /// tenfold but left the held stress's creep as it was, and with the
+    /// artificial stress at 0.15 the driven punch lost a finite state.
     pub density_diffusion: f64,
     /// Courant number of the step, dt = cfl h / max(c + |v|).
     pub cfl: f64,

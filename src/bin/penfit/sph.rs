@@ -145,7 +145,7 @@ pub struct SceneArgs {
     artificial_stress: f64,
     /// Density diffusion's delta (delta-SPH, Molteni and Colagrossi 2009), in
     /// [0, 1]: smooths the density toward the neighbours' (0: none; 0.1 is
-    /// usual).
+    /// usual). Experimental: not validated on the shots (README, SPH).
     #[arg(long, default_value_t = 0.0)]
     density_diffusion: f64,
     /// The most tension the equation of state may give (a spall or hydro
