@@ -258,19 +258,18 @@ fn a_slow_penetration_conserves_energy_and_a_bad_scene_is_refused() {
 fn curved_noses_penetrate_deeper_than_a_flat_one_and_nothing_passes_them() {
     // 600 m/s into aluminium-1 at 0.8 mm. The model's order at this speed
     // (quartic b0): flat 9.9, hemisphere 11.4, ogive CRH 3 13.2 mm; the
-    // coarse SPH (measured 6.4, 12.1 and 12.6 mm) must keep flat < hemisphere
-    // and flat < ogive, stop, close its energy within 2% for the flat face
-    // (measured 0.0%) and 30% for a curved nose (-0.1% and -22.5%: a curved
-    // nose keeps the pair split of the wall work, README), and leave no
-    // particle inside the projectile by more than half a spacing.
+    // coarse SPH (measured 6.50, 10.99 and 11.85 mm) must keep flat <
+    // hemisphere and flat < ogive, stop, close its energy within 2% (measured
+    // -0.1%, -0.4% and -0.8%; a curved nose's was -22.5% while its images
+    // pushed tangentially too and the wall work was split in pairs, README),
+    // and leave no particle inside the projectile by more than half a spacing.
     use penfit::nose::{Flat, Hemisphere, Nose, Ogive};
     use penfit::sph::nose_surface::NoseSurface;
     let shot = |nose: Nose| {
         let out = coarse_al1(nose.clone(), 600.0).run(2, &|_, _| {}).unwrap();
         assert!(out.stopped, "{}", nose.describe());
-        let tol = if matches!(nose, Nose::Flat(_)) { 0.02 } else { 0.3 };
         assert!(
-            out.energy_error().abs() < tol,
+            out.energy_error().abs() < 0.02,
             "{}: energy {}",
             nose.describe(),
             out.energy_error()
