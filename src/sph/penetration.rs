@@ -29,7 +29,8 @@ pub const DEFAULT_TENSION_CUTOFF: f64 = 1.5e9;
 /// held 300 us in a 40 x 80 mm target, its stress averages 1.435 GPa over the
 /// second half at 0.15 (-1.3% against A0 Y0, the at-rest check) against 1.325
 /// GPa at 0.3, while without any the tensile instability lets it fall to 0.6
-/// GPa. The ten Table 3 shots at `paper` move by at most 0.2% from 0.3 to 0.15
+/// GPa. It still creeps: held 400 us it is 5.9% low over the last 100. The
+/// ten Table 3 shots at `paper` move by at most 0.2% from 0.3 to 0.15
 /// (README, SPH).
 pub const DEFAULT_ARTIFICIAL_STRESS: f64 = 0.15;
 

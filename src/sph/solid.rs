@@ -1005,10 +1005,10 @@ impl Simulation {
     }
 
     /// Rates of the first `n` particles of `p` (the rest are ghosts).
-    /// `walls` marks the ghosts that stand for the projectile, whose face is
-    /// at `wall.0` (m) moving at `wall.1` (m/s, along y) in this state.
-    fn rates(&self, p: &Particles, nb: &Neighbours, n: usize, walls: &[WallKind], wall: (f64, f64)) -> Vec<Rates> {
-        let wall_v = wall.1;
+    /// `walls` marks the ghosts that stand for the projectile, whose face (or
+    /// tip) is at `punch.0` (m) moving at `punch.1` (m/s, along y) in this state.
+    fn rates(&self, p: &Particles, nb: &Neighbours, n: usize, walls: &[WallKind], punch: (f64, f64)) -> Vec<Rates> {
+        let (face_y, wall_v) = punch;
         let all = p.len();
         let m = &self.material;
         // Per particle: sigma/rho^2, the artificial stress, sound speed and volume.
@@ -1100,11 +1100,7 @@ impl Simulation {
                 // The pair force per unit mass product along grad_i W; j feels
                 // the opposite (grad_j W_ji = -grad_i W_ij).
                 let (mut fx, mut fy) = (txx * gx + txy * gy, txy * gx + tyy * gy);
-                let kind = if real {
-                    WallKind::None
-                } else {
-                    walls.get(j).copied().unwrap_or(WallKind::None)
-                };
+                let kind = walls.get(j).copied().unwrap_or(WallKind::None);
                 // A curved nose and its shank push along their normal only (a
                 // frictionless wall): the images' tangential push, which a
                 // curved mirror does not cancel, would do friction's work on
@@ -1117,7 +1113,7 @@ impl Simulation {
                         [1.0, 0.0]
                     } else {
                         *nose_normal.get_or_insert_with(|| match &self.nose {
-                            Some(nose) => nose.contact(p.x[i], p.y[i] - wall.0).normal,
+                            Some(nose) => nose.contact(p.x[i], p.y[i] - face_y).normal,
                             None => [0.0, 1.0],
                         })
                     };
