@@ -459,6 +459,14 @@ enum WallKind {
     Side,
 }
 
+/// What each particle (the first `n`, none) and each ghost of `map` (in its
+/// order, after them) is to the projectile: the table the pair sums read.
+fn wall_kinds(n: usize, map: &[(usize, Ghost)]) -> Vec<WallKind> {
+    std::iter::repeat_n(WallKind::None, n)
+        .chain(map.iter().map(|(_, g)| g.wall()))
+        .collect()
+}
+
 /// The deviator (S_rr, S_zz, S_rz) mirrored across the plane of unit normal n
 /// in (r, z): Q S Q with Q = I - 2 n n^T (the hoop part is unchanged, as the
 /// in-plane trace is). For n = (0, 1) it is (S_rr, S_zz, -S_rz).
@@ -1433,10 +1441,7 @@ impl Simulation {
     pub fn step(&mut self, dt: f64) {
         let n = self.particles.len();
         let map = self.ghost_map(&self.particles);
-        let walls: Vec<WallKind> = (0..n)
-            .map(|_| WallKind::None)
-            .chain(map.iter().map(|(_, g)| g.wall()))
-            .collect();
+        let walls = wall_kinds(n, &map);
         let punch0 = self.punch.map_or((0.0, 0.0), |p| (p.face, p.velocity));
         let ext = self.with_ghosts(&self.particles, &map, punch0);
         let nb = Neighbours::build_forward(&ext.x, &ext.y, self.kernel.support(), self.settings.threads, n);
@@ -1635,10 +1640,7 @@ mod tests {
             force: 0.0,
         });
         let map = sim.ghost_map(&sim.particles);
-        let walls: Vec<WallKind> = (0..n)
-            .map(|_| WallKind::None)
-            .chain(map.iter().map(|(_, g)| g.wall()))
-            .collect();
+        let walls = wall_kinds(n, &map);
         let ext = sim.with_ghosts(&sim.particles, &map, (tip, 0.0));
         let nb = Neighbours::build_forward(&ext.x, &ext.y, sim.kernel.support(), 1, n);
         let r = sim.rates(&ext, &nb, n, &walls, (tip, 0.0));
