@@ -42,31 +42,23 @@ impl CubicSpline {
     /// W at distance r (1/m^2).
     #[inline]
     pub fn w(&self, r: f64) -> f64 {
+        // The spline as (2 - q)+^3 / 4 - (1 - q)+^3, the textbook pieces
+        // (1 - 3q^2/2 + 3q^3/4 below q = 1, (2 - q)^3/4 to q = 2) in one
+        // expression: no branch for the pair loop to mispredict.
         let q = r * self.inv_h;
-        self.norm
-            * if q < 1.0 {
-                1.0 - 1.5 * q * q + 0.75 * q * q * q
-            } else if q < 2.0 {
-                0.25 * (2.0 - q).powi(3)
-            } else {
-                0.0
-            }
+        let (a, b) = ((2.0 - q).max(0.0), (1.0 - q).max(0.0));
+        self.norm * (0.25 * a * a * a - b * b * b)
     }
 
     /// dW/dr at distance r (1/m^3); the gradient with respect to the first
     /// particle is dW/dr times the unit vector from the second to the first.
     #[inline]
     pub fn dw_dr(&self, r: f64) -> f64 {
+        // 3 (1 - q)+^2 - 3/4 (2 - q)+^2: -3q + 9q^2/4 below q = 1 and
+        // -3/4 (2 - q)^2 to q = 2, without a branch (as `w`).
         let q = r * self.inv_h;
-        self.norm
-            * self.inv_h
-            * if q < 1.0 {
-                -3.0 * q + 2.25 * q * q
-            } else if q < 2.0 {
-                -0.75 * (2.0 - q).powi(2)
-            } else {
-                0.0
-            }
+        let (a, b) = ((2.0 - q).max(0.0), (1.0 - q).max(0.0));
+        self.norm * self.inv_h * (3.0 * b * b - 0.75 * a * a)
     }
 }
 
@@ -92,6 +84,22 @@ mod tests {
             let r = i as f64 * 0.035;
             let fd = (k.w(r + 1e-7) - k.w(r - 1e-7)) / 2e-7;
             assert!((fd - k.dw_dr(r)).abs() < 1e-6 * k.dw_dr(0.7).abs(), "r = {r}");
+        }
+        // The branch-free form against the textbook pieces (Monaghan and
+        // Lattanzio 1985) on both sides of q = 1 and q = 2.
+        for i in 0..=300 {
+            let r = i as f64 * 0.005;
+            let q = r / 0.7;
+            let (w, dw) = if q < 1.0 {
+                (1.0 - 1.5 * q * q + 0.75 * q * q * q, -3.0 * q + 2.25 * q * q)
+            } else if q < 2.0 {
+                (0.25 * (2.0 - q).powi(3), -0.75 * (2.0 - q).powi(2))
+            } else {
+                (0.0, 0.0)
+            };
+            let norm = 10.0 / (7.0 * std::f64::consts::PI * 0.49);
+            assert!((k.w(r) - norm * w).abs() < 1e-14 * norm, "W at r = {r}");
+            assert!((k.dw_dr(r) - norm / 0.7 * dw).abs() < 1e-14 * norm, "dW/dr at r = {r}");
         }
         assert_eq!(k.w(1.4), 0.0);
         assert_eq!(k.dw_dr(1.5), 0.0);
