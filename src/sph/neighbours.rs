@@ -7,12 +7,28 @@ pub struct Neighbours {
     /// Offsets into `list` (n + 1 entries).
     start: Vec<usize>,
     list: Vec<u32>,
+    /// For each owner, the highest owner index in its list (its own if none).
+    top: Vec<u32>,
 }
 
 impl Neighbours {
     /// The neighbours of particle `i`.
     pub fn of(&self, i: usize) -> &[u32] {
         &self.list[self.start[i]..self.start[i + 1]]
+    }
+
+    /// One past the highest index among the owners `lo..hi` and the owners
+    /// in their lists (at least `hi`): the span a buffer of their pair sums
+    /// must cover. Recorded by the search, so a pair loop run twice a step
+    /// does not rescan the lists for it.
+    pub fn reach(&self, lo: usize, hi: usize) -> usize {
+        let hi = hi.min(self.top.len());
+        self.top[lo.min(hi)..hi]
+            .iter()
+            .map(|&t| t as usize + 1)
+            .max()
+            .unwrap_or(0)
+            .max(hi)
     }
 
     /// Total pairs counted from both sides.
@@ -47,6 +63,7 @@ impl Neighbours {
             return Neighbours {
                 start: vec![0],
                 list: Vec::new(),
+                top: Vec::new(),
             };
         }
         let (x0, y0) = (
@@ -89,24 +106,48 @@ impl Neighbours {
         let find = |i: usize, out: &mut Vec<u32>| {
             let (cx, cy) = cell_of(i);
             let (xi, yi) = (x[i], y[i]);
-            for dy in cy.saturating_sub(1)..=(cy + 1).min(ny - 1) {
-                for dx in cx.saturating_sub(1)..=(cx + 1).min(nx - 1) {
-                    let c = dy * nx + dx;
-                    let (lo, hi) = (count[c], count[c + 1]);
-                    // A cell lists its particles in increasing index (the
-                    // counting sort is stable): forward lists start past i.
-                    let from = if forward {
-                        lo + sorted[lo..hi].partition_point(|&j| j as usize <= i)
-                    } else {
-                        lo
-                    };
-                    for ((&j, &xj), &yj) in sorted[from..hi].iter().zip(&xs[from..hi]).zip(&ys[from..hi]) {
-                        let (ddx, ddy) = (xi - xj, yi - yj);
-                        if ddx * ddx + ddy * ddy < r2 && j as usize != i {
-                            out.push(j);
-                        }
+            // The three cells of a row are consecutive in cell order, so a
+            // row's candidates are one contiguous run, scanned in the cells'
+            // order and, within a cell, in increasing index (the counting
+            // sort is stable): the lists come out in the same order as cell
+            // by cell, with a third of the short loops whose exits mispredict.
+            let (first, last) = (cx.saturating_sub(1), (cx + 1).min(nx - 1));
+            for row in (cy.saturating_sub(1)..=(cy + 1).min(ny - 1)).map(|cy| cy * nx) {
+                let (lo, hi) = (count[row + first], count[row + last + 1]);
+                if forward {
+                    // A row whose highest index is at most i (most of the row
+                    // under i) has no forward partner: each cell's last entry
+                    // is its highest.
+                    let top = (first..=last)
+                        .map(|c| {
+                            let end = count[row + c + 1];
+                            if end > count[row + c] {
+                                sorted[end - 1] as usize
+                            } else {
+                                0
+                            }
+                        })
+                        .max()
+                        .unwrap_or(0);
+                    if top <= i {
+                        continue;
                     }
                 }
+                // Every candidate is written and the count advances only for
+                // a hit: about a third are, in no pattern a branch predictor
+                // can learn, so a conditional push mispredicts. Forward lists
+                // keep only the partners past i.
+                let len = out.len();
+                out.resize(len + (hi - lo), 0);
+                let slots = &mut out[len..];
+                let mut kept = 0;
+                for ((&j, &xj), &yj) in sorted[lo..hi].iter().zip(&xs[lo..hi]).zip(&ys[lo..hi]) {
+                    let (ddx, ddy) = (xi - xj, yi - yj);
+                    let partner = if forward { j as usize > i } else { j as usize != i };
+                    slots[kept] = j;
+                    kept += usize::from((ddx * ddx + ddy * ddy < r2) & partner);
+                }
+                out.truncate(len + kept);
             }
         };
         let threads = threads.clamp(1, 64);
@@ -114,16 +155,19 @@ impl Neighbours {
         let part = |t: usize| {
             let (lo, hi) = ((t * per).min(owners), ((t + 1) * per).min(owners));
             let mut lens = Vec::with_capacity(hi.saturating_sub(lo));
+            let mut tops = Vec::with_capacity(hi.saturating_sub(lo));
             let mut list = Vec::new();
             for i in lo..hi {
                 let before = list.len();
                 find(i, &mut list);
                 lens.push(list.len() - before);
+                let owned = list[before..].iter().filter(|&&j| (j as usize) < owners);
+                tops.push(owned.copied().max().unwrap_or(0).max(i as u32));
             }
-            (lens, list)
+            (lens, tops, list)
         };
         // The calling thread searches the first part itself: one spawn fewer.
-        let parts: Vec<(Vec<usize>, Vec<u32>)> = std::thread::scope(|s| {
+        let parts: Vec<(Vec<usize>, Vec<u32>, Vec<u32>)> = std::thread::scope(|s| {
             let handles: Vec<_> = (1..threads)
                 .map(|t| {
                     let part = &part;
@@ -141,11 +185,13 @@ impl Neighbours {
         });
         // The first part's list becomes the whole list, with room for the
         // others: only their pairs are copied, and nothing is reallocated.
-        let total: usize = parts.iter().map(|(_, part)| part.len()).sum();
+        let total: usize = parts.iter().map(|(_, _, part)| part.len()).sum();
         let mut start = Vec::with_capacity(n + 1);
         start.push(0);
         let mut list = Vec::new();
-        for (lens, part) in parts {
+        let mut top = Vec::with_capacity(owners);
+        for (lens, tops, part) in parts {
+            top.extend(tops);
             for l in lens {
                 start.push(start[start.len() - 1] + l);
             }
@@ -158,7 +204,7 @@ impl Neighbours {
         }
         // The particles beyond the owners have no list.
         start.resize(n + 1, list.len());
-        Neighbours { start, list }
+        Neighbours { start, list, top }
     }
 }
 
@@ -205,6 +251,15 @@ mod tests {
                     vec![]
                 };
                 assert_eq!(fwd.of(i), &want[..], "particle {i}");
+            }
+            // The reach of a block of owners: one past its highest member
+            // and highest owner partner.
+            for (lo, hi) in [(0, 1), (0, 300), (250, 700), (1000, 1100), (1099, 1100)] {
+                let want = (lo..hi)
+                    .flat_map(|i| fwd.of(i).iter().map(|&j| j as usize).filter(|&j| j < owners))
+                    .max()
+                    .map_or(hi, |j| (j + 1).max(hi));
+                assert_eq!(fwd.reach(lo, hi), want, "block {lo}..{hi}");
             }
         }
     }

@@ -603,10 +603,10 @@ fn block_sums<T: Clone + Send + Sync>(
     let per = n.div_ceil(CHUNKS);
     let blocks: Vec<(usize, Vec<T>)> = par_map(CHUNKS, threads.min(CHUNKS), |c| {
         let (lo, hi) = ((c * per).min(n), ((c + 1) * per).min(n));
-        let reach = (lo..hi)
-            .flat_map(|i| nb.of(i).iter().map(|&j| j as usize).filter(|&j| j < n))
-            .max()
-            .map_or(hi, |j| (j + 1).max(hi));
+        // The lists' owners are the n particles (ghosts are never owners in
+        // the solver's lists; the tests' full lists count them, which only
+        // widens the span, so it is capped at n).
+        let reach = nb.reach(lo, hi).min(n).max(hi);
         let mut acc = vec![zero.clone(); reach - lo];
         for i in lo..hi {
             particle(i, &mut acc, lo);
