@@ -507,9 +507,18 @@ pub struct Punch {
     pub force: f64,
 }
 
-/// What the pair loop needs of each particle, computed once per evaluation.
+/// What the pair loop needs of each particle, computed once per evaluation,
+/// its position, velocity and density included: a partner's whole state is
+/// one record (two cache lines), read with one bounds check, not seven.
 #[derive(Debug, Clone, Copy)]
+#[repr(align(64))]
 struct Pre {
+    /// Position (m), velocity (m/s) and density (kg/m^3), copied from the particles.
+    x: f64,
+    y: f64,
+    vx: f64,
+    vy: f64,
+    rho: f64,
     /// Pressure (Pa).
     p: f64,
     s: [f64; 3],
@@ -627,14 +636,219 @@ fn block_sums<T: Clone + Send + Sync>(
     })
 }
 
+/// What the pair sums of one rate evaluation read: the per-particle records,
+/// the forward neighbour lists, the wall table and the constants.
+#[derive(Clone, Copy)]
+struct PairSums<'a> {
+    pre: &'a [Pre],
+    nb: &'a Neighbours,
+    /// The real particles (the rest of `pre` are ghosts).
+    n: usize,
+    walls: &'a [WallKind],
+    kernel: CubicSpline,
+    nose: Option<&'a NoseSurface>,
+    face_y: f64,
+    wall_v: f64,
+    alpha: f64,
+    beta: f64,
+    h: f64,
+    inv_w_dx: f64,
+    /// delta-SPH's 2 delta h c0 (m^2/s).
+    diffuse: f64,
+    flat_face: bool,
+}
+
+/// Particle i's pairs (its forward list) for the rate sums: i's share into
+/// `acc[i - base]` and each real partner j's mirror share into `acc[j - base]`.
+///
+/// Compiled once for each combination of axisymmetry, density diffusion and
+/// wall images, so a plane-strain run computes no r_j/r_i, a run without
+/// diffusion no flux, and a run without a projectile looks up no wall kind:
+/// tested per pair, those cost 30% of the loop's instructions (`benches/sph.rs`
+/// under cachegrind).
+#[inline(always)]
+fn pair_particle<const AXI: bool, const DIFFUSE: bool, const WALLS: bool>(
+    c: &PairSums,
+    i: usize,
+    acc: &mut [Rates],
+    base: usize,
+) {
+    let PairSums {
+        pre,
+        nb,
+        n,
+        walls,
+        kernel,
+        nose,
+        face_y,
+        wall_v,
+        alpha,
+        beta,
+        h,
+        inv_w_dx,
+        diffuse,
+        flat_face,
+    } = *c;
+    let Pre {
+        x: xi,
+        y: yi,
+        vx: vxi,
+        vy: vyi,
+        rho: rhoi,
+        s: si,
+        r: ri,
+        c: ci,
+        mu: mi,
+        vol: vol_i,
+        inv_r: inv_ri,
+        ..
+    } = pre[i];
+    // i's own sums stay in registers through its list (a store to
+    // acc[j] could alias acc[i] for all the compiler knows) and are
+    // added to what earlier particles gave it once, at the end.
+    let mut own = Rates::default();
+    // The nose's outward normal at i's nearest point, found at i's
+    // first pair with a nose image.
+    let mut nose_normal: Option<[f64; 2]> = None;
+    for &j in nb.of(i) {
+        let j = j as usize;
+        let real = j < n;
+        // Forward lists (the solver's) never hold a lower partner; a full
+        // list (the operator tests') gives each pair once this way.
+        if real && j <= i {
+            continue;
+        }
+        let Pre {
+            x: xj,
+            y: yj,
+            vx: vxj,
+            vy: vyj,
+            rho: rhoj,
+            s: sj,
+            r: rj,
+            c: cj,
+            mu: mj,
+            vol: vol_j,
+            inv_r: inv_rj,
+            ..
+        } = pre[j];
+        let (dx, dy) = (xi - xj, yi - yj);
+        let dist = (dx * dx + dy * dy).sqrt();
+        if dist == 0.0 {
+            continue;
+        }
+        let dw = kernel.dw_dr(dist) / dist;
+        let (gx, gy) = (dw * dx, dw * dy);
+        let (vx, vy) = (vxi - vxj, vyi - vyj);
+        let vdotx = vx * dx + vy * dy;
+        let pi = monaghan(alpha, beta, h, vdotx, dist, ci + cj, rhoi + rhoj);
+        // Computed for every pair (zero artificial stresses then add
+        // zero): whether a pair has one varies too often to branch on.
+        let f4 = (kernel.w(dist) * inv_w_dx).powi(4);
+        let txx = si[0] + sj[0] - pi + f4 * (ri[0] + rj[0]);
+        let tyy = si[1] + sj[1] - pi + f4 * (ri[1] + rj[1]);
+        let txy = si[2] + sj[2] + f4 * (ri[2] + rj[2]);
+        // The pair force per unit mass product along grad_i W; j feels
+        // the opposite (grad_j W_ji = -grad_i W_ij).
+        let (mut fx, mut fy) = (txx * gx + txy * gy, txy * gx + tyy * gy);
+        let kind = if WALLS {
+            walls.get(j).copied().unwrap_or(WallKind::None)
+        } else {
+            WallKind::None
+        };
+        // A curved nose and its shank push along their normal only (a
+        // frictionless wall): the images' tangential push, which a
+        // curved mirror does not cancel, would do friction's work on
+        // the sliding particles. So i takes the whole work relative
+        // to the projectile, as at a flat face, and it is the normal
+        // approach speed times the normal push (README, SPH).
+        let (mut vgx, mut vgy) = (gx, gy);
+        if kind == WallKind::Nose || (kind == WallKind::Side && !flat_face) {
+            let [nx, ny] = if kind == WallKind::Side {
+                [1.0, 0.0]
+            } else {
+                *nose_normal.get_or_insert_with(|| match nose {
+                    Some(nose) => nose.contact(xi, yi - face_y).normal,
+                    None => [0.0, 1.0],
+                })
+            };
+            let f = fx * nx + fy * ny;
+            (fx, fy) = (f * nx, f * ny);
+            let g = gx * nx + gy * ny;
+            (vgx, vgy) = (g * nx, g * ny);
+        }
+        let vg = vx * gx + vy * gy;
+        // The exact partner of the momentum equation: the pair's work
+        // (v_i - (r_j/r_i) v_j) . F, half to each particle; r_j/r_i = 1 in
+        // plane strain (|r| for the axis mirrors).
+        let ratio = if AXI { xj.abs() * inv_ri } else { 1.0 };
+        let (wx, wy) = (vxi - ratio * vxj, vyi - ratio * vyj);
+        {
+            let r = &mut own;
+            r.ax += mj * fx;
+            r.ay += mj * fy;
+            r.drho += mj * vg;
+            if DIFFUSE {
+                r.drho += diffuse * (rhoi - rhoj) * dw * vol_j;
+            }
+            let wall = kind != WallKind::None;
+            if wall {
+                r.ay_wall += mj * fy;
+            }
+            // A wall ghost stands for the rigid projectile, which takes
+            // the reaction at its own velocity (0, V): the whole work
+            // relative to it, (v_i - V) . F, is i's, so particle,
+            // projectile and heat conserve energy (the flat face's
+            // balance closes within 1% instead of 5-8%). Along a curved
+            // nose F is the normal push only (above): with the images'
+            // tangential push too, this rule heated the fast-sliding
+            // particles and made cone and ogive runs unstable at 0.4
+            // mm, and half the pair's work, as between two particles,
+            // left their balances 11-18% short (README, SPH section).
+            // Selects, not branches, so the common pair pays nothing.
+            let (ex, ey) = if wall { (vxi, vyi - wall_v) } else { (wx, wy) };
+            let share = if wall { 1.0 } else { 0.5 };
+            r.de -= share * mj * (ex * fx + ey * fy);
+            // The viscous part of that work (force -Pi grad W), booked apart.
+            r.de_visc += share * mj * pi * (ex * vgx + ey * vgy);
+            // grad v_i = sum_j (m_j / rho_j) (v_j - v_i) (x) grad_i W_ij.
+            r.grad_v[0][0] -= vol_j * vx * gx;
+            r.grad_v[0][1] -= vol_j * vx * gy;
+            r.grad_v[1][0] -= vol_j * vy * gx;
+            r.grad_v[1][1] -= vol_j * vy * gy;
+        }
+        if real {
+            // j's share: the force -F, v_ji = -v_ij, grad_j W = -g, and
+            // its own work (v_j - (r_i/r_j) v_i) . (-F).
+            let ratio_j = if AXI { xi * inv_rj } else { 1.0 };
+            let (ux, uy) = (vxj - ratio_j * vxi, vyj - ratio_j * vyi);
+            let r = &mut acc[j - base];
+            r.ax -= mi * fx;
+            r.ay -= mi * fy;
+            r.drho += mi * vg;
+            if DIFFUSE {
+                r.drho -= diffuse * (rhoi - rhoj) * dw * vol_i;
+            }
+            r.de += 0.5 * mi * (ux * fx + uy * fy);
+            r.de_visc -= 0.5 * mi * pi * (ux * gx + uy * gy);
+            r.grad_v[0][0] -= vol_i * vx * gx;
+            r.grad_v[0][1] -= vol_i * vx * gy;
+            r.grad_v[1][0] -= vol_i * vy * gx;
+            r.grad_v[1][1] -= vol_i * vy * gy;
+        }
+    }
+    acc[i - base].add(&own);
+}
+
 /// Monaghan's artificial viscosity Pi_ij = (-alpha c_bar mu + beta mu^2)/rho_bar
 /// with mu = h v.x/(r^2 + 0.01 h^2), over one division, for an approaching pair
-/// (v.x < 0; a receding one has none, which the callers test first, so the
-/// common pair loads nothing for it). `c_sum` and `rho_sum` are c_i + c_j and
-/// rho_i + rho_j.
+/// (v.x < 0); a receding one (v.x >= 0) has none, and gets zero here: v.x is
+/// clamped to 0, not branched on, because its sign changes from pair to pair
+/// and a mispredicted branch costs more than the division. `c_sum` and
+/// `rho_sum` are c_i + c_j and rho_i + rho_j.
 #[inline(always)]
 fn monaghan(alpha: f64, beta: f64, h: f64, vdotx: f64, dist: f64, c_sum: f64, rho_sum: f64) -> f64 {
-    let hv = h * vdotx;
+    let hv = h * vdotx.min(0.0);
     let d2 = dist * dist + 0.01 * h * h;
     (-alpha * 0.5 * c_sum * hv * d2 + beta * hv * hv) / (d2 * d2 * (0.5 * rho_sum))
 }
@@ -1026,6 +1240,11 @@ impl Simulation {
             let sigma = [p.s[i][0] - pr, p.s[i][1] - pr, p.s[i][2]];
             let r2 = p.rho[i] * p.rho[i];
             Pre {
+                x: p.x[i],
+                y: p.y[i],
+                vx: p.vx[i],
+                vy: p.vy[i],
+                rho: p.rho[i],
                 p: pr,
                 s: [sigma[0] / r2, sigma[1] / r2, sigma[2] / r2],
                 r: self.artificial(sigma, p.rho[i]),
@@ -1050,142 +1269,32 @@ impl Simulation {
         // contiguous blocks, each summed into its own buffer and the buffers
         // added in order, so the result does not depend on the thread count.
         // `acc` holds the rates of particles `base..`.
-        let pairs = |i: usize, acc: &mut [Rates], base: usize| {
-            let Pre {
-                s: si,
-                r: ri,
-                c: ci,
-                mu: mi,
-                vol: vol_i,
-                inv_r: inv_ri,
-                ..
-            } = pre[i];
-            // i's own sums stay in registers through its list (a store to
-            // acc[j] could alias acc[i] for all the compiler knows) and are
-            // added to what earlier particles gave it once, at the end.
-            let mut own = Rates::default();
-            // The nose's outward normal at i's nearest point, found at i's
-            // first pair with a nose image.
-            let mut nose_normal: Option<[f64; 2]> = None;
-            for &j in nb.of(i) {
-                let j = j as usize;
-                let real = j < n;
-                if real && j <= i {
-                    continue;
-                }
-                let (dx, dy) = (p.x[i] - p.x[j], p.y[i] - p.y[j]);
-                let dist = (dx * dx + dy * dy).sqrt();
-                if dist == 0.0 {
-                    continue;
-                }
-                let dw = self.kernel.dw_dr(dist) / dist;
-                let (gx, gy) = (dw * dx, dw * dy);
-                let (vx, vy) = (p.vx[i] - p.vx[j], p.vy[i] - p.vy[j]);
-                let Pre {
-                    s: sj,
-                    r: rj,
-                    c: cj,
-                    mu: mj,
-                    vol: vol_j,
-                    inv_r: inv_rj,
-                    ..
-                } = pre[j];
-                let vdotx = vx * dx + vy * dy;
-                let pi = if vdotx < 0.0 {
-                    monaghan(alpha, beta, h, vdotx, dist, ci + cj, p.rho[i] + p.rho[j])
-                } else {
-                    0.0
-                };
-                let tensile = ri != [0.0; 3] || rj != [0.0; 3];
-                let f4 = if tensile {
-                    (self.kernel.w(dist) * inv_w_dx).powi(4)
-                } else {
-                    0.0
-                };
-                let txx = si[0] + sj[0] - pi + f4 * (ri[0] + rj[0]);
-                let tyy = si[1] + sj[1] - pi + f4 * (ri[1] + rj[1]);
-                let txy = si[2] + sj[2] + f4 * (ri[2] + rj[2]);
-                // The pair force per unit mass product along grad_i W; j feels
-                // the opposite (grad_j W_ji = -grad_i W_ij).
-                let (mut fx, mut fy) = (txx * gx + txy * gy, txy * gx + tyy * gy);
-                let kind = walls.get(j).copied().unwrap_or(WallKind::None);
-                // A curved nose and its shank push along their normal only (a
-                // frictionless wall): the images' tangential push, which a
-                // curved mirror does not cancel, would do friction's work on
-                // the sliding particles. So i takes the whole work relative
-                // to the projectile, as at a flat face, and it is the normal
-                // approach speed times the normal push (README, SPH).
-                let (mut vgx, mut vgy) = (gx, gy);
-                if kind == WallKind::Nose || (kind == WallKind::Side && !flat_face) {
-                    let [nx, ny] = if kind == WallKind::Side {
-                        [1.0, 0.0]
-                    } else {
-                        *nose_normal.get_or_insert_with(|| match &self.nose {
-                            Some(nose) => nose.contact(p.x[i], p.y[i] - face_y).normal,
-                            None => [0.0, 1.0],
-                        })
-                    };
-                    let f = fx * nx + fy * ny;
-                    (fx, fy) = (f * nx, f * ny);
-                    let g = gx * nx + gy * ny;
-                    (vgx, vgy) = (g * nx, g * ny);
-                }
-                let vg = vx * gx + vy * gy;
-                // The exact partner of the momentum equation: the pair's work
-                // (v_i - (r_j/r_i) v_j) . F, half to each particle; r_j/r_i = 1 in
-                // plane strain (|r| for the axis mirrors).
-                let (xi, xj) = (p.x[i], p.x[j].abs());
-                let ratio = if axi { xj * inv_ri } else { 1.0 };
-                let (wx, wy) = (p.vx[i] - ratio * p.vx[j], p.vy[i] - ratio * p.vy[j]);
-                {
-                    let r = &mut own;
-                    r.ax += mj * fx;
-                    r.ay += mj * fy;
-                    r.drho += mj * vg + diffuse * (p.rho[i] - p.rho[j]) * dw * vol_j;
-                    let wall = kind != WallKind::None;
-                    if wall {
-                        r.ay_wall += mj * fy;
-                    }
-                    // A wall ghost stands for the rigid projectile, which takes
-                    // the reaction at its own velocity (0, V): the whole work
-                    // relative to it, (v_i - V) . F, is i's, so particle,
-                    // projectile and heat conserve energy (the flat face's
-                    // balance closes within 1% instead of 5-8%). Along a curved
-                    // nose F is the normal push only (above): with the images'
-                    // tangential push too, this rule heated the fast-sliding
-                    // particles and made cone and ogive runs unstable at 0.4
-                    // mm, and half the pair's work, as between two particles,
-                    // left their balances 11-18% short (README, SPH section).
-                    // Selects, not branches, so the common pair pays nothing.
-                    let (ex, ey) = if wall { (p.vx[i], p.vy[i] - wall_v) } else { (wx, wy) };
-                    let share = if wall { 1.0 } else { 0.5 };
-                    r.de -= share * mj * (ex * fx + ey * fy);
-                    // The viscous part of that work (force -Pi grad W), booked apart.
-                    r.de_visc += share * mj * pi * (ex * vgx + ey * vgy);
-                    // grad v_i = sum_j (m_j / rho_j) (v_j - v_i) (x) grad_i W_ij.
-                    r.grad_v[0][0] -= vol_j * vx * gx;
-                    r.grad_v[0][1] -= vol_j * vx * gy;
-                    r.grad_v[1][0] -= vol_j * vy * gx;
-                    r.grad_v[1][1] -= vol_j * vy * gy;
-                }
-                if real {
-                    // j's share: the force -F, v_ji = -v_ij, grad_j W = -g, and
-                    // its own work (v_j - (r_i/r_j) v_i) . (-F).
-                    let ratio_j = if axi { xi * inv_rj } else { 1.0 };
-                    let (ux, uy) = (p.vx[j] - ratio_j * p.vx[i], p.vy[j] - ratio_j * p.vy[i]);
-                    let r = &mut acc[j - base];
-                    r.ax -= mi * fx;
-                    r.ay -= mi * fy;
-                    r.drho += mi * vg - diffuse * (p.rho[i] - p.rho[j]) * dw * vol_i;
-                    r.de += 0.5 * mi * (ux * fx + uy * fy);
-                    r.de_visc -= 0.5 * mi * pi * (ux * gx + uy * gy);
-                    r.grad_v[0][0] -= vol_i * vx * gx;
-                    r.grad_v[0][1] -= vol_i * vx * gy;
-                    r.grad_v[1][0] -= vol_i * vy * gx;
-                    r.grad_v[1][1] -= vol_i * vy * gy;
-                }
-            }
-            acc[i - base].add(&own);
+        let sums = PairSums {
+            pre: &pre,
+            nb,
+            n,
+            walls,
+            kernel: self.kernel,
+            nose: self.nose.as_ref(),
+            face_y,
+            wall_v,
+            alpha,
+            beta,
+            h,
+            inv_w_dx,
+            diffuse,
+            flat_face,
+        };
+        let any_walls = walls.iter().any(|&k| k != WallKind::None);
+        let pairs = |i: usize, acc: &mut [Rates], base: usize| match (axi, diffuse != 0.0, any_walls) {
+            (false, false, false) => pair_particle::<false, false, false>(&sums, i, acc, base),
+            (false, false, true) => pair_particle::<false, false, true>(&sums, i, acc, base),
+            (false, true, false) => pair_particle::<false, true, false>(&sums, i, acc, base),
+            (false, true, true) => pair_particle::<false, true, true>(&sums, i, acc, base),
+            (true, false, false) => pair_particle::<true, false, false>(&sums, i, acc, base),
+            (true, false, true) => pair_particle::<true, false, true>(&sums, i, acc, base),
+            (true, true, false) => pair_particle::<true, true, false>(&sums, i, acc, base),
+            (true, true, true) => pair_particle::<true, true, true>(&sums, i, acc, base),
         };
         let mut summed = block_sums(n, nb, threads, Rates::default(), pairs, Rates::add);
         if self.settings.acceleration_correction > 0.0 {
