@@ -384,6 +384,10 @@ struct Rates {
     grad_v: [[f64; 2]; 2],
     /// Out-of-plane strain rate: 0 in plane strain, v_r/r in axisymmetry.
     d_out: f64,
+    /// d S_rz/dr (Pa/m), sum_j V_j (S_rz,j - S_rz,i) dW/dr_i over the pairs,
+    /// ghosts included (the same SPH gradient as grad v's): the limit of
+    /// S_rz/r on the axis. Summed in axisymmetry only.
+    dsrz_dr: f64,
     /// The part of ay from the punch's wall ghosts.
     ay_wall: f64,
     /// Power per unit mass taken out by an absorbing boundary (W/kg, >= 0).
@@ -405,6 +409,7 @@ impl Rates {
             }
         }
         self.ay_wall += o.ay_wall;
+        self.dsrz_dr += o.dsrz_dr;
     }
 }
 
@@ -707,17 +712,18 @@ fn pair_particle<const AXI: bool, const DIFFUSE: bool, const WALLS: bool>(
     // acc[j] could alias acc[i] for all the compiler knows) and are
     // added to what earlier particles gave it once, at the end.
     let mut own = Rates::default();
+    // S_rz (Pa) of i, back from the record's S_rz/rho^2.
+    let srz_i = si[2] * rhoi * rhoi;
     // The nose's outward normal at i's nearest point, found at i's
     // first pair with a nose image.
     let mut nose_normal: Option<[f64; 2]> = None;
     for &j in nb.of(i) {
         let j = j as usize;
         let real = j < n;
-        // Forward lists (the solver's) never hold a lower partner; a full
-        // list (the operator tests') gives each pair once this way.
-        if real && j <= i {
-            continue;
-        }
+        debug_assert!(
+            !real || j > i,
+            "a forward list holds each pair once, from its lower index"
+        );
         let Pre {
             x: xj,
             y: yj,
@@ -817,6 +823,16 @@ fn pair_particle<const AXI: bool, const DIFFUSE: bool, const WALLS: bool>(
             r.grad_v[1][0] -= vol_j * vy * gx;
             r.grad_v[1][1] -= vol_j * vy * gy;
         }
+        // d S_rz/dr's pair term, the same for both: V_j (S_j - S_i) dw dx at
+        // i and, with grad_j W = -grad_i W, V_i (S_i - S_j) dw (-dx) at j.
+        let dsrz = if AXI {
+            (sj[2] * rhoj * rhoj - srz_i) * dw * dx
+        } else {
+            0.0
+        };
+        if AXI {
+            own.dsrz_dr += vol_j * dsrz;
+        }
         if real {
             // j's share: the force -F, v_ji = -v_ij, grad_j W = -g, and
             // its own work (v_j - (r_i/r_j) v_i) . (-F).
@@ -835,6 +851,9 @@ fn pair_particle<const AXI: bool, const DIFFUSE: bool, const WALLS: bool>(
             r.grad_v[0][1] -= vol_i * vx * gy;
             r.grad_v[1][0] -= vol_i * vy * gx;
             r.grad_v[1][1] -= vol_i * vy * gy;
+            if AXI {
+                r.dsrz_dr += vol_i * dsrz;
+            }
         }
     }
     acc[i - base].add(&own);
@@ -1329,7 +1348,7 @@ impl Simulation {
                 // either: kept whole, aluminium-1 at 2.5 km/s lost a finite
                 // state at CFL 0.3.
                 let shear = if w < 1.0 {
-                    w * srz / rr + (1.0 - w) * self.d_dr_shear(p, nb, &pre, i)
+                    w * srz / rr + (1.0 - w) * r.dsrz_dr
                 } else {
                     srz / rr
                 };
@@ -1363,23 +1382,6 @@ impl Simulation {
             r
         };
         par_map(n, threads, post)
-    }
-
-    /// d S_rz/dr at particle i, sum_j V_j (S_rz,j - S_rz,i) dW/dr_i over its
-    /// neighbours, ghosts included (the same SPH gradient as grad v's).
-    fn d_dr_shear(&self, p: &Particles, nb: &Neighbours, pre: &[Pre], i: usize) -> f64 {
-        let si = p.s[i][2];
-        let mut d = 0.0;
-        for &j in nb.of(i) {
-            let j = j as usize;
-            let (dx, dy) = (p.x[i] - p.x[j], p.y[i] - p.y[j]);
-            let dist = (dx * dx + dy * dy).sqrt();
-            if dist == 0.0 {
-                continue;
-            }
-            d += pre[j].vol * (p.s[j][2] - si) * self.kernel.dw_dr(dist) / dist * dx;
-        }
-        d
     }
 
     /// Shaw and Reid's (2009) acceleration correction on the summed rates of
@@ -1856,8 +1858,10 @@ mod tests {
             }
             let sim = Simulation::new(p, dx, solid(), axisymmetric()).unwrap();
             let ext = sim.with_ghosts(&sim.particles, &sim.ghost_map(&sim.particles), (0.0, 0.0));
-            let nb = Neighbours::build(&ext.x, &ext.y, sim.kernel.support(), 1);
-            let r = sim.rates(&ext, &nb, sim.particles.len(), &[], (0.0, 0.0));
+            // The solver's own lists: each pair once, from its lower index.
+            let n = sim.particles.len();
+            let nb = Neighbours::build_forward(&ext.x, &ext.y, sim.kernel.support(), 1, n);
+            let r = sim.rates(&ext, &nb, n, &[], (0.0, 0.0));
             (sim, r)
         };
         let a = 1e3;
@@ -1979,8 +1983,9 @@ mod tests {
                 ..Default::default()
             };
             let sim = Simulation::new(p, dx, solid(), settings).unwrap();
-            let nb = Neighbours::build(&sim.particles.x, &sim.particles.y, sim.kernel.support(), 1);
-            let r = sim.rates(&sim.particles, &nb, sim.particles.len(), &[], (0.0, 0.0));
+            let n = sim.particles.len();
+            let nb = Neighbours::build_forward(&sim.particles.x, &sim.particles.y, sim.kernel.support(), 1, n);
+            let r = sim.rates(&sim.particles, &nb, n, &[], (0.0, 0.0));
             let p = &sim.particles;
             let net: f64 = (0..p.len()).map(|i| p.mass[i] / p.rho[i] * r[i].drho).sum();
             let scale: f64 = (0..p.len()).map(|i| (p.mass[i] / p.rho[i] * r[i].drho).abs()).sum();
@@ -2026,8 +2031,9 @@ mod tests {
             },
         )
         .unwrap();
-        let nb = Neighbours::build(&sim.particles.x, &sim.particles.y, sim.kernel.support(), 1);
-        let r = sim.rates(&sim.particles, &nb, sim.particles.len(), &[], (0.0, 0.0));
+        let n = sim.particles.len();
+        let nb = Neighbours::build_forward(&sim.particles.x, &sim.particles.y, sim.kernel.support(), 1, n);
+        let r = sim.rates(&sim.particles, &nb, n, &[], (0.0, 0.0));
         let c = 10 * 21 + 10;
         let g = r[c].grad_v;
         assert!(
