@@ -15,10 +15,10 @@
 //! cargo run --release --example indent -- 0.4 50 24 1 2 20 40 200 rigid as=0.15
 //! cargo run --release --example indent -- 0.4 50 16 1 2 40 40 300 rigid
 //! ```
-//! The last is the README's at-rest check with the shots' settings (1,689 s
-//! on 2 cores shared with another run; 1.435 GPa over the second half of the
-//! hold): the 40 mm radius matters, since a 20 mm one holds 9% less (README,
-//! SPH). DAMPING_PER_MS damps the target's velocities during the
+//! The last is the README's at-rest check with the shots' settings (757 s
+//! alone on 2 cores in session 15; 1.594 GPa over the second half of the
+//! hold, +9.7% against A0 Y0, steady): the 40 mm radius matters, since a
+//! 20 mm one held 9% less (README, SPH). DAMPING_PER_MS damps the target's velocities during the
 //! hold ([`penfit::sph::indentation::Drive::damping`], in 1/ms); `as=` sets
 //! the artificial stress's coefficient (0.15, the shots', unless given) and
 //! `cutoff=` the tension cutoff in GPa (`inf` for none), `gamma=` Gruneisen's

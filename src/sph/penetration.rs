@@ -24,14 +24,13 @@ pub const DEFAULT_TENSION_CUTOFF: f64 = 1.5e9;
 
 /// The artificial stress's coefficient of a penetration scene unless one is
 /// given: half Gray, Monaghan and Swift's (2001) 0.3. A flat punch held at
-/// rest in aluminium-1 creeps at a rate that grows with it (the artificial
-/// stress pumps particle-scale motion, and the plastic zone keeps flowing):
-/// held 300 us in a 40 x 80 mm target, its stress averages 1.435 GPa over the
-/// second half at 0.15 (-1.3% against A0 Y0, the at-rest check) against 1.325
-/// GPa at 0.3, while without any the tensile instability lets it fall to 0.6
-/// GPa. It still creeps: held 400 us it is 5.9% low over the last 100. The
-/// ten Table 3 shots at `paper` move by at most 0.2% from 0.3 to 0.15
-/// (README, SPH).
+/// rest in aluminium-1 for 300 us in a 40 x 80 mm target, with the axis's
+/// d S_rz/dr two-sided (session 15), holds steady at 0.15 (1.594 GPa over the
+/// second half, +9.7% against A0 Y0: outside the at-rest check's 5%) and
+/// creeps at 0.3 (1.342 GPa, falling), while without any the tensile
+/// instability lets it fall to 0.6 GPa. Before that fix it crept at both
+/// (1.435 and 1.325 GPa). The ten Table 3 shots at `paper` move by at most
+/// 0.2% from 0.3 to 0.15 (README, SPH).
 pub const DEFAULT_ARTIFICIAL_STRESS: f64 = 0.15;
 
 /// One penetration scene (SI).
