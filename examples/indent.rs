@@ -3,7 +3,9 @@
 //! speed to a depth, then, if asked, slowed linearly to rest and held still
 //! ([`penfit::sph::indentation::Drive`]). It prints the mean interface stress
 //! F/(pi R^2) in eight depth windows of the constant-speed part, over its
-//! last 40%, and over each quarter and the second half of the hold, with
+//! last 40%, and over each quarter and the second half of the hold (each
+//! with the parts the artificial viscosity and the artificial stress make
+//! and the rest, the stress's own push), with
 //! the target's mean kinetic energy and the plastic work, the viscosity's
 //! work, what the hold's damping took, the artificial stress's work on the
 //! motion (sampled) and the contact's corrections in each quarter. Shaw's Table 2 has
@@ -126,16 +128,26 @@ fn main() -> Result<(), String> {
     }
     let series = run.samples;
     let t_drive = drive.depth / speed;
-    let mean = |keep: &dyn Fn(&penfit::sph::indentation::IndentSample) -> bool| {
-        let w: Vec<f64> = series.iter().filter(|x| keep(x)).map(|x| x.stress).collect();
-        w.iter().sum::<f64>() / w.len().max(1) as f64 / 1e9
+    type Sample = penfit::sph::indentation::IndentSample;
+    // The mean interface stress of the samples kept (GPa), and its parts
+    // that the artificial viscosity and the artificial stress make.
+    let means = |keep: &dyn Fn(&Sample) -> bool| {
+        let w: Vec<&Sample> = series.iter().filter(|x| keep(x)).collect();
+        let of = |f: fn(&Sample) -> f64| w.iter().map(|x| f(x)).sum::<f64>() / w.len().max(1) as f64 / 1e9;
+        (of(|x| x.stress), of(|x| x.viscous_stress), of(|x| x.artificial_stress))
     };
-    let window = |lo: f64, hi: f64| mean(&|x| x.time <= t_drive && x.depth > lo * 1e-3 && x.depth <= hi * 1e-3);
+    let show = |(all, viscous, artificial): (f64, f64, f64)| {
+        format!(
+            "{all:.3} GPa (viscosity {viscous:.3}, artificial stress {artificial:.3}, the rest {:.3})",
+            all - viscous - artificial
+        )
+    };
+    let window = |lo: f64, hi: f64| means(&|x| x.time <= t_drive && x.depth > lo * 1e-3 && x.depth <= hi * 1e-3);
     for k in 0..8 {
         let (lo, hi) = (k as f64 * depth / 8.0, (k + 1) as f64 * depth / 8.0);
-        println!("depth {lo:5.2}-{hi:5.2} mm: {:.3} GPa", window(lo, hi));
+        println!("depth {lo:5.2}-{hi:5.2} mm: {}", show(window(lo, hi)));
     }
-    println!("mean over the last 40%: {:.3} GPa", window(0.6 * depth, depth));
+    println!("mean over the last 40%: {}", show(window(0.6 * depth, depth)));
     if hold > 0.0 {
         let rest = t_drive + drive.ramp;
         // The held stress is not steady (README, SPH): in quarters of the hold.
@@ -155,10 +167,10 @@ fn main() -> Result<(), String> {
                 .map(|w| w[1].artificial_power * (w[1].time - w[0].time))
                 .sum();
             println!(
-                "held at rest, {:5.1}-{:5.1} us into the hold: {:.3} GPa; target kinetic {:.3} J (mean), plastic work {:.3} J, viscous {:.3} J, damped {:.3} J, artificial stress on the motion {:.3} J, {} contact corrections in the quarter",
+                "held at rest, {:5.1}-{:5.1} us into the hold: {}; target kinetic {:.3} J (mean), plastic work {:.3} J, viscous {:.3} J, damped {:.3} J, artificial stress on the motion {:.3} J, {} contact corrections in the quarter",
                 (lo - rest) * 1e6,
                 (hi - rest) * 1e6,
-                mean(&|x| x.time > lo && x.time <= hi),
+                show(means(&|x| x.time > lo && x.time <= hi)),
                 sum / n.max(1) as f64,
                 b.plastic - a.plastic,
                 b.viscous - a.viscous,
@@ -168,8 +180,8 @@ fn main() -> Result<(), String> {
             );
         }
         println!(
-            "held at rest, second half of the hold: {:.3} GPa",
-            mean(&|x| x.time > rest + 0.5 * drive.hold)
+            "held at rest, second half of the hold: {}",
+            show(means(&|x| x.time > rest + 0.5 * drive.hold))
         );
     }
     println!("({:.1} s)", start.elapsed().as_secs_f64());

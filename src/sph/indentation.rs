@@ -121,9 +121,14 @@ pub struct IndentSample {
     pub reflections: usize,
     /// The power of the artificial stress's forces on the target's motion at
     /// this sample (W), taken from the internal energy
-    /// ([`crate::sph::solid::Simulation::artificial_stress_power`]; sampled,
+    /// ([`crate::sph::solid::Simulation::artificial_parts`]; sampled,
     /// so the held study can ask whether it feeds the particle-scale motion).
     pub artificial_power: f64,
+    /// The artificial viscosity's part of `stress` at this sample (Pa): what
+    /// the stress would lose without it, in this state.
+    pub viscous_stress: f64,
+    /// The artificial stress's part of `stress` at this sample (Pa).
+    pub artificial_stress: f64,
 }
 
 impl Penetration {
@@ -195,7 +200,7 @@ impl Penetration {
             if sim.steps % 10 == 0 || sim.time >= end {
                 let p = *punch(&mut sim);
                 let energies = sim.energies();
-                let artificial_power = sim.artificial_stress_power();
+                let parts = sim.artificial_parts();
                 out.push(IndentSample {
                     time: sim.time,
                     depth: -p.face,
@@ -208,7 +213,9 @@ impl Penetration {
                     viscous: energies.viscous,
                     damped,
                     reflections: sim.reflections,
-                    artificial_power,
+                    artificial_power: parts.stress_power,
+                    viscous_stress: parts.viscous_force / area,
+                    artificial_stress: parts.stress_force / area,
                 });
             }
         }

@@ -552,6 +552,21 @@ pub struct Punch {
     pub force: f64,
 }
 
+/// What the artificial terms do in one state ([`Simulation::artificial_parts`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ArtificialParts {
+    /// The power of the artificial stress's forces on the particles' motion
+    /// (W; per metre of depth in plane strain), which the pair form of the
+    /// energy equation takes from the internal energy (0 without it).
+    pub stress_power: f64,
+    /// The artificial stress's part of the force on the punch (N, along +y;
+    /// 0 without a punch or an artificial stress).
+    pub stress_force: f64,
+    /// The artificial viscosity's part of the force on the punch (N, along
+    /// +y; 0 without a punch or a viscosity).
+    pub viscous_force: f64,
+}
+
 /// What the pair loop needs of each particle, computed once per evaluation,
 /// its position, velocity and density included: a partner's whole state is
 /// one record (two cache lines), read with one bounds check, not seven.
@@ -1596,17 +1611,15 @@ impl Simulation {
         work.iter().sum()
     }
 
-    /// The power of the artificial stress's pair forces on the particles'
-    /// motion in this state (W; per metre of depth in plane strain), which
-    /// the pair form of the energy equation takes from the internal energy.
-    /// A diagnostic, not part of a step: it evaluates the rates twice, with
-    /// and without the artificial stress, and returns the difference of the
-    /// internal energy's rate, negated (0 without an artificial stress).
-    pub fn artificial_stress_power(&mut self) -> f64 {
-        let eps = self.settings.artificial_stress;
-        if eps == 0.0 {
-            return 0.0;
-        }
+    /// What the artificial terms do in this state: the power of the
+    /// artificial stress's pair forces on the particles' motion, and the
+    /// parts of the force on the punch that the artificial viscosity and the
+    /// artificial stress make (the rest is the stress's own push). A
+    /// diagnostic, not part of a step: it evaluates the rates three times,
+    /// as they are, without the artificial stress and without the viscosity,
+    /// and takes the differences. Each term enters the pair force linearly,
+    /// so each difference is that term's part exactly.
+    pub fn artificial_parts(&mut self) -> ArtificialParts {
         let n = self.particles.len();
         let map = self.ghost_map(&self.particles);
         let walls = wall_kinds(n, &map);
@@ -1614,15 +1627,29 @@ impl Simulation {
         let ext = self.with_ghosts(self.particles.clone(), &map, punch);
         let nb = Neighbours::build_forward(&ext.x, &ext.y, self.kernel.support(), self.settings.threads, n);
         let with = self.rates(&ext, &nb, n, &walls, punch);
-        self.settings.artificial_stress = 0.0;
-        let without = self.rates(&ext, &nb, n, &walls, punch);
-        self.settings.artificial_stress = eps;
-        -with
-            .iter()
-            .zip(&without)
-            .zip(&ext.mass)
-            .map(|((a, b), m)| m * (a.de - b.de))
-            .sum::<f64>()
+        let force = Self::punch_force(&ext, &with);
+        let mut parts = ArtificialParts::default();
+        let eps = self.settings.artificial_stress;
+        if eps != 0.0 {
+            self.settings.artificial_stress = 0.0;
+            let without = self.rates(&ext, &nb, n, &walls, punch);
+            self.settings.artificial_stress = eps;
+            parts.stress_power = -with
+                .iter()
+                .zip(&without)
+                .zip(&ext.mass)
+                .map(|((a, b), m)| m * (a.de - b.de))
+                .sum::<f64>();
+            parts.stress_force = force - Self::punch_force(&ext, &without);
+        }
+        let (alpha, beta) = (self.settings.alpha, self.settings.beta);
+        if (alpha, beta) != (0.0, 0.0) {
+            (self.settings.alpha, self.settings.beta) = (0.0, 0.0);
+            let inviscid = self.rates(&ext, &nb, n, &walls, punch);
+            (self.settings.alpha, self.settings.beta) = (alpha, beta);
+            parts.viscous_force = force - Self::punch_force(&ext, &inviscid);
+        }
+        parts
     }
 
     /// One step of dt (s): midpoint predictor-corrector, neighbours found once.
@@ -1874,9 +1901,13 @@ mod tests {
         let scale: f64 = (0..n)
             .map(|i| p.mass[i] * (p.vx[i] * with[i].ax).abs() + p.mass[i] * (p.vy[i] * with[i].ay).abs())
             .sum();
-        assert_eq!(sim.artificial_stress_power(), 0.0, "none without an artificial stress");
+        assert_eq!(
+            sim.artificial_parts().stress_power,
+            0.0,
+            "none without an artificial stress"
+        );
         sim.settings.artificial_stress = 0.3;
-        let got = sim.artificial_stress_power();
+        let got = sim.artificial_parts().stress_power;
         assert!(
             motion.abs() > 1e-6 * scale,
             "the artificial stress acts here: {motion} W of {scale}"
@@ -1886,6 +1917,59 @@ mod tests {
             "reported {got} W against {motion} W on the motion"
         );
         assert_eq!(sim.settings.artificial_stress, 0.3, "the setting is restored");
+    }
+
+    #[test]
+    fn the_viscous_part_of_the_punch_force_is_all_that_its_speed_adds() {
+        // A flat punch pressed on a target at uniform pressure. In one
+        // evaluation the stress's push does not depend on the velocities, so
+        // what moving the punch adds to its force is the viscosity's part,
+        // and with the linear term alone (beta 0) that part is linear in the
+        // speed. At rest it is zero, and in compression the artificial
+        // stress has no part.
+        let (mut sim, _, _) = hydrostatic(None, 1e-3);
+        (sim.settings.alpha, sim.settings.artificial_stress) = (1.0, 0.3);
+        let mut at = |speed: f64| {
+            if let Some(p) = &mut sim.punch {
+                p.velocity = -speed;
+            }
+            let n = sim.particles.len();
+            let map = sim.ghost_map(&sim.particles);
+            let walls = wall_kinds(n, &map);
+            let punch = (sim.punch.unwrap().face, -speed);
+            let ext = sim.with_ghosts(sim.particles.clone(), &map, punch);
+            let nb = Neighbours::build_forward(&ext.x, &ext.y, sim.kernel.support(), 1, n);
+            let force = Simulation::punch_force(&ext, &sim.rates(&ext, &nb, n, &walls, punch));
+            (force, sim.artificial_parts())
+        };
+        let (rest, parts) = at(0.0);
+        assert!(rest > 0.0, "the target pushes the punch up: {rest} N");
+        assert_eq!(parts.viscous_force, 0.0, "no viscosity at rest");
+        assert_eq!(parts.stress_force, 0.0, "no artificial stress in compression");
+        let (one, slow) = at(10.0);
+        let (_, fast) = at(20.0);
+        assert!(
+            slow.viscous_force > 1e-3 * rest,
+            "the viscosity resists the approach: {} N against {rest} N",
+            slow.viscous_force
+        );
+        assert!(
+            ((one - rest) - slow.viscous_force).abs() < 1e-9 * rest,
+            "the speed adds {} N, the viscous part is {} N",
+            one - rest,
+            slow.viscous_force
+        );
+        assert!(
+            (fast.viscous_force - 2.0 * slow.viscous_force).abs() < 1e-9 * slow.viscous_force,
+            "linear in the speed: {} N at 20 m/s against {} N at 10 m/s",
+            fast.viscous_force,
+            slow.viscous_force
+        );
+        assert_eq!(
+            (sim.settings.alpha, sim.settings.beta),
+            (1.0, 0.0),
+            "the settings are restored"
+        );
     }
 
     #[test]
