@@ -424,10 +424,6 @@ struct Rates {
     grad_v: [[f64; 2]; 2],
     /// Out-of-plane strain rate: 0 in plane strain, v_r/r in axisymmetry.
     d_out: f64,
-    /// d S_rz/dr (Pa/m), sum_j V_j (S_rz,j - S_rz,i) dW/dr_i over the pairs,
-    /// ghosts included (the same SPH gradient as grad v's): the limit of
-    /// S_rz/r on the axis. Summed in axisymmetry only.
-    dsrz_dr: f64,
     /// The part of ay from the punch's wall ghosts.
     ay_wall: f64,
     /// Power per unit mass taken out by an absorbing boundary (W/kg, >= 0).
@@ -449,7 +445,6 @@ impl Rates {
             }
         }
         self.ay_wall += o.ay_wall;
-        self.dsrz_dr += o.dsrz_dr;
     }
 }
 
@@ -768,8 +763,6 @@ fn pair_particle<const AXI: bool, const DIFFUSE: bool, const WALLS: bool>(
     // acc[j] could alias acc[i] for all the compiler knows) and are
     // added to what earlier particles gave it once, at the end.
     let mut own = Rates::default();
-    // S_rz (Pa) of i, back from the record's S_rz/rho^2.
-    let srz_i = si[2] * rhoi * rhoi;
     // The nose's outward normal at i's nearest point, found at i's
     // first pair with a nose image.
     let mut nose_normal: Option<[f64; 2]> = None;
@@ -879,16 +872,6 @@ fn pair_particle<const AXI: bool, const DIFFUSE: bool, const WALLS: bool>(
             r.grad_v[1][0] -= vol_j * vy * gx;
             r.grad_v[1][1] -= vol_j * vy * gy;
         }
-        // d S_rz/dr's pair term, the same for both: V_j (S_j - S_i) dw dx at
-        // i and, with grad_j W = -grad_i W, V_i (S_i - S_j) dw (-dx) at j.
-        let dsrz = if AXI {
-            (sj[2] * rhoj * rhoj - srz_i) * dw * dx
-        } else {
-            0.0
-        };
-        if AXI {
-            own.dsrz_dr += vol_j * dsrz;
-        }
         if real {
             // j's share: the force -F, v_ji = -v_ij, grad_j W = -g, and
             // its own work (v_j - (r_i/r_j) v_i) . (-F).
@@ -907,9 +890,6 @@ fn pair_particle<const AXI: bool, const DIFFUSE: bool, const WALLS: bool>(
             r.grad_v[0][1] -= vol_i * vx * gy;
             r.grad_v[1][0] -= vol_i * vy * gx;
             r.grad_v[1][1] -= vol_i * vy * gy;
-            if AXI {
-                r.dsrz_dr += vol_i * dsrz;
-            }
         }
     }
     acc[i - base].add(&own);
@@ -1387,35 +1367,28 @@ impl Simulation {
                 let pr = pre[i].p;
                 let (srr, srz) = (p.s[i][0] - pr, p.s[i][2]);
                 let stt = -(p.s[i][0] + p.s[i][1]) - pr;
-                // Within h of the axis, v_r/r -> dv_r/dr (v_r is odd in r) and the
-                // radial hoop force fades ((sigma_rr - sigma_tt)/r -> 0, the two
-                // equal on the axis): a blend by w = r/h keeps 1/r from
-                // amplifying noise there.
-                let w = (rr / h).min(1.0);
-                let hoop = w * p.vx[i] / rr + (1.0 - w) * r.grad_v[0][0];
+                // Whole at every ring, the innermost included. The hoop rate is
+                // the ring's own: a ring of radius r moving out at v_r stretches
+                // at v_r/r exactly. The hoop forces (sigma_rr - sigma_tt)/r and
+                // sigma_rz/r are that rate's and the shear's partners in the
+                // work (with the pair term's r_j/r_i, what the r-weighted
+                // divergence needs), so the elastic system's work balances.
+                // Until session 17 both were blended by w = r/h within h of the
+                // axis, the rate into dv_r/dr and the axial force into a
+                // neighbour sum for d sigma_rz/dr, its limit on the axis; those
+                // substitutes have no partner in the work, and the blended axial
+                // force kept remaking the particle-scale motion of a held punch's
+                // target (30 J of viscous work per 75 us at 0.566 mm, 3-7 J
+                // without), so the held stress crept (README, SPH).
+                let hoop = p.vx[i] / rr;
                 r.d_out = hoop;
                 r.drho -= rho * hoop;
-                r.ax += w * (srr - stt) / (rho * rr);
-                // The axial one must not fade: sigma_rz is odd in r, so
-                // sigma_rz/r -> d sigma_rz/dr, half the shear that holds a ring
-                // on the axis, not 0. Faded, a flat punch held at rest let the
-                // column along the axis slide away from it at 2-3 m/s,
-                // feeding noise and relaxing the held stress (README, SPH).
-                // Within h of the axis it blends, by the same w, into that
-                // limit, d sigma_rz/dr from i's neighbours (the axis mirrors
-                // carry -S_rz), so 1/r does not amplify the inner rings' noise
-                // either: kept whole, aluminium-1 at 2.5 km/s lost a finite
-                // state at CFL 0.3.
-                let shear = if w < 1.0 {
-                    w * srz / rr + (1.0 - w) * r.dsrz_dr
-                } else {
-                    srz / rr
-                };
-                r.ay += shear / rho;
+                r.ax += (srr - stt) / (rho * rr);
+                r.ay += srz / (rho * rr);
                 // The hoop forces' work leaves the internal energy, so the total
                 // is conserved; with the pair term's r_j/r_i this sums to the hoop
                 // stress power sigma_tt v_r / (rho r) in the continuum.
-                r.de -= (w * p.vx[i] * (srr - stt) / rr + p.vy[i] * shear) / rho;
+                r.de -= (p.vx[i] * (srr - stt) + p.vy[i] * srz) / (rho * rr);
             }
             if p.absorb[i] != Absorb::No {
                 // Dashpots at the particle's state velocity; c from the
@@ -2078,13 +2051,12 @@ mod tests {
             (sim, r)
         };
         let a = 1e3;
-        let (sim, r) = rates_of(&|p, i| p.vx[i] = a * p.x[i]);
+        let (_, r) = rates_of(&|p, i| p.vx[i] = a * p.x[i]);
         for ring in 0..15 {
             let c = 10 * 20 + ring;
-            // v_r/r exactly off the axis; within h of it, blended with dv_r/dr.
-            let tol = if sim.particles.x[c] >= sim.h() { 1e-12 } else { 0.03 };
+            // v_r/r exactly, the innermost ring too.
             assert!(
-                (r[c].d_out / a - 1.0).abs() < tol,
+                (r[c].d_out / a - 1.0).abs() < 1e-12,
                 "hoop rate at ring {ring}: {}",
                 r[c].d_out
             );
@@ -2100,11 +2072,28 @@ mod tests {
             );
             assert!(r[c].ax.abs() < 1e-9 && r[c].ay.abs() < 1e-9);
         }
+        // v_r = k r^3: the hoop rate is each ring's own v_r/r = k r^2, the
+        // innermost ring's too, where dv_r/dr = 3 k r^2 is three times it
+        // (a blend into dv_r/dr within h of the axis, as before session 17,
+        // gave ring 0 2.2 times its rate).
+        let k = 1e9;
+        let (sim, r) = rates_of(&|p, i| p.vx[i] = k * p.x[i].powi(3));
+        for ring in 0..15 {
+            let c = 10 * 20 + ring;
+            let want = k * sim.particles.x[c].powi(2);
+            assert!(
+                (r[c].d_out / want - 1.0).abs() < 1e-12,
+                "hoop rate at ring {ring}: {} vs {want}",
+                r[c].d_out
+            );
+        }
         // A uniform deviator S_rr = s, S_zz = 0 (so S_tt = -s): the divergence in
-        // cylindrical coordinates is (sigma_rr - sigma_tt)/r = 2 s / r.
+        // cylindrical coordinates is (sigma_rr - sigma_tt)/r = 2 s / r, at every
+        // ring (the axis mirrors complete the inner rings' kernels, so the
+        // uniform field's pair sum vanishes there too).
         let s = 1e8;
         let (sim, r) = rates_of(&|p, i| p.s[i] = [s, 0.0, 0.0]);
-        for ring in 3..15 {
+        for ring in 0..15 {
             let c = 10 * 20 + ring;
             let want = 2.0 * s / (2710.0 * sim.particles.x[c]);
             assert!(
