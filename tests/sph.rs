@@ -375,14 +375,15 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
         text.contains("energy balance") && text.contains("particle-steps/s") && text.contains("of the impact momentum"),
         "{text}"
     );
-    // The default tension cutoff (1.5 GPa) can be turned off: 15.25 mm then,
-    // 5% deeper.
+    // The default tension cutoff (1.5 GPa) can be turned off: 15.89 mm then,
+    // 8.2% deeper than 14.69 mm (5% before session 17 made the hoop terms
+    // whole up to the axis: 15.25 mm; README, SPH).
     let plain = tempfile::tempdir().unwrap();
     let none = run(plain.path(), &["--tension-cutoff", "none"]);
     assert!(none.status.success(), "{}", String::from_utf8_lossy(&none.stderr));
     let none_depth = final_depth(&String::from_utf8_lossy(&none.stdout));
     assert!(
-        none_depth > depth && none_depth < 1.08 * depth,
+        none_depth > depth && none_depth < 1.10 * depth,
         "{none_depth} mm without a cutoff, {depth} with"
     );
     let shots = dir.path().join("al1_shots.csv");
