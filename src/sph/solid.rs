@@ -550,6 +550,8 @@ pub struct Punch {
 /// What the artificial terms do in one state ([`Simulation::artificial_parts`]).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct ArtificialParts {
+    /// The whole force on the punch in this state (N, along +y; 0 without one).
+    pub force: f64,
     /// The power of the artificial stress's forces on the particles' motion
     /// (W; per metre of depth in plane strain), which the pair form of the
     /// energy equation takes from the internal energy (0 without it).
@@ -1601,7 +1603,10 @@ impl Simulation {
         let nb = Neighbours::build_forward(&ext.x, &ext.y, self.kernel.support(), self.settings.threads, n);
         let with = self.rates(&ext, &nb, n, &walls, punch);
         let force = Self::punch_force(&ext, &with);
-        let mut parts = ArtificialParts::default();
+        let mut parts = ArtificialParts {
+            force,
+            ..Default::default()
+        };
         let eps = self.settings.artificial_stress;
         if eps != 0.0 {
             self.settings.artificial_stress = 0.0;
@@ -1906,14 +1911,8 @@ mod tests {
             if let Some(p) = &mut sim.punch {
                 p.velocity = -speed;
             }
-            let n = sim.particles.len();
-            let map = sim.ghost_map(&sim.particles);
-            let walls = wall_kinds(n, &map);
-            let punch = (sim.punch.unwrap().face, -speed);
-            let ext = sim.with_ghosts(sim.particles.clone(), &map, punch);
-            let nb = Neighbours::build_forward(&ext.x, &ext.y, sim.kernel.support(), 1, n);
-            let force = Simulation::punch_force(&ext, &sim.rates(&ext, &nb, n, &walls, punch));
-            (force, sim.artificial_parts())
+            let parts = sim.artificial_parts();
+            (parts.force, parts)
         };
         let (rest, parts) = at(0.0);
         assert!(rest > 0.0, "the target pushes the punch up: {rest} N");
