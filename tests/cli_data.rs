@@ -226,7 +226,7 @@ fn every_shipped_data_file_passes() {
     // penfit's own SPH shots into copper: clean but for one warning per shot
     // from 1 to 2.5 km/s, that the flat face's impact shock slows the
     // projectile at once, which the rigid model's initial slope does not show
-    // (17-22%; at 0.5 km/s the slope is within the loader's tolerance).
+    // (17-23%; at 0.5 km/s the slope is within the loader's tolerance).
     let (code, out, _) = check(&["data/sph/copper-ofhc_shots.csv", "data/sph/copper-ofhc_histories.csv"]);
     assert_eq!(code, 0, "{out}");
     assert!(out.contains("0 error(s), 4 warning(s)"), "{out}");
