@@ -23,7 +23,8 @@
 //! hold, +9.7% against A0 Y0, steady, and 1.588 GPa in a rerun that differs
 //! by rounding; the spacing study of session 16 replaces 0.4 by 0.8, 0.566
 //! and 0.283; with session 17's hoop terms whole up to the axis, 1.496 GPa,
-//! +2.9%, still falling, in 1,896 s sharing the cores): the 40 mm radius matters, since a
+//! +2.9%, still falling, in 1,896 s sharing the cores; at 0.283 mm, 1.486 GPa,
+//! +2.2%, in 6,465 s sharing them, session 18): the 40 mm radius matters, since a
 //! 20 mm one held 9% less (README, SPH). DAMPING_PER_MS damps the target's velocities during the
 //! hold ([`penfit::sph::indentation::Drive::damping`], in 1/ms); `as=` sets
 //! the artificial stress's coefficient (0.15, the shots', unless given) and
