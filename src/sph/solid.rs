@@ -547,6 +547,18 @@ pub struct Punch {
     pub force: f64,
 }
 
+/// A state ready for rate evaluations ([`Simulation::evaluation`]).
+struct Evaluation {
+    /// The particles' count; `ext` holds them first, then their ghosts.
+    n: usize,
+    ext: Particles,
+    nb: Neighbours,
+    map: Vec<(usize, Ghost)>,
+    walls: Vec<WallKind>,
+    /// The punch's face height and velocity (m, m/s); zeros without one.
+    punch: (f64, f64),
+}
+
 /// What the artificial terms do in one state ([`Simulation::artificial_parts`]).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct ArtificialParts {
@@ -1595,12 +1607,14 @@ impl Simulation {
     /// and takes the differences. Each term enters the pair force linearly,
     /// so each difference is that term's part exactly.
     pub fn artificial_parts(&mut self) -> ArtificialParts {
-        let n = self.particles.len();
-        let map = self.ghost_map(&self.particles);
-        let walls = wall_kinds(n, &map);
-        let punch = self.punch.map_or((0.0, 0.0), |p| (p.face, p.velocity));
-        let ext = self.with_ghosts(self.particles.clone(), &map, punch);
-        let nb = Neighbours::build_forward(&ext.x, &ext.y, self.kernel.support(), self.settings.threads, n);
+        let Evaluation {
+            n,
+            ext,
+            nb,
+            walls,
+            punch,
+            ..
+        } = self.evaluation(self.particles.clone());
         let with = self.rates(&ext, &nb, n, &walls, punch);
         let force = Self::punch_force(&ext, &with);
         let mut parts = ArtificialParts {
@@ -1630,17 +1644,42 @@ impl Simulation {
         parts
     }
 
+    /// What a rate evaluation of `particles` (the simulation's own state,
+    /// taken or cloned) needs: the state with its ghosts appended, the
+    /// neighbour lists of its first n entries, the ghost map, the wall kinds
+    /// and the punch (face, velocity). Shared by [`Simulation::step`] and
+    /// [`Simulation::artificial_parts`], so the diagnostic sees the step's
+    /// own state.
+    fn evaluation(&self, particles: Particles) -> Evaluation {
+        let n = particles.len();
+        let map = self.ghost_map(&particles);
+        let walls = wall_kinds(n, &map);
+        let punch = self.punch.map_or((0.0, 0.0), |p| (p.face, p.velocity));
+        let ext = self.with_ghosts(particles, &map, punch);
+        let nb = Neighbours::build_forward(&ext.x, &ext.y, self.kernel.support(), self.settings.threads, n);
+        Evaluation {
+            n,
+            ext,
+            nb,
+            map,
+            walls,
+            punch,
+        }
+    }
+
     /// One step of dt (s): midpoint predictor-corrector, neighbours found once.
     pub fn step(&mut self, dt: f64) {
-        let n = self.particles.len();
-        let map = self.ghost_map(&self.particles);
-        let walls = wall_kinds(n, &map);
-        let punch0 = self.punch.map_or((0.0, 0.0), |p| (p.face, p.velocity));
         // The step's base state with its ghosts appended; its first n entries
         // are the particles, which are taken back at the end of the step.
         let particles = std::mem::take(&mut self.particles);
-        let ext = self.with_ghosts(particles, &map, punch0);
-        let nb = Neighbours::build_forward(&ext.x, &ext.y, self.kernel.support(), self.settings.threads, n);
+        let Evaluation {
+            n,
+            ext,
+            nb,
+            map,
+            walls,
+            punch: punch0,
+        } = self.evaluation(particles);
         let r0 = self.rates(&ext, &nb, n, &walls, punch0);
         let mut half = ext.prefix_with_room(n, map.len() + map.len() / 8 + 16);
         self.advance(&mut half, &r0, &ext, 0.5 * dt);
