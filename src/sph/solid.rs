@@ -1870,11 +1870,10 @@ mod tests {
             deceleration: 0.0,
             force: 0.0,
         });
-        let map = sim.ghost_map(&sim.particles);
-        let walls = wall_kinds(n, &map);
-        let ext = sim.with_ghosts(sim.particles.clone(), &map, (tip, 0.0));
-        let nb = Neighbours::build_forward(&ext.x, &ext.y, sim.kernel.support(), 1, n);
-        let r = sim.rates(&ext, &nb, n, &walls, (tip, 0.0));
+        let Evaluation {
+            ext, nb, walls, punch, ..
+        } = sim.evaluation(sim.particles.clone());
+        let r = sim.rates(&ext, &nb, n, &walls, punch);
         let p0 = solid().eos.pressure(2710.0 * 1.01, 0.0);
         (sim, r, p0)
     }
@@ -2081,11 +2080,16 @@ mod tests {
                 set(&mut p, i);
             }
             let sim = Simulation::new(p, dx, solid(), axisymmetric()).unwrap();
-            let ext = sim.with_ghosts(sim.particles.clone(), &sim.ghost_map(&sim.particles), (0.0, 0.0));
-            // The solver's own lists: each pair once, from its lower index.
-            let n = sim.particles.len();
-            let nb = Neighbours::build_forward(&ext.x, &ext.y, sim.kernel.support(), 1, n);
-            let r = sim.rates(&ext, &nb, n, &[], (0.0, 0.0));
+            // The solver's own ghosts and lists: each pair once, from its lower index.
+            let Evaluation {
+                n,
+                ext,
+                nb,
+                walls,
+                punch,
+                ..
+            } = sim.evaluation(sim.particles.clone());
+            let r = sim.rates(&ext, &nb, n, &walls, punch);
             (sim, r)
         };
         let a = 1e3;
