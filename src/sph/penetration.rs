@@ -26,7 +26,9 @@ pub const DEFAULT_TENSION_CUTOFF: f64 = 1.5e9;
 /// given: half Gray, Monaghan and Swift's (2001) 0.3. A flat punch held at
 /// rest in aluminium-1 for 300 us in a 40 x 80 mm target, with the hoop
 /// terms whole up to the axis (session 17), reads 1.496 GPa over the second
-/// half at 0.15 and 0.4 mm (+2.9% against A0 Y0), still falling slowly. With
+/// half at 0.15 and 0.4 mm (+2.9% against A0 Y0), still falling slowly, and
+/// 1.486 GPa (+2.2%) at 0.283 mm (session 18); held 500 us at 0.4 mm it
+/// levels off at 1.434 GPa (-1.3%). With
 /// the axis's blend and its d S_rz/dr two-sided (session 15) it held steady
 /// at 0.4 mm (1.588-
 /// 1.594 GPa over the second half in two runs that differ by rounding,
