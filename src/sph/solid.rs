@@ -1607,16 +1607,10 @@ impl Simulation {
     /// and takes the differences. Each term enters the pair force linearly,
     /// so each difference is that term's part exactly.
     pub fn artificial_parts(&mut self) -> ArtificialParts {
-        let Evaluation {
-            n,
-            ext,
-            nb,
-            walls,
-            punch,
-            ..
-        } = self.evaluation(self.particles.clone());
-        let with = self.rates(&ext, &nb, n, &walls, punch);
-        let force = Self::punch_force(&ext, &with);
+        let state = self.evaluation(self.particles.clone());
+        let with = self.rates_at(&state);
+        let ext = &state.ext;
+        let force = Self::punch_force(ext, &with);
         let mut parts = ArtificialParts {
             force,
             ..Default::default()
@@ -1624,7 +1618,7 @@ impl Simulation {
         let eps = self.settings.artificial_stress;
         if eps != 0.0 {
             self.settings.artificial_stress = 0.0;
-            let without = self.rates(&ext, &nb, n, &walls, punch);
+            let without = self.rates_at(&state);
             self.settings.artificial_stress = eps;
             parts.stress_power = -with
                 .iter()
@@ -1632,14 +1626,14 @@ impl Simulation {
                 .zip(&ext.mass)
                 .map(|((a, b), m)| m * (a.de - b.de))
                 .sum::<f64>();
-            parts.stress_force = force - Self::punch_force(&ext, &without);
+            parts.stress_force = force - Self::punch_force(ext, &without);
         }
         let (alpha, beta) = (self.settings.alpha, self.settings.beta);
         if (alpha, beta) != (0.0, 0.0) {
             (self.settings.alpha, self.settings.beta) = (0.0, 0.0);
-            let inviscid = self.rates(&ext, &nb, n, &walls, punch);
+            let inviscid = self.rates_at(&state);
             (self.settings.alpha, self.settings.beta) = (alpha, beta);
-            parts.viscous_force = force - Self::punch_force(&ext, &inviscid);
+            parts.viscous_force = force - Self::punch_force(ext, &inviscid);
         }
         parts
     }
@@ -1665,6 +1659,11 @@ impl Simulation {
             walls,
             punch,
         }
+    }
+
+    /// The rates of an [`Evaluation`]'s state, with the settings as they are.
+    fn rates_at(&self, e: &Evaluation) -> Vec<Rates> {
+        self.rates(&e.ext, &e.nb, e.n, &e.walls, e.punch)
     }
 
     /// One step of dt (s): midpoint predictor-corrector, neighbours found once.
@@ -1870,10 +1869,7 @@ mod tests {
             deceleration: 0.0,
             force: 0.0,
         });
-        let Evaluation {
-            ext, nb, walls, punch, ..
-        } = sim.evaluation(sim.particles.clone());
-        let r = sim.rates(&ext, &nb, n, &walls, punch);
+        let r = sim.rates_at(&sim.evaluation(sim.particles.clone()));
         let p0 = solid().eos.pressure(2710.0 * 1.01, 0.0);
         (sim, r, p0)
     }
@@ -2081,15 +2077,7 @@ mod tests {
             }
             let sim = Simulation::new(p, dx, solid(), axisymmetric()).unwrap();
             // The solver's own ghosts and lists: each pair once, from its lower index.
-            let Evaluation {
-                n,
-                ext,
-                nb,
-                walls,
-                punch,
-                ..
-            } = sim.evaluation(sim.particles.clone());
-            let r = sim.rates(&ext, &nb, n, &walls, punch);
+            let r = sim.rates_at(&sim.evaluation(sim.particles.clone()));
             (sim, r)
         };
         let a = 1e3;
