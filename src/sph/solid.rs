@@ -1945,15 +1945,16 @@ mod tests {
             if let Some(p) = &mut sim.punch {
                 p.velocity = -speed;
             }
-            let parts = sim.artificial_parts();
-            (parts.force, parts)
+            sim.artificial_parts()
         };
-        let (rest, parts) = at(0.0);
+        let parts = at(0.0);
+        let rest = parts.force;
         assert!(rest > 0.0, "the target pushes the punch up: {rest} N");
         assert_eq!(parts.viscous_force, 0.0, "no viscosity at rest");
         assert_eq!(parts.stress_force, 0.0, "no artificial stress in compression");
-        let (one, slow) = at(10.0);
-        let (_, fast) = at(20.0);
+        let slow = at(10.0);
+        let one = slow.force;
+        let fast = at(20.0);
         assert!(
             slow.viscous_force > 1e-3 * rest,
             "the viscosity resists the approach: {} N against {rest} N",
