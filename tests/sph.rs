@@ -2,7 +2,7 @@
 //! energy balance closes (issue 6, first validations).
 
 use penfit::sph::eos::Eos;
-use penfit::sph::solid::{Material, Particles, Settings, Simulation};
+use penfit::sph::solid::{AxialForm, Material, Particles, Settings, Simulation};
 
 // Aluminium-1 of Shaw (2012) Table 1: rho 2710 kg/m^3, E 68.9 GPa, nu 0.33.
 const RHO: f64 = 2710.0;
@@ -212,6 +212,7 @@ fn coarse_al1(nose: penfit::nose::Nose, speed: f64) -> penfit::sph::penetration:
         acceleration_correction: 0.0,
         artificial_stress: penfit::sph::penetration::DEFAULT_ARTIFICIAL_STRESS,
         density_diffusion: 0.0,
+        axial_form: AxialForm::HoopSource,
         absorbing: true,
     }
 }
@@ -251,6 +252,33 @@ fn a_slow_penetration_conserves_energy_and_a_bad_scene_is_refused() {
         .unwrap_err()
         .to_string()
         .contains("quarter of the projectile diameter"));
+}
+
+#[test]
+fn the_ring_symmetric_axial_form_stops_the_projectile_conserving_energy_in_fewer_steps() {
+    // 1 km/s flat into aluminium-1 at 0.8 mm (README, SPH: the axial form).
+    // Measured: the default 15.89 mm in 1,415 steps, the ring-symmetric form
+    // 13.98 mm (-12%) in 1,211 (-14%), both balances -0.12%. At this spacing
+    // the most negative internal energies (-24 and -40 MJ/kg) sit at the
+    // shank's corner in both forms, not on the axis, so they are not compared.
+    let mut out = Vec::new();
+    for form in [AxialForm::HoopSource, AxialForm::RingSymmetric] {
+        let scene = penfit::sph::penetration::Penetration {
+            axial_form: form,
+            ..coarse_al1(penfit::nose::Nose::Flat(penfit::nose::Flat), 1000.0)
+        };
+        let run = scene.run(2, &|_, _| {}).unwrap();
+        assert!(run.stopped, "{form:?}");
+        assert!(
+            run.energy_error().abs() < 0.01,
+            "{form:?}: energy balance {:+.4}",
+            run.energy_error()
+        );
+        out.push((run.history.last().unwrap().depth, run.steps));
+    }
+    let ((d0, n0), (d1, n1)) = (out[0], out[1]);
+    assert!((0.8..1.0).contains(&(d1 / d0)), "depths {d0} and {d1} m");
+    assert!(n1 < n0, "steps {n0} and {n1}");
 }
 
 /// `penfit sph run` for the paper's 3.6 g, 6.4 mm flat nose into aluminium-1.
@@ -610,6 +638,7 @@ fn a_driven_punch_follows_its_programme_and_is_held_at_rest() {
         acceleration_correction: 0.0,
         artificial_stress: penfit::sph::penetration::DEFAULT_ARTIFICIAL_STRESS,
         density_diffusion: 0.0,
+        axial_form: AxialForm::HoopSource,
         absorbing: true,
     };
     assert!(scene
@@ -698,6 +727,7 @@ fn a_held_punch_books_its_work_and_the_hold_damping_takes_only_kinetic_energy() 
         acceleration_correction: 0.0,
         artificial_stress: penfit::sph::penetration::DEFAULT_ARTIFICIAL_STRESS,
         density_diffusion: 0.0,
+        axial_form: AxialForm::HoopSource,
         absorbing: false,
     };
     let run = |damping: f64| {

@@ -7,7 +7,7 @@
 
 use super::eos::Eos;
 use super::nose_surface::NoseSurface;
-use super::solid::{Absorb, Energies, Geometry, Material, Particles, Punch, Settings, Simulation};
+use super::solid::{Absorb, AxialForm, Energies, Geometry, Material, Particles, Punch, Settings, Simulation};
 use super::SphError;
 use crate::data::{Observation, Shot, ShotHistory, Source, Uncertainty};
 use crate::nose::{Flat, Nose};
@@ -77,6 +77,9 @@ pub struct Penetration {
     /// Density diffusion's delta, in [0, 1] ([`Settings::density_diffusion`]);
     /// 0 (none) by default.
     pub density_diffusion: f64,
+    /// The axisymmetric momentum equation's axial row ([`AxialForm`]);
+    /// [`AxialForm::HoopSource`] by default.
+    pub axial_form: AxialForm,
     /// The target's outer side and bottom absorb outgoing waves (viscous
     /// dashpots, [`Absorb`]), standing in for a semi-infinite target; if false
     /// the side is free and the bottom rests on a rigid support, which
@@ -178,6 +181,7 @@ impl Penetration {
             acceleration_correction: 0.0,
             artificial_stress: DEFAULT_ARTIFICIAL_STRESS,
             density_diffusion: Settings::default().density_diffusion,
+            axial_form: AxialForm::default(),
             absorbing: true,
         };
         p.validate()?;
@@ -340,6 +344,7 @@ impl Penetration {
             acceleration_correction: self.acceleration_correction,
             artificial_stress: self.artificial_stress,
             density_diffusion: self.density_diffusion,
+            axial_form: self.axial_form,
             ..Default::default()
         }
     }

@@ -137,6 +137,8 @@ pub struct Settings {
     pub periodic_y: Option<(f64, f64)>,
     /// Plane strain or axisymmetry.
     pub geometry: Geometry,
+    /// The axisymmetric momentum equation's axial row (ignored in plane strain).
+    pub axial_form: AxialForm,
     /// Shaw and Reid's (2009) acceleration correction, as a fraction kappa in
     /// [0, 1]; 0 (the default) for none. The viscosity's acceleration keeps its
     /// particle-scale part, which is what damps the noise behind a shock, and
@@ -197,6 +199,40 @@ pub enum Geometry {
     Axisymmetric,
 }
 
+/// How the axisymmetric momentum equation's axial row is discretised: the
+/// choice decides whether a pair's axial forces balance, and so whether the
+/// energy equation's pair work is the same in every frame moving along the
+/// axis (README, SPH: the axial form).
+///
+/// The radial row is the same in both: planar pair forces with the planar
+/// masses m_j = M_j/(2 pi r_j) and the hoop source (sigma_rr - sigma_tt)/(rho r).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum AxialForm {
+    /// Petschek and Libersky's (1993) form, the default: the planar pair
+    /// force sum_j m_j (sigma_i/rho_i^2 + sigma_j/rho_j^2) . grad W with the
+    /// planar masses, plus the hoop source sigma_rz/(rho r). Exact for a linear
+    /// stress at every ring (within 1% at the innermost, the operator test),
+    /// but the pair's axial forces M_i m_j and M_j m_i differ off a ring, so
+    /// the pair sum moves axial momentum, and the energy's exact partner (the
+    /// work weighted by r_j/r_i) is not invariant under an axial boost: next
+    /// to the axis, under a flat face, it charged the innermost ring with
+    /// 57 MJ/kg of spurious internal energy out of the particle riding
+    /// the face's centre, whose state then set the step (README, SPH).
+    #[default]
+    HoopSource,
+    /// The ring-mass symmetric form: the axial force on i from j is
+    /// (M_j/2 pi)(B_i/r_i + B_j/r_j) . grad W, with B = sigma/rho^2 plus the
+    /// artificial terms (the viscosity's Pi times the mean of 1/r_i and
+    /// 1/r_j), and no hoop source; j feels -(M_i/2 pi) times the same, so
+    /// each pair conserves axial momentum exactly and its work, split half and
+    /// half with v_zi - v_zj, is the same in any frame moving along the axis.
+    /// It is sum_j V_j grad W of the stress times r, over r: a linear sigma_zz
+    /// is exact at every ring, but sigma_rz = k r gives 0.73 of its force
+    /// 2k/rho at the innermost ring and 0.98 at the next (the operator test),
+    /// since sum_j V_j r_j dW/dr is short of r_i there.
+    RingSymmetric,
+}
+
 impl Default for Settings {
     fn default() -> Self {
         Settings {
@@ -208,6 +244,7 @@ impl Default for Settings {
             threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
             periodic_y: None,
             geometry: Geometry::PlaneStrain,
+            axial_form: AxialForm::HoopSource,
             acceleration_correction: 0.0,
         }
     }
@@ -597,6 +634,8 @@ struct Pre {
     vol: f64,
     /// 1/|r| in axisymmetry (the pair work's r_j/r_i without a division per pair).
     inv_r: f64,
+    /// The ring's mass over 2 pi, M/(2 pi) (kg/rad), for the ring-symmetric axial row.
+    ring: f64,
 }
 
 /// Monaghan's (2000) artificial stress for stress sigma = (xx, yy, xy) (Pa)
@@ -731,13 +770,14 @@ struct PairSums<'a> {
 /// Particle i's pairs (its forward list) for the rate sums: i's share into
 /// `acc[i - base]` and each real partner j's mirror share into `acc[j - base]`.
 ///
-/// Compiled once for each combination of axisymmetry, density diffusion and
+/// Compiled once for each combination of axisymmetry (and its axial form,
+/// RING for [`AxialForm::RingSymmetric`], only with AXI), density diffusion and
 /// wall images, so a plane-strain run computes no r_j/r_i, a run without
 /// diffusion no flux, and a run without a projectile looks up no wall kind:
 /// tested per pair, those cost 30% of the loop's instructions (`benches/sph.rs`
 /// under cachegrind).
 #[inline(always)]
-fn pair_particle<const AXI: bool, const DIFFUSE: bool, const WALLS: bool>(
+fn pair_particle<const AXI: bool, const RING: bool, const DIFFUSE: bool, const WALLS: bool>(
     c: &PairSums,
     i: usize,
     acc: &mut [Rates],
@@ -771,6 +811,7 @@ fn pair_particle<const AXI: bool, const DIFFUSE: bool, const WALLS: bool>(
         mu: mi,
         vol: vol_i,
         inv_r: inv_ri,
+        ring: ring_i,
         ..
     } = pre[i];
     // i's own sums stay in registers through its list (a store to
@@ -799,6 +840,7 @@ fn pair_particle<const AXI: bool, const DIFFUSE: bool, const WALLS: bool>(
             mu: mj,
             vol: vol_j,
             inv_r: inv_rj,
+            ring: ring_j,
             ..
         } = pre[j];
         let (dx, dy) = (xi - xj, yi - yj);
@@ -820,6 +862,19 @@ fn pair_particle<const AXI: bool, const DIFFUSE: bool, const WALLS: bool>(
         // The pair force per unit mass product along grad_i W; j feels
         // the opposite (grad_j W_ji = -grad_i W_ij).
         let (mut fx, mut fy) = (txx * gx + txy * gy, txy * gx + tyy * gy);
+        // The ring-symmetric axial row: the accelerations (M/2 pi)(B_i/r_i +
+        // B_j/r_j) . grad W of i and the opposite of j, so M_i a_iy = -M_j a_jy
+        // exactly, and the weights of the viscous push -Pi grad W in them.
+        // (The default form's are the planar masses times (fx, fy), below.)
+        let (mut aix, mut aiy, mut ajy, mut visc_iy, mut visc_jy) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        if RING {
+            let mean_inv_r = 0.5 * (inv_ri + inv_rj);
+            let sxy = (si[2] + f4 * ri[2]) * inv_ri + (sj[2] + f4 * rj[2]) * inv_rj;
+            let syy = (si[1] + f4 * ri[1]) * inv_ri + (sj[1] + f4 * rj[1]) * inv_rj - pi * mean_inv_r;
+            let fz = sxy * gx + syy * gy;
+            (aix, aiy, ajy) = (mj * fx, ring_j * fz, -ring_i * fz);
+            (visc_iy, visc_jy) = (ring_j * mean_inv_r, ring_i * mean_inv_r);
+        }
         let kind = if WALLS {
             walls.get(j).copied().unwrap_or(WallKind::None)
         } else {
@@ -841,28 +896,43 @@ fn pair_particle<const AXI: bool, const DIFFUSE: bool, const WALLS: bool>(
                     None => [0.0, 1.0],
                 })
             };
-            let f = fx * nx + fy * ny;
-            (fx, fy) = (f * nx, f * ny);
-            let g = gx * nx + gy * ny;
-            (vgx, vgy) = (g * nx, g * ny);
+            if RING {
+                let f = aix * nx + aiy * ny;
+                (aix, aiy) = (f * nx, f * ny);
+                // The viscous push's own projection (its weights differ by row).
+                let g = mj * gx * nx + visc_iy * gy * ny;
+                (vgx, vgy) = (g * nx, g * ny);
+            } else {
+                let f = fx * nx + fy * ny;
+                (fx, fy) = (f * nx, f * ny);
+                let g = gx * nx + gy * ny;
+                (vgx, vgy) = (g * nx, g * ny);
+            }
         }
         let vg = vx * gx + vy * gy;
         // The exact partner of the momentum equation: the pair's work
         // (v_i - (r_j/r_i) v_j) . F, half to each particle; r_j/r_i = 1 in
-        // plane strain (|r| for the axis mirrors).
+        // plane strain (|r| for the axis mirrors) and in the ring-symmetric
+        // axial row, whose forces balance.
         let ratio = if AXI { xj.abs() * inv_ri } else { 1.0 };
-        let (wx, wy) = (vxi - ratio * vxj, vyi - ratio * vyj);
+        let ratio_y = if RING { 1.0 } else { ratio };
+        let (wx, wy) = (vxi - ratio * vxj, vyi - ratio_y * vyj);
         {
             let r = &mut own;
-            r.ax += mj * fx;
-            r.ay += mj * fy;
+            if RING {
+                r.ax += aix;
+                r.ay += aiy;
+            } else {
+                r.ax += mj * fx;
+                r.ay += mj * fy;
+            }
             r.drho += mj * vg;
             if DIFFUSE {
                 r.drho += diffuse * (rhoi - rhoj) * dw * vol_j;
             }
             let wall = kind != WallKind::None;
             if wall {
-                r.ay_wall += mj * fy;
+                r.ay_wall += if RING { aiy } else { mj * fy };
             }
             // A wall ghost stands for the rigid projectile, which takes
             // the reaction at its own velocity (0, V): the whole work
@@ -877,9 +947,14 @@ fn pair_particle<const AXI: bool, const DIFFUSE: bool, const WALLS: bool>(
             // Selects, not branches, so the common pair pays nothing.
             let (ex, ey) = if wall { (vxi, vyi - wall_v) } else { (wx, wy) };
             let share = if wall { 1.0 } else { 0.5 };
-            r.de -= share * mj * (ex * fx + ey * fy);
             // The viscous part of that work (force -Pi grad W), booked apart.
-            r.de_visc += share * mj * pi * (ex * vgx + ey * vgy);
+            if RING {
+                r.de -= share * (ex * aix + ey * aiy);
+                r.de_visc += share * pi * (ex * vgx + ey * vgy);
+            } else {
+                r.de -= share * mj * (ex * fx + ey * fy);
+                r.de_visc += share * mj * pi * (ex * vgx + ey * vgy);
+            }
             // grad v_i = sum_j (m_j / rho_j) (v_j - v_i) (x) grad_i W_ij.
             r.grad_v[0][0] -= vol_j * vx * gx;
             r.grad_v[0][1] -= vol_j * vx * gy;
@@ -890,16 +965,22 @@ fn pair_particle<const AXI: bool, const DIFFUSE: bool, const WALLS: bool>(
             // j's share: the force -F, v_ji = -v_ij, grad_j W = -g, and
             // its own work (v_j - (r_i/r_j) v_i) . (-F).
             let ratio_j = if AXI { xi * inv_rj } else { 1.0 };
-            let (ux, uy) = (vxj - ratio_j * vxi, vyj - ratio_j * vyi);
+            let ratio_jy = if RING { 1.0 } else { ratio_j };
+            let (ux, uy) = (vxj - ratio_j * vxi, vyj - ratio_jy * vyi);
             let r = &mut acc[j - base];
             r.ax -= mi * fx;
-            r.ay -= mi * fy;
+            r.ay += if RING { ajy } else { -mi * fy };
             r.drho += mi * vg;
             if DIFFUSE {
                 r.drho -= diffuse * (rhoi - rhoj) * dw * vol_i;
             }
-            r.de += 0.5 * mi * (ux * fx + uy * fy);
-            r.de_visc -= 0.5 * mi * pi * (ux * gx + uy * gy);
+            if RING {
+                r.de += 0.5 * (ux * mi * fx - uy * ajy);
+                r.de_visc -= 0.5 * pi * (ux * mi * gx + uy * visc_jy * gy);
+            } else {
+                r.de += 0.5 * mi * (ux * fx + uy * fy);
+                r.de_visc -= 0.5 * mi * pi * (ux * gx + uy * gy);
+            }
             r.grad_v[0][0] -= vol_i * vx * gx;
             r.grad_v[0][1] -= vol_i * vx * gy;
             r.grad_v[1][0] -= vol_i * vy * gx;
@@ -1324,11 +1405,13 @@ impl Simulation {
                 mu: self.planar_mass(p, i),
                 vol: self.planar_mass(p, i) / p.rho[i],
                 inv_r: 1.0 / p.x[i].abs(),
+                ring: p.mass[i] / std::f64::consts::TAU,
             }
         });
         let inv_w_dx = 1.0 / self.w_dx;
         let (alpha, beta, h) = (self.settings.alpha, self.settings.beta, self.kernel.h());
         let axi = self.settings.geometry == Geometry::Axisymmetric;
+        let ring = axi && self.settings.axial_form == AxialForm::RingSymmetric;
         let flat_face = self.nose.is_none();
         // delta-SPH's 2 delta h c0 (1/s times m^2/s over h: the flux's scale).
         let diffuse = {
@@ -1358,15 +1441,19 @@ impl Simulation {
             flat_face,
         };
         let any_walls = walls.iter().any(|&k| k != WallKind::None);
-        let pairs = |i: usize, acc: &mut [Rates], base: usize| match (axi, diffuse != 0.0, any_walls) {
-            (false, false, false) => pair_particle::<false, false, false>(&sums, i, acc, base),
-            (false, false, true) => pair_particle::<false, false, true>(&sums, i, acc, base),
-            (false, true, false) => pair_particle::<false, true, false>(&sums, i, acc, base),
-            (false, true, true) => pair_particle::<false, true, true>(&sums, i, acc, base),
-            (true, false, false) => pair_particle::<true, false, false>(&sums, i, acc, base),
-            (true, false, true) => pair_particle::<true, false, true>(&sums, i, acc, base),
-            (true, true, false) => pair_particle::<true, true, false>(&sums, i, acc, base),
-            (true, true, true) => pair_particle::<true, true, true>(&sums, i, acc, base),
+        let pairs = |i: usize, acc: &mut [Rates], base: usize| match (axi, ring, diffuse != 0.0, any_walls) {
+            (false, _, false, false) => pair_particle::<false, false, false, false>(&sums, i, acc, base),
+            (false, _, false, true) => pair_particle::<false, false, false, true>(&sums, i, acc, base),
+            (false, _, true, false) => pair_particle::<false, false, true, false>(&sums, i, acc, base),
+            (false, _, true, true) => pair_particle::<false, false, true, true>(&sums, i, acc, base),
+            (true, false, false, false) => pair_particle::<true, false, false, false>(&sums, i, acc, base),
+            (true, false, false, true) => pair_particle::<true, false, false, true>(&sums, i, acc, base),
+            (true, false, true, false) => pair_particle::<true, false, true, false>(&sums, i, acc, base),
+            (true, false, true, true) => pair_particle::<true, false, true, true>(&sums, i, acc, base),
+            (true, true, false, false) => pair_particle::<true, true, false, false>(&sums, i, acc, base),
+            (true, true, false, true) => pair_particle::<true, true, false, true>(&sums, i, acc, base),
+            (true, true, true, false) => pair_particle::<true, true, true, false>(&sums, i, acc, base),
+            (true, true, true, true) => pair_particle::<true, true, true, true>(&sums, i, acc, base),
         };
         let mut summed = block_sums(n, nb, threads, Rates::default(), pairs, Rates::add);
         if self.settings.acceleration_correction > 0.0 {
@@ -1398,11 +1485,16 @@ impl Simulation {
                 r.d_out = hoop;
                 r.drho -= rho * hoop;
                 r.ax += (srr - stt) / (rho * rr);
-                r.ay += srz / (rho * rr);
                 // The hoop forces' work leaves the internal energy, so the total
                 // is conserved; with the pair term's r_j/r_i this sums to the hoop
-                // stress power sigma_tt v_r / (rho r) in the continuum.
-                r.de -= (p.vx[i] * (srr - stt) + p.vy[i] * srz) / (rho * rr);
+                // stress power sigma_tt v_r / (rho r) in the continuum. The
+                // ring-symmetric axial row has sigma_rz/r inside its pair sum.
+                if ring {
+                    r.de -= p.vx[i] * (srr - stt) / (rho * rr);
+                } else {
+                    r.ay += srz / (rho * rr);
+                    r.de -= (p.vx[i] * (srr - stt) + p.vy[i] * srz) / (rho * rr);
+                }
             }
             if p.absorb[i] != Absorb::No {
                 // Dashpots at the particle's state velocity; c from the
@@ -1445,6 +1537,8 @@ impl Simulation {
     fn correct_acceleration(&self, p: &Particles, nb: &Neighbours, n: usize, pre: &[Pre], summed: &mut [Rates]) {
         let kappa = self.settings.acceleration_correction;
         let (alpha, beta, h) = (self.settings.alpha, self.settings.beta, self.kernel.h());
+        let ring =
+            self.settings.geometry == Geometry::Axisymmetric && self.settings.axial_form == AxialForm::RingSymmetric;
         let threads = self.settings.threads.clamp(1, 64);
         // The viscous acceleration of each particle, -sum_j m_j Pi_ij grad W,
         // ghosts included (its pairs once, as in the rates).
@@ -1468,7 +1562,14 @@ impl Simulation {
                 let dw = self.kernel.dw_dr(dist) / dist;
                 let (gx, gy) = (dw * dx, dw * dy);
                 let (mi, mj) = (pre[i].mu, pre[j].mu);
-                Some(([-mj * pi * gx, -mj * pi * gy], [mi * pi * gx, mi * pi * gy]))
+                // The axial row's weights, as in the rates.
+                let (mi_y, mj_y) = if ring {
+                    let mean_inv_r = 0.5 * (pre[i].inv_r + pre[j].inv_r);
+                    (pre[i].ring * mean_inv_r, pre[j].ring * mean_inv_r)
+                } else {
+                    (mi, mj)
+                };
+                Some(([-mj * pi * gx, -mj_y * pi * gy], [mi * pi * gx, mi_y * pi * gy]))
             },
         );
         // [V a_x W, V a_y W, V W] over each particle's real neighbours and itself.
@@ -2156,6 +2257,150 @@ mod tests {
             axisymmetric()
         )
         .is_err());
+    }
+
+    /// 12 rings by 14 layers in a disordered state: positions jittered by up
+    /// to 0.15 dx, velocities up to 60 m/s, deviators up to 0.3 GPa, densities
+    /// up to 2% off, from a fixed hash (the same state every run), with the
+    /// viscosity and the artificial stress on; the axis ghosts complete it.
+    fn disordered_rings(axial_form: AxialForm, boost: f64) -> (Simulation, Vec<Rates>) {
+        let dx = 1e-3;
+        let mut p = Particles::rings(12, 14, dx, 0.0, 2710.0);
+        // A reproducible value in [-1, 1) for particle i and channel k.
+        let u = |i: usize, k: u64| {
+            let mut z = (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ k.wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z ^= z >> 31;
+            z = z.wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^= z >> 29;
+            (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        };
+        for i in 0..p.len() {
+            p.x[i] += 0.15 * dx * u(i, 1);
+            p.y[i] += 0.15 * dx * u(i, 2);
+            p.vx[i] = 60.0 * u(i, 3);
+            p.vy[i] = 60.0 * u(i, 4) + boost;
+            p.rho[i] *= 1.0 + 0.02 * u(i, 5);
+            p.s[i] = [3e8 * u(i, 6), 3e8 * u(i, 7), 3e8 * u(i, 8)];
+        }
+        let settings = Settings {
+            alpha: 1.0,
+            beta: 2.0,
+            artificial_stress: 0.3,
+            axial_form,
+            ..axisymmetric()
+        };
+        let sim = Simulation::new(p, dx, solid(), settings).unwrap();
+        let r = sim.rates_at(&sim.evaluation(sim.particles.clone()));
+        (sim, r)
+    }
+
+    #[test]
+    fn the_ring_symmetric_axial_row_conserves_axial_momentum_in_any_frame() {
+        // The session-19 diagnosis (README, SPH: the axial form): the default
+        // row's pair forces M_i m_j and M_j m_i differ, so a disordered state's
+        // pair sums move axial momentum, and its energy partner (weighted by
+        // r_j/r_i) changes with an axial boost. The ring-symmetric row does
+        // neither, and both conserve the total energy exactly.
+        for form in [AxialForm::HoopSource, AxialForm::RingSymmetric] {
+            let (sim, r) = disordered_rings(form, 0.0);
+            let p = &sim.particles;
+            let (mut pz, mut scale, mut power, mut power_scale) = (0.0, 0.0, 0.0, 0.0);
+            for i in 0..p.len() {
+                pz += p.mass[i] * r[i].ay;
+                scale += (p.mass[i] * r[i].ay).abs();
+                let kinetic = p.mass[i] * (p.vx[i] * r[i].ax + p.vy[i] * r[i].ay);
+                power += kinetic + p.mass[i] * r[i].de;
+                power_scale += kinetic.abs();
+            }
+            assert!(scale > 0.0 && power_scale > 0.0);
+            assert!(
+                power.abs() < 1e-11 * power_scale,
+                "{form:?}: total power {power:e} W of {power_scale:e}"
+            );
+            if form == AxialForm::RingSymmetric {
+                assert!(pz.abs() < 1e-12 * scale, "{form:?}: sum M a_z = {pz:e} N of {scale:e}");
+            } else {
+                assert!(pz.abs() > 1e-4 * scale, "{form:?}: sum M a_z = {pz:e} N of {scale:e}");
+            }
+            // Every particle's energy rate under a 2 km/s axial boost.
+            let (_, boosted) = disordered_rings(form, 2000.0);
+            let worst = (0..p.len())
+                .map(|i| (boosted[i].de - r[i].de).abs() / r[i].de.abs().max(1.0))
+                .fold(0.0, f64::max);
+            if form == AxialForm::RingSymmetric {
+                assert!(
+                    worst < 1e-9,
+                    "{form:?}: de changed by {worst:e} of itself under the boost"
+                );
+            } else {
+                assert!(worst > 1e-2, "{form:?}: de changed by only {worst:e} under the boost");
+            }
+            // The forces themselves do not see the boost in either form.
+            for i in 0..p.len() {
+                assert!((boosted[i].ay - r[i].ay).abs() <= 1e-9 * r[i].ay.abs().max(1.0));
+            }
+        }
+    }
+
+    #[test]
+    fn the_ring_symmetric_axial_row_reproduces_linear_stresses_but_ring_0s_shear() {
+        let dx = 1e-3;
+        let rates_of = |set: &dyn Fn(&mut Particles, usize)| {
+            let mut p = Particles::rings(20, 21, dx, 0.0, 2710.0);
+            for i in 0..p.len() {
+                set(&mut p, i);
+            }
+            let settings = Settings {
+                axial_form: AxialForm::RingSymmetric,
+                ..axisymmetric()
+            };
+            let sim = Simulation::new(p, dx, solid(), settings).unwrap();
+            let r = sim.rates_at(&sim.evaluation(sim.particles.clone()));
+            (sim, r)
+        };
+        // S_zz = k z (S_rr = 0, so S_tt = -k z): a_z = k/rho at every ring, the
+        // innermost too, and no radial push from it.
+        let k = 1e11;
+        let (_, r) = rates_of(&|p, i| p.s[i] = [0.0, k * p.y[i], 0.0]);
+        for ring in 0..15 {
+            let c = 10 * 20 + ring;
+            let ratio = r[c].ay / (k / 2710.0);
+            assert!((ratio - 1.0).abs() < 0.015, "a_z at ring {ring}: {ratio} of k/rho");
+        }
+        // S_rz = k r: the divergence 2k/rho, met within 1.5% from the third ring
+        // out, 2% short at the second and 27% short at the innermost, where
+        // sum_j V_j r_j dW/dr falls short of r_i: the documented limit of this
+        // form (the default's hoop source is within 1% there).
+        let (_, r) = rates_of(&|p, i| p.s[i] = [0.0, 0.0, k * p.x[i]]);
+        let want = 2.0 * k / 2710.0;
+        let ratio = |ring: usize| r[10 * 20 + ring].ay / want;
+        assert!(
+            (0.70..0.76).contains(&ratio(0)),
+            "a_z at ring 0: {} of 2k/rho",
+            ratio(0)
+        );
+        assert!((ratio(1) - 1.0).abs() < 0.03, "a_z at ring 1: {} of 2k/rho", ratio(1));
+        for ring in 2..15 {
+            assert!(
+                (ratio(ring) - 1.0).abs() < 0.015,
+                "a_z at ring {ring}: {} of 2k/rho",
+                ratio(ring)
+            );
+        }
+        // The radial row is the default's: a uniform S_rr = s pushes out by
+        // 2s/(rho r) and not along the axis.
+        let s = 1e8;
+        let (sim, r) = rates_of(&|p, i| p.s[i] = [s, 0.0, 0.0]);
+        for ring in 0..15 {
+            let c = 10 * 20 + ring;
+            let want = 2.0 * s / (2710.0 * sim.particles.x[c]);
+            assert!(
+                (r[c].ax / want - 1.0).abs() < 0.01,
+                "a_r at ring {ring}: {} vs {want}",
+                r[c].ax
+            );
+            assert!(r[c].ay.abs() < 1e-6 * want, "a_z at ring {ring}: {}", r[c].ay);
+        }
     }
 
     #[test]
