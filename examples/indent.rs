@@ -12,7 +12,7 @@
 //! 1.45-1.48 GPa when the nose comes to rest; Bishop's A0 Y0 is 1.4535 GPa.
 //!
 //! ```text
-//! cargo run --release --example indent -- SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US [DAMPING_PER_MS]] [rigid] [as=EPS] [cutoff=GPA] [gamma=G0] [dd=DELTA] [map=STEM]
+//! cargo run --release --example indent -- SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US [DAMPING_PER_MS]] [rigid] [as=EPS] [cutoff=GPA] [gamma=G0] [dd=DELTA] [ring] [map=STEM]
 //! cargo run --release --example indent -- 0.4 100 16 1 2 20
 //! cargo run --release --example indent -- 0.4 50 24 1 2 20 40 200 100 rigid
 //! cargo run --release --example indent -- 0.4 50 24 1 2 20 40 200 rigid as=0.15
@@ -31,7 +31,9 @@
 //! `cutoff=` the tension cutoff in GPa (`inf` for none), `gamma=` Gruneisen's
 //! Gamma0 (2 unless given; 0 makes the pressure blind to the internal
 //! energy), `dd=` density diffusion's delta (delta-SPH; 0, none, unless
-//! given). `map=STEM` writes the target's particles when the hold began and
+//! given). `ring` takes the ring-symmetric axial form
+//! ([`penfit::sph::solid::AxialForm::RingSymmetric`]) instead of the default
+//! hoop-source one. `map=STEM` writes the target's particles when the hold began and
 //! at its end (STEM_held.csv, STEM_end.csv, the shots' snapshot columns,
 //! particles in the same order).
 //! The target is twice as thick as its radius, with absorbing side and bottom
@@ -42,11 +44,11 @@ use penfit::nose::{Flat, Nose};
 use penfit::sph::eos::Eos;
 use penfit::sph::indentation::Drive;
 use penfit::sph::penetration::{aluminium, Penetration, DEFAULT_ARTIFICIAL_STRESS, DEFAULT_TENSION_CUTOFF};
-use penfit::sph::solid::Material;
+use penfit::sph::solid::{AxialForm, Material};
 
 fn main() -> Result<(), String> {
     const USAGE: &str =
-        "usage: indent SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US [DAMPING_PER_MS]] [rigid] [as=EPS] [cutoff=GPA] [gamma=G0] [dd=DELTA] [map=STEM]";
+        "usage: indent SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US [DAMPING_PER_MS]] [rigid] [as=EPS] [cutoff=GPA] [gamma=G0] [dd=DELTA] [ring] [map=STEM]";
     // A free side and a rigid support instead of the absorbing walls, which
     // carry a static load only by letting the target drift (README, SPH);
     // the artificial stress's coefficient (the shots' 0.15 unless given) and the tension
@@ -55,11 +57,14 @@ fn main() -> Result<(), String> {
     let mut map = None;
     let mut gamma = None;
     let mut diffusion = 0.0;
+    let mut axial_form = AxialForm::HoopSource;
     let mut numbers = Vec::new();
     for x in std::env::args().skip(1) {
         let value = |v: &str| v.parse::<f64>().map_err(|e| format!("{x:?}: {e}; {USAGE}"));
         if x == "rigid" {
             rigid = true;
+        } else if x == "ring" {
+            axial_form = AxialForm::RingSymmetric;
         } else if let Some(v) = x.strip_prefix("as=") {
             eps = value(v)?;
         } else if let Some(v) = x.strip_prefix("dd=") {
@@ -105,6 +110,7 @@ fn main() -> Result<(), String> {
         acceleration_correction: 0.0,
         artificial_stress: eps,
         density_diffusion: diffusion,
+        axial_form,
         absorbing: !rigid,
     };
     let drive = Drive {

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Result};
-use clap::{Args as ClapArgs, Subcommand};
+use clap::{Args as ClapArgs, Subcommand, ValueEnum};
 use penfit::data::{load, write_dataset, Dataset, Format, LoadOptions};
 use penfit::io::atomic_write;
 use penfit::nose::Nose;
@@ -12,6 +12,7 @@ use penfit::scene_spec::parse_speeds;
 use penfit::sph::nose_surface::NoseSurface;
 use penfit::sph::penetration::Penetration;
 use penfit::sph::shock_library::ShockLibrary;
+use penfit::sph::solid::AxialForm;
 use penfit::sph::{snapshot, sweep};
 use penfit::units::{parse_quantity, Quantity};
 use penfit::TargetLibrary;
@@ -76,6 +77,13 @@ pub struct MergeArgs {
     /// Replace existing merged files.
     #[arg(long)]
     force: bool,
+}
+
+/// `--axial-form`'s values ([`AxialForm`]'s, kept out of the library's types).
+#[derive(Clone, Copy, ValueEnum)]
+enum AxialArg {
+    HoopSource,
+    RingSymmetric,
 }
 
 /// What every SPH scene needs besides its target and speed.
@@ -148,6 +156,13 @@ pub struct SceneArgs {
     /// usual). Experimental: not validated on the shots (README, SPH).
     #[arg(long, default_value_t = 0.0)]
     density_diffusion: f64,
+    /// The axisymmetric momentum equation's axial row: `hoop-source`
+    /// (Petschek and Libersky's planar pair forces plus sigma_rz/(rho r), the
+    /// validated default) or `ring-symmetric` (pair forces weighted by the ring
+    /// masses, which conserve axial momentum exactly; experimental, README,
+    /// SPH: the axial form).
+    #[arg(long, value_enum, default_value_t = AxialArg::HoopSource)]
+    axial_form: AxialArg,
     /// The most tension the equation of state may give (a spall or hydro
     /// tensile limit), e.g. 2GPa, or `none` (default: 1.5GPa, the library's
     /// `penetration::DEFAULT_TENSION_CUTOFF`). Mie-Gruneisen's expansion branch
@@ -253,6 +268,10 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
     scene.acceleration_correction = a.acceleration_correction;
     scene.artificial_stress = a.artificial_stress;
     scene.density_diffusion = a.density_diffusion;
+    scene.axial_form = match a.axial_form {
+        AxialArg::HoopSource => AxialForm::HoopSource,
+        AxialArg::RingSymmetric => AxialForm::RingSymmetric,
+    };
     scene.absorbing = !a.reflecting;
     match a.tension_cutoff.as_deref() {
         None => {}
