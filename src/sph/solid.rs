@@ -886,7 +886,10 @@ fn pair_particle<const AXI: bool, const RING: bool, const DIFFUSE: bool, const W
         // the sliding particles. So i takes the whole work relative
         // to the projectile, as at a flat face, and it is the normal
         // approach speed times the normal push (README, SPH).
-        let (mut vgx, mut vgy) = (gx, gy);
+        // The viscous push's weights per row: the planar masses in the
+        // default form (applied with mj below), the ring weights in the
+        // ring-symmetric axial row.
+        let (mut vgx, mut vgy) = if RING { (mj * gx, visc_iy * gy) } else { (gx, gy) };
         if kind == WallKind::Nose || (kind == WallKind::Side && !flat_face) {
             let [nx, ny] = if kind == WallKind::Side {
                 [1.0, 0.0]
@@ -900,7 +903,7 @@ fn pair_particle<const AXI: bool, const RING: bool, const DIFFUSE: bool, const W
                 let f = aix * nx + aiy * ny;
                 (aix, aiy) = (f * nx, f * ny);
                 // The viscous push's own projection (its weights differ by row).
-                let g = mj * gx * nx + visc_iy * gy * ny;
+                let g = vgx * nx + vgy * ny;
                 (vgx, vgy) = (g * nx, g * ny);
             } else {
                 let f = fx * nx + fy * ny;
@@ -2338,6 +2341,42 @@ mod tests {
             // The forces themselves do not see the boost in either form.
             for i in 0..p.len() {
                 assert!((boosted[i].ay - r[i].ay).abs() <= 1e-9 * r[i].ay.abs().max(1.0));
+            }
+        }
+    }
+
+    #[test]
+    fn the_booked_viscous_heating_is_the_viscous_forces_power_in_both_axial_forms() {
+        // The viscous heating a run reports (Energies::viscous) is the rate
+        // sum M_i de_visc_i; it must equal the power the viscous forces take
+        // from the motion, -sum M_i v_i . a_visc_i, with a_visc the rates'
+        // change when the viscosity is switched off. The ring form's first
+        // booking left the ring weights out of the interior pairs and
+        // reported 22 MJ of viscous heating in an 11 kJ shot.
+        for form in [AxialForm::HoopSource, AxialForm::RingSymmetric] {
+            for boost in [0.0, 2000.0] {
+                let (sim, r) = disordered_rings(form, boost);
+                let inviscid = Settings {
+                    alpha: 0.0,
+                    beta: 0.0,
+                    ..sim.settings
+                };
+                let dry = Simulation::new(sim.particles.clone(), 1e-3, solid(), inviscid).unwrap();
+                let r0 = dry.rates_at(&dry.evaluation(dry.particles.clone()));
+                let p = &sim.particles;
+                let (mut booked, mut power, mut scale) = (0.0, 0.0, 0.0);
+                for i in 0..p.len() {
+                    booked += p.mass[i] * r[i].de_visc;
+                    let w = p.mass[i] * (p.vx[i] * (r[i].ax - r0[i].ax) + p.vy[i] * (r[i].ay - r0[i].ay));
+                    power -= w;
+                    scale += w.abs();
+                    assert_eq!(r0[i].de_visc, 0.0);
+                }
+                assert!(booked > 0.0, "{form:?}, boost {boost}: booked {booked:e} W");
+                assert!(
+                    (booked - power).abs() < 1e-9 * scale,
+                    "{form:?}, boost {boost}: booked {booked:e} W against the viscous power {power:e} W (scale {scale:e})"
+                );
             }
         }
     }
