@@ -2228,16 +2228,7 @@ mod tests {
         // uniform field's pair sum vanishes there too).
         let s = 1e8;
         let (sim, r) = rates_of(&|p, i| p.s[i] = [s, 0.0, 0.0]);
-        for ring in 0..15 {
-            let c = 10 * 20 + ring;
-            let want = 2.0 * s / (2710.0 * sim.particles.x[c]);
-            assert!(
-                (r[c].ax / want - 1.0).abs() < 0.01,
-                "a_r at ring {ring}: {} vs {want}",
-                r[c].ax
-            );
-            assert!(r[c].ay.abs() < 1e-6 * want);
-        }
+        assert_uniform_radial_push(&sim, &r, s);
         // A shear S_rz = k r, odd in r as symmetry demands: the axial divergence
         // d S_rz/dr + S_rz/r = 2 k at every ring, the innermost included (the
         // axial hoop force must not fade there: it is half of the shear's push).
@@ -2260,6 +2251,24 @@ mod tests {
             axisymmetric()
         )
         .is_err());
+    }
+
+    /// The uniform deviator S_rr = s (S_zz = 0, so S_tt = -s) of a 20-ring,
+    /// 21-layer block pushes the middle layer's first 15 rings out by
+    /// (sigma_rr - sigma_tt)/(rho r) = 2s/(rho r) within 1%, and not along the
+    /// axis: the axis mirrors complete the inner rings' kernels, so the
+    /// uniform field's pair sum vanishes there too.
+    fn assert_uniform_radial_push(sim: &Simulation, r: &[Rates], s: f64) {
+        for ring in 0..15 {
+            let c = 10 * 20 + ring;
+            let want = 2.0 * s / (2710.0 * sim.particles.x[c]);
+            assert!(
+                (r[c].ax / want - 1.0).abs() < 0.01,
+                "a_r at ring {ring}: {} vs {want}",
+                r[c].ax
+            );
+            assert!(r[c].ay.abs() < 1e-6 * want, "a_z at ring {ring}: {}", r[c].ay);
+        }
     }
 
     /// 12 rings by 14 layers in a disordered state: positions jittered by up
@@ -2430,16 +2439,7 @@ mod tests {
         // 2s/(rho r) and not along the axis.
         let s = 1e8;
         let (sim, r) = rates_of(&|p, i| p.s[i] = [s, 0.0, 0.0]);
-        for ring in 0..15 {
-            let c = 10 * 20 + ring;
-            let want = 2.0 * s / (2710.0 * sim.particles.x[c]);
-            assert!(
-                (r[c].ax / want - 1.0).abs() < 0.01,
-                "a_r at ring {ring}: {} vs {want}",
-                r[c].ax
-            );
-            assert!(r[c].ay.abs() < 1e-6 * want, "a_z at ring {ring}: {}", r[c].ay);
-        }
+        assert_uniform_radial_push(&sim, &r, s);
     }
 
     #[test]
