@@ -2173,18 +2173,7 @@ mod tests {
         // the hoop rate v_r/r), at every ring, the innermost included (mirror
         // ghosts complete its kernel).
         let dx = 1e-3;
-        // 20 rings by 21 layers at rest, `set` on each particle, and their rates
-        // with the axis ghosts.
-        let rates_of = |set: &dyn Fn(&mut Particles, usize)| {
-            let mut p = Particles::rings(20, 21, dx, 0.0, 2710.0);
-            for i in 0..p.len() {
-                set(&mut p, i);
-            }
-            let sim = Simulation::new(p, dx, solid(), axisymmetric()).unwrap();
-            // The solver's own ghosts and lists: each pair once, from its lower index.
-            let r = sim.rates_at(&sim.evaluation(sim.particles.clone()));
-            (sim, r)
-        };
+        let rates_of = |set: &dyn Fn(&mut Particles, usize)| ring_block_rates(axisymmetric(), set);
         let a = 1e3;
         let (_, r) = rates_of(&|p, i| p.vx[i] = a * p.x[i]);
         for ring in 0..15 {
@@ -2251,6 +2240,20 @@ mod tests {
             axisymmetric()
         )
         .is_err());
+    }
+
+    /// 20 rings by 21 layers at rest (1 mm apart), `set` on each particle, and
+    /// their rates with the solver's own axis ghosts and lists (each pair once,
+    /// from its lower index).
+    fn ring_block_rates(settings: Settings, set: &dyn Fn(&mut Particles, usize)) -> (Simulation, Vec<Rates>) {
+        let dx = 1e-3;
+        let mut p = Particles::rings(20, 21, dx, 0.0, 2710.0);
+        for i in 0..p.len() {
+            set(&mut p, i);
+        }
+        let sim = Simulation::new(p, dx, solid(), settings).unwrap();
+        let r = sim.rates_at(&sim.evaluation(sim.particles.clone()));
+        (sim, r)
     }
 
     /// The uniform deviator S_rr = s (S_zz = 0, so S_tt = -s) of a 20-ring,
@@ -2392,20 +2395,11 @@ mod tests {
 
     #[test]
     fn the_ring_symmetric_axial_row_reproduces_linear_stresses_but_ring_0s_shear() {
-        let dx = 1e-3;
-        let rates_of = |set: &dyn Fn(&mut Particles, usize)| {
-            let mut p = Particles::rings(20, 21, dx, 0.0, 2710.0);
-            for i in 0..p.len() {
-                set(&mut p, i);
-            }
-            let settings = Settings {
-                axial_form: AxialForm::RingSymmetric,
-                ..axisymmetric()
-            };
-            let sim = Simulation::new(p, dx, solid(), settings).unwrap();
-            let r = sim.rates_at(&sim.evaluation(sim.particles.clone()));
-            (sim, r)
+        let settings = Settings {
+            axial_form: AxialForm::RingSymmetric,
+            ..axisymmetric()
         };
+        let rates_of = |set: &dyn Fn(&mut Particles, usize)| ring_block_rates(settings, set);
         // S_zz = k z (S_rr = 0, so S_tt = -k z): a_z = k/rho at every ring, the
         // innermost too, and no radial push from it.
         let k = 1e11;
