@@ -2320,11 +2320,11 @@ mod tests {
             let (sim, r) = disordered_rings(form, 0.0);
             let p = &sim.particles;
             let (mut pz, mut scale, mut power, mut power_scale) = (0.0, 0.0, 0.0, 0.0);
-            for i in 0..p.len() {
-                pz += p.mass[i] * r[i].ay;
-                scale += (p.mass[i] * r[i].ay).abs();
-                let kinetic = p.mass[i] * (p.vx[i] * r[i].ax + p.vy[i] * r[i].ay);
-                power += kinetic + p.mass[i] * r[i].de;
+            for (i, ri) in r.iter().enumerate().take(p.len()) {
+                pz += p.mass[i] * ri.ay;
+                scale += (p.mass[i] * ri.ay).abs();
+                let kinetic = p.mass[i] * (p.vx[i] * ri.ax + p.vy[i] * ri.ay);
+                power += kinetic + p.mass[i] * ri.de;
                 power_scale += kinetic.abs();
             }
             assert!(scale > 0.0 && power_scale > 0.0);
