@@ -215,9 +215,9 @@ pub enum AxialForm {
     /// but the pair's axial forces M_i m_j and M_j m_i differ off a ring, so
     /// the pair sum moves axial momentum, and the energy's exact partner (the
     /// work weighted by r_j/r_i) is not invariant under an axial boost: next
-    /// to the axis, under a flat face, it charged the innermost ring with
-    /// 57 MJ/kg of spurious internal energy out of the particle riding
-    /// the face's centre, whose state then set the step (README, SPH).
+    /// to the axis, under a flat face at 2.5 km/s, it drained the particle
+    /// riding the face's centre to -57 MJ/kg, and that particle's state then
+    /// set the step (README, SPH: the axial form).
     #[default]
     HoopSource,
     /// The ring-mass symmetric form: the axial force on i from j is
@@ -228,8 +228,10 @@ pub enum AxialForm {
     /// half with v_zi - v_zj, is the same in any frame moving along the axis.
     /// It is sum_j V_j grad W of the stress times r, over r: a linear sigma_zz
     /// is exact at every ring, but sigma_rz = k r gives 0.73 of its force
-    /// 2k/rho at the innermost ring and 0.98 at the next (the operator test),
-    /// since sum_j V_j r_j dW/dr is short of r_i there.
+    /// 2k/rho at the innermost ring and 0.98 at the next (the operator test):
+    /// for that field an axis mirror's pair has two shear halves that cancel,
+    /// so those rings sum only their real neighbours' part of
+    /// sum_j V_j r_j dW/dr (0.7305 and 0.9831 of the interior's 1.0105).
     RingSymmetric,
 }
 
