@@ -149,6 +149,12 @@ pub struct Settings {
 }
 
 impl Settings {
+    /// Whether the axial row is the ring-symmetric one: axisymmetry with
+    /// [`AxialForm::RingSymmetric`] (plane strain has no axial row to change).
+    fn ring_symmetric(&self) -> bool {
+        self.geometry == Geometry::Axisymmetric && self.axial_form == AxialForm::RingSymmetric
+    }
+
     /// Checks the Courant number and the viscosity's coefficients.
     ///
     /// # Errors
@@ -1416,7 +1422,7 @@ impl Simulation {
         let inv_w_dx = 1.0 / self.w_dx;
         let (alpha, beta, h) = (self.settings.alpha, self.settings.beta, self.kernel.h());
         let axi = self.settings.geometry == Geometry::Axisymmetric;
-        let ring = axi && self.settings.axial_form == AxialForm::RingSymmetric;
+        let ring = self.settings.ring_symmetric();
         let flat_face = self.nose.is_none();
         // delta-SPH's 2 delta h c0 (1/s times m^2/s over h: the flux's scale).
         let diffuse = {
@@ -1542,8 +1548,7 @@ impl Simulation {
     fn correct_acceleration(&self, p: &Particles, nb: &Neighbours, n: usize, pre: &[Pre], summed: &mut [Rates]) {
         let kappa = self.settings.acceleration_correction;
         let (alpha, beta, h) = (self.settings.alpha, self.settings.beta, self.kernel.h());
-        let ring =
-            self.settings.geometry == Geometry::Axisymmetric && self.settings.axial_form == AxialForm::RingSymmetric;
+        let ring = self.settings.ring_symmetric();
         let threads = self.settings.threads.clamp(1, 64);
         // The viscous acceleration of each particle, -sum_j m_j Pi_ij grad W,
         // ghosts included (its pairs once, as in the rates).
