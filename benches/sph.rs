@@ -1,13 +1,14 @@
 //! SPH throughput (issue 6): particle-steps per second on all cores for the
-//! plane-strain solid, one step = two rate evaluations (midpoint rule) plus a
-//! neighbour search. Run: `cargo bench --bench sph`; particle-steps/s =
-//! particles x steps / the time shown (criterion prints it as elements/s).
+//! plane-strain solid, one step = two rate evaluations (the default midpoint
+//! rule) or one (`Integrator::Verlet`) plus a neighbour search. Run: `cargo
+//! bench --bench sph`; particle-steps/s = particles x steps / the time shown
+//! (criterion prints it as elements/s).
 
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use penfit::sph::eos::Eos;
-use penfit::sph::solid::{Material, Particles, Settings, Simulation};
+use penfit::sph::solid::{Integrator, Material, Particles, Settings, Simulation};
 
 fn benches(c: &mut Criterion) {
     // Aluminium-1 (Shaw 2012 Table 1) with Mie-Gruneisen (Meyers 1994) and a
@@ -29,20 +30,29 @@ fn benches(c: &mut Criterion) {
         p.vy[i] = -500.0 * (-(p.x[i] / 5e-3).powi(2)).exp() * (p.y[i] / 20e-3);
     }
     let n = p.len();
-    let mut sim = Simulation::new(p, dx, material, Settings::default()).unwrap();
-    let dt = sim.stable_step();
     let steps = 10;
     let mut g = c.benchmark_group("SPH plane strain, 10,000 particles");
     g.sample_size(10);
     g.throughput(Throughput::Elements((n * steps) as u64));
-    g.bench_function("10 steps, all cores", |b| {
-        b.iter(|| {
-            for _ in 0..steps {
-                sim.step(dt);
-            }
-            black_box(sim.time)
-        })
-    });
+    for (name, integrator) in [
+        ("10 steps, all cores", Integrator::Midpoint),
+        ("10 Verlet steps, all cores", Integrator::Verlet),
+    ] {
+        let settings = Settings {
+            integrator,
+            ..Settings::default()
+        };
+        let mut sim = Simulation::new(p.clone(), dx, material, settings).unwrap();
+        let dt = sim.stable_step();
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                for _ in 0..steps {
+                    sim.step(dt);
+                }
+                black_box(sim.time)
+            })
+        });
+    }
     g.finish();
 }
 

@@ -12,7 +12,7 @@
 //! 1.45-1.48 GPa when the nose comes to rest; Bishop's A0 Y0 is 1.4535 GPa.
 //!
 //! ```text
-//! cargo run --release --example indent -- SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US [DAMPING_PER_MS]] [rigid] [as=EPS] [cutoff=GPA] [gamma=G0] [dd=DELTA] [ring] [map=STEM]
+//! cargo run --release --example indent -- SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US [DAMPING_PER_MS]] [rigid] [as=EPS] [cutoff=GPA] [gamma=G0] [dd=DELTA] [ring] [verlet] [map=STEM]
 //! cargo run --release --example indent -- 0.4 100 16 1 2 20
 //! cargo run --release --example indent -- 0.4 50 24 1 2 20 40 200 100 rigid
 //! cargo run --release --example indent -- 0.4 50 24 1 2 20 40 200 rigid as=0.15
@@ -33,7 +33,8 @@
 //! energy), `dd=` density diffusion's delta (delta-SPH; 0, none, unless
 //! given). `ring` takes the ring-symmetric axial form
 //! ([`penfit::sph::solid::AxialForm::RingSymmetric`]) instead of the default
-//! hoop-source one. `map=STEM` writes the target's particles when the hold began and
+//! hoop-source one, and `verlet` the one-evaluation integrator
+//! ([`penfit::sph::solid::Integrator::Verlet`]) instead of the midpoint one. `map=STEM` writes the target's particles when the hold began and
 //! at its end (STEM_held.csv, STEM_end.csv, the shots' snapshot columns,
 //! particles in the same order).
 //! The target is twice as thick as its radius, with absorbing side and bottom
@@ -44,11 +45,11 @@ use penfit::nose::{Flat, Nose};
 use penfit::sph::eos::Eos;
 use penfit::sph::indentation::Drive;
 use penfit::sph::penetration::{aluminium, Penetration, DEFAULT_ARTIFICIAL_STRESS, DEFAULT_TENSION_CUTOFF};
-use penfit::sph::solid::{AxialForm, Material};
+use penfit::sph::solid::{AxialForm, Integrator, Material};
 
 fn main() -> Result<(), String> {
     const USAGE: &str =
-        "usage: indent SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US [DAMPING_PER_MS]] [rigid] [as=EPS] [cutoff=GPA] [gamma=G0] [dd=DELTA] [ring] [map=STEM]";
+        "usage: indent SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US [DAMPING_PER_MS]] [rigid] [as=EPS] [cutoff=GPA] [gamma=G0] [dd=DELTA] [ring] [verlet] [map=STEM]";
     // A free side and a rigid support instead of the absorbing walls, which
     // carry a static load only by letting the target drift (README, SPH);
     // the artificial stress's coefficient (the shots' 0.15 unless given) and the tension
@@ -58,6 +59,7 @@ fn main() -> Result<(), String> {
     let mut gamma = None;
     let mut diffusion = 0.0;
     let mut axial_form = AxialForm::HoopSource;
+    let mut integrator = Integrator::Midpoint;
     let mut numbers = Vec::new();
     for x in std::env::args().skip(1) {
         let value = |v: &str| v.parse::<f64>().map_err(|e| format!("{x:?}: {e}; {USAGE}"));
@@ -65,6 +67,8 @@ fn main() -> Result<(), String> {
             rigid = true;
         } else if x == "ring" {
             axial_form = AxialForm::RingSymmetric;
+        } else if x == "verlet" {
+            integrator = Integrator::Verlet;
         } else if let Some(v) = x.strip_prefix("as=") {
             eps = value(v)?;
         } else if let Some(v) = x.strip_prefix("dd=") {
@@ -111,6 +115,7 @@ fn main() -> Result<(), String> {
         artificial_stress: eps,
         density_diffusion: diffusion,
         axial_form,
+        integrator,
         absorbing: !rigid,
     };
     let drive = Drive {

@@ -2,7 +2,7 @@
 //! energy balance closes (issue 6, first validations).
 
 use penfit::sph::eos::Eos;
-use penfit::sph::solid::{AxialForm, Material, Particles, Settings, Simulation};
+use penfit::sph::solid::{AxialForm, Integrator, Material, Particles, Settings, Simulation};
 
 // Aluminium-1 of Shaw (2012) Table 1: rho 2710 kg/m^3, E 68.9 GPa, nu 0.33.
 const RHO: f64 = 2710.0;
@@ -72,6 +72,64 @@ fn an_elastic_wave_travels_at_the_longitudinal_speed_within_2_percent() {
         (speed / c - 1.0).abs() < 0.02,
         "wave speed {speed:.0} m/s against c_L = {c:.0} m/s"
     );
+}
+
+#[test]
+fn both_integrators_carry_the_wave_at_second_order_and_verlet_evaluates_once_a_step() {
+    // The strip without viscosity, stepped at fixed steps dt, dt/2 and dt/4
+    // (dt the stable step at CFL 0.3) to 6 us: the difference between
+    // successive solutions (the velocities, root mean square) falls by 2^p,
+    // p the observed order, 2 for both. Measured: midpoint 2.00 (differences
+    // 6.40e-4 and 1.60e-4 m/s), Verlet 2.02 (1.62e-3 and 4.00e-4: the same
+    // order, a constant 2.5 times larger). The Verlet step evaluates the rates
+    // once (and once to start), the midpoint twice; both keep the wave within
+    // 2% of c_L and kinetic plus internal energy within 1e-3 of the pulse's
+    // (measured at dt: +4.8e-4 midpoint, +6.8e-4 Verlet, falling as dt^2.3;
+    // README, SPH: the integrator). Both end at exactly 6 us: whole steps of
+    // a common dt, or the end time's offset would masquerade as error.
+    let c = elastic().wave_speed(RHO, 0.0);
+    for integrator in [Integrator::Midpoint, Integrator::Verlet] {
+        let run = |parts: usize| {
+            let (sim, dx) = strip();
+            let settings = Settings {
+                alpha: 0.0,
+                beta: 0.0,
+                integrator,
+                ..sim.settings
+            };
+            let mut sim = Simulation::new(sim.particles, dx, elastic(), settings).unwrap();
+            let e0 = sim.energies();
+            // Whole steps to exactly 6 us, the first run's at most the stable step.
+            let steps = (6e-6 / sim.stable_step()).ceil() as usize * parts;
+            let dt = 6e-6 / steps as f64;
+            for _ in 0..steps {
+                sim.step(dt);
+            }
+            let e1 = sim.energies();
+            let drift = (e1.kinetic + e1.internal) / (e0.kinetic + e0.internal) - 1.0;
+            eprintln!("{integrator:?}, dt/{parts}: energy drift {drift:+.2e}");
+            assert!(drift.abs() < 1e-3, "{integrator:?}, dt/{parts}: energy drift {drift:e}");
+            let evaluations = match integrator {
+                Integrator::Midpoint => 2 * steps,
+                Integrator::Verlet => steps + 1,
+            };
+            assert_eq!(sim.evaluations, evaluations, "{integrator:?}, dt/{parts}");
+            (sim.particles.vx.clone(), peak(&sim))
+        };
+        let ((u1, _), (u2, x2), (u4, _)) = (run(1), run(2), run(4));
+        let rms =
+            |a: &[f64], b: &[f64]| (a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / a.len() as f64).sqrt();
+        let (d12, d24) = (rms(&u1, &u2), rms(&u2, &u4));
+        let order = (d12 / d24).log2();
+        eprintln!("{integrator:?}: differences {d12:.3e}, {d24:.3e}, observed order {order:.2}");
+        assert!((1.8..2.3).contains(&order), "{integrator:?}: observed order {order:.2}");
+        // The peak started at 0.15 m: 6 us at c_L.
+        let speed = (x2 - 0.15) / 6e-6;
+        assert!(
+            (speed / c - 1.0).abs() < 0.02,
+            "{integrator:?}: wave speed {speed:.0} m/s against c_L = {c:.0} m/s"
+        );
+    }
 }
 
 #[test]
@@ -213,6 +271,7 @@ fn coarse_al1(nose: penfit::nose::Nose, speed: f64) -> penfit::sph::penetration:
         artificial_stress: penfit::sph::penetration::DEFAULT_ARTIFICIAL_STRESS,
         density_diffusion: 0.0,
         axial_form: AxialForm::HoopSource,
+        integrator: Integrator::Midpoint,
         absorbing: true,
     }
 }
@@ -414,6 +473,38 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
         none_depth > depth && none_depth < 1.10 * depth,
         "{none_depth} mm without a cutoff, {depth} with"
     );
+    // The one-evaluation integrator: 14.70 mm against the midpoint's 14.69
+    // in 990 steps and 991 evaluations against 1,015 and 2,030 (README, SPH:
+    // the integrator); each run says which ran.
+    assert!(text.contains("(midpoint integrator, "), "{text}");
+    let verlet_dir = tempfile::tempdir().unwrap();
+    let verlet = run(verlet_dir.path(), &["--integrator", "verlet"]);
+    assert!(verlet.status.success(), "{}", String::from_utf8_lossy(&verlet.stderr));
+    let verlet_text = String::from_utf8_lossy(&verlet.stdout).to_string();
+    let verlet_depth = final_depth(&verlet_text);
+    assert!(
+        (verlet_depth / depth - 1.0).abs() < 0.02,
+        "{verlet_depth} mm with Verlet, {depth} with the midpoint rule"
+    );
+    let counts = |text: &str| -> (usize, usize) {
+        let steps = text.split(" steps (").next().unwrap().rsplit(' ').next().unwrap();
+        let evaluations = text
+            .split(" rate evaluations")
+            .next()
+            .unwrap()
+            .rsplit(' ')
+            .next()
+            .unwrap();
+        (steps.parse().unwrap(), evaluations.parse().unwrap())
+    };
+    let (steps, evaluations) = counts(&verlet_text);
+    assert!(verlet_text.contains("(verlet integrator, "), "{verlet_text}");
+    assert_eq!(evaluations, steps + 1, "{verlet_text}");
+    let (steps, evaluations) = counts(&text);
+    assert_eq!(evaluations, 2 * steps, "{text}");
+    let bad = run(verlet_dir.path(), &["--integrator", "euler"]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("midpoint"));
     let shots = dir.path().join("al1_shots.csv");
     let hist = dir.path().join("al1_histories.csv");
     // The history holds t, depth, velocity and deceleration (the nose force
@@ -639,6 +730,7 @@ fn a_driven_punch_follows_its_programme_and_is_held_at_rest() {
         artificial_stress: penfit::sph::penetration::DEFAULT_ARTIFICIAL_STRESS,
         density_diffusion: 0.0,
         axial_form: AxialForm::HoopSource,
+        integrator: Integrator::Midpoint,
         absorbing: true,
     };
     assert!(scene
@@ -728,6 +820,7 @@ fn a_held_punch_books_its_work_and_the_hold_damping_takes_only_kinetic_energy() 
         artificial_stress: penfit::sph::penetration::DEFAULT_ARTIFICIAL_STRESS,
         density_diffusion: 0.0,
         axial_form: AxialForm::HoopSource,
+        integrator: Integrator::Midpoint,
         absorbing: false,
     };
     let run = |damping: f64| {

@@ -7,7 +7,9 @@
 
 use super::eos::Eos;
 use super::nose_surface::NoseSurface;
-use super::solid::{Absorb, AxialForm, Energies, Geometry, Material, Particles, Punch, Settings, Simulation};
+use super::solid::{
+    Absorb, AxialForm, Energies, Geometry, Integrator, Material, Particles, Punch, Settings, Simulation,
+};
 use super::SphError;
 use crate::data::{Observation, Shot, ShotHistory, Source, Uncertainty};
 use crate::nose::{Flat, Nose};
@@ -80,6 +82,8 @@ pub struct Penetration {
     /// The axisymmetric momentum equation's axial row ([`AxialForm`]);
     /// [`AxialForm::HoopSource`] by default.
     pub axial_form: AxialForm,
+    /// The time integrator ([`Integrator`]); [`Integrator::Midpoint`] by default.
+    pub integrator: Integrator,
     /// The target's outer side and bottom absorb outgoing waves (viscous
     /// dashpots, [`Absorb`]), standing in for a semi-infinite target; if false
     /// the side is free and the bottom rests on a rigid support, which
@@ -109,6 +113,9 @@ pub struct Outcome {
     pub stopped: bool,
     /// Steps taken.
     pub steps: usize,
+    /// Rate evaluations (the pair sums) taken: what a step costs depends on
+    /// the [`Integrator`].
+    pub evaluations: usize,
     /// Particles in the target.
     pub particles: usize,
     /// The target's energies at the end (J).
@@ -182,6 +189,7 @@ impl Penetration {
             artificial_stress: DEFAULT_ARTIFICIAL_STRESS,
             density_diffusion: Settings::default().density_diffusion,
             axial_form: AxialForm::default(),
+            integrator: Integrator::default(),
             absorbing: true,
         };
         p.validate()?;
@@ -345,6 +353,7 @@ impl Penetration {
             artificial_stress: self.artificial_stress,
             density_diffusion: self.density_diffusion,
             axial_form: self.axial_form,
+            integrator: self.integrator,
             ..Default::default()
         }
     }
@@ -397,6 +406,7 @@ impl Penetration {
             history,
             stopped,
             steps: sim.steps,
+            evaluations: sim.evaluations,
             particles: sim.particles.len(),
             energies: sim.energies(),
             projectile_kinetic: (

@@ -1,6 +1,8 @@
 //! An SPH solid in plane strain or axisymmetry: particles that
 //! carry mass, density, velocity, specific internal energy and the deviatoric
-//! stress, advanced by the midpoint predictor-corrector with a CFL-limited step.
+//! stress, advanced by the midpoint predictor-corrector (or, as an option,
+//! velocity Verlet with a trapezoidal corrector, [`Integrator`]) with a
+//! CFL-limited step.
 //!
 //! Equations (Libersky and Petschek 1991; Monaghan 1992), for particle i and
 //! its neighbours j, with grad_i W_ij = dW/dr (x_i - x_j)/r:
@@ -139,6 +141,8 @@ pub struct Settings {
     pub geometry: Geometry,
     /// The axisymmetric momentum equation's axial row (ignored in plane strain).
     pub axial_form: AxialForm,
+    /// The time integrator: how many rate evaluations a step costs.
+    pub integrator: Integrator,
     /// Shaw and Reid's (2009) acceleration correction, as a fraction kappa in
     /// [0, 1]; 0 (the default) for none. The viscosity's acceleration keeps its
     /// particle-scale part, which is what damps the noise behind a shock, and
@@ -241,6 +245,40 @@ pub enum AxialForm {
     RingSymmetric,
 }
 
+/// How a step advances the state. Both are second order with a CFL-limited
+/// step and find the neighbours once per step; they differ in how many times
+/// a step evaluates the rates (the pair sums, about two thirds of a step's
+/// time in a `paper` shot: `perf`, README, SPH).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Integrator {
+    /// The midpoint predictor-corrector, the default: the rates at the step's
+    /// start take the state half a step on, the rates there take it the whole
+    /// step. Two evaluations per step.
+    #[default]
+    Midpoint,
+    /// Velocity Verlet for the motion, x + dt v + dt^2 a_n / 2 and
+    /// v + dt (a_n + a_n+1)/2, with the trapezoidal (Heun) corrector for the
+    /// density, energy and deviator: their rates at the step's start, a_n
+    /// among them, are those evaluated at the end of the step before (at its
+    /// predicted state: the positions exact, the rest advanced by the start's
+    /// rates), so a step costs one evaluation. Per step the energy it books
+    /// differs from the kinetic energy it changes by dt^2 (a_n+1 - a_n)^2 / 8
+    /// per unit mass, fourth order. A change to the punch between steps (a new
+    /// drive speed) makes it evaluate the start again; a change to the
+    /// particles between steps is not seen by the carried rates.
+    Verlet,
+}
+
+impl Integrator {
+    /// Its name in reports and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Integrator::Midpoint => "midpoint",
+            Integrator::Verlet => "verlet",
+        }
+    }
+}
+
 impl Default for Settings {
     fn default() -> Self {
         Settings {
@@ -253,6 +291,7 @@ impl Default for Settings {
             periodic_y: None,
             geometry: Geometry::PlaneStrain,
             axial_form: AxialForm::HoopSource,
+            integrator: Integrator::Midpoint,
             acceleration_correction: 0.0,
         }
     }
@@ -476,6 +515,28 @@ struct Rates {
 }
 
 impl Rates {
+    /// The mean of two particles' rates, term by term (the trapezoid of a
+    /// Verlet step).
+    fn mean(&self, o: &Rates) -> Rates {
+        let m = |a: f64, b: f64| 0.5 * (a + b);
+        let (g, h) = (&self.grad_v, &o.grad_v);
+        let grad_v = [
+            [m(g[0][0], h[0][0]), m(g[0][1], h[0][1])],
+            [m(g[1][0], h[1][0]), m(g[1][1], h[1][1])],
+        ];
+        Rates {
+            drho: m(self.drho, o.drho),
+            ax: m(self.ax, o.ax),
+            ay: m(self.ay, o.ay),
+            de: m(self.de, o.de),
+            de_visc: m(self.de_visc, o.de_visc),
+            grad_v,
+            d_out: m(self.d_out, o.d_out),
+            ay_wall: m(self.ay_wall, o.ay_wall),
+            absorbed: m(self.absorbed, o.absorbed),
+        }
+    }
+
     /// Adds another particle's partial sums (the hoop and boundary terms are
     /// added afterwards, per particle).
     fn add(&mut self, o: &Rates) {
@@ -1118,10 +1179,27 @@ pub struct Simulation {
     /// The momentum (kg m/s) those corrections took out of the punch's motion,
     /// positive when they slowed it (a free punch only).
     pub correction_impulse: f64,
+    /// Rate evaluations (the pair sums) so far: two per step with
+    /// [`Integrator::Midpoint`], one per step (and one to start) with
+    /// [`Integrator::Verlet`].
+    pub evaluations: usize,
+    /// The rates the last Verlet step evaluated at its end, for the next.
+    carried: Option<Carried>,
     viscous: f64,
     plastic: f64,
     absorbed: f64,
     contact: f64,
+}
+
+/// What a Verlet step hands the next: the rates at its end and the punch's
+/// acceleration and force from them, valid while the step count and the
+/// punch are as they were left.
+struct Carried {
+    steps: usize,
+    punch: Option<Punch>,
+    rates: Vec<Rates>,
+    punch_acceleration: f64,
+    punch_force: f64,
 }
 
 impl Simulation {
@@ -1180,6 +1258,8 @@ impl Simulation {
             nose: None,
             reflections: 0,
             correction_impulse: 0.0,
+            evaluations: 0,
+            carried: None,
             viscous: 0.0,
             plastic: 0.0,
             absorbed: 0.0,
@@ -1194,10 +1274,19 @@ impl Simulation {
 
     /// The stable step: cfl h / max(c + |v|) (s).
     pub fn stable_step(&self) -> f64 {
+        // In fixed pieces on the workers (serially it was 3% of a Verlet
+        // step's samples); the maximum is the same in any order.
+        const PIECES: usize = 16;
         let p = &self.particles;
-        let fastest = (0..p.len())
-            .map(|i| self.material.wave_speed(p.rho[i], p.e[i]) + p.vx[i].hypot(p.vy[i]))
-            .fold(0.0, f64::max);
+        let per = p.len().div_ceil(PIECES).max(1);
+        let threads = self.settings.threads.clamp(1, 64);
+        let fastest = par_map(PIECES, threads.min(PIECES), |k| {
+            (k * per..((k + 1) * per).min(p.len()))
+                .map(|i| self.material.wave_speed(p.rho[i], p.e[i]) + p.vx[i].hypot(p.vy[i]))
+                .fold(0.0, f64::max)
+        })
+        .into_iter()
+        .fold(0.0, f64::max);
         self.settings.cfl * self.kernel.h() / fastest
     }
 
@@ -1642,8 +1731,8 @@ impl Simulation {
 
     /// Advances `state` in place by dt with the given rates, keeping its first
     /// `rates.len()` particles and dropping the rest (its ghosts, whose room
-    /// stays for the next step's); positions move with `v_for_x`'s
-    /// velocities. Returns the plastic work done (J/m). In place, because the
+    /// stays for the next step's); positions move with the velocities
+    /// `v_for_x` (x and y columns). Returns the plastic work done (J/m). In place, because the
     /// state's copies (this one and `with_ghosts`'s) were 5% of a step's
     /// instructions in memcpy (cachegrind, the bench's 10 steps: 42.1M of
     /// 823.5M before, 15.2M after; README, SPH).
@@ -1652,7 +1741,7 @@ impl Simulation {
     /// shared among the threads (a serial update was 3-5% of a step's samples,
     /// with the other core idle), and the pieces' plastic work is added in
     /// piece order, so the result does not depend on the thread count.
-    fn advance(&self, state: &mut Particles, rates: &[Rates], v_for_x: &Particles, dt: f64) -> f64 {
+    fn advance(&self, state: &mut Particles, rates: &[Rates], v_for_x: (&[f64], &[f64]), dt: f64) -> f64 {
         const ADVANCE_PIECES: usize = 16;
         let m = &self.material;
         let n = rates.len();
@@ -1688,8 +1777,8 @@ impl Simulation {
             for k in 0..a.x.len() {
                 let i = a.lo + k;
                 let r = &rates[i];
-                a.x[k] += dt * v_for_x.vx[i];
-                a.y[k] += dt * v_for_x.vy[i];
+                a.x[k] += dt * v_for_x.0[i];
+                a.y[k] += dt * v_for_x.1[i];
                 a.vx[k] = if fix_vx[i] { 0.0 } else { a.vx[k] + dt * r.ax };
                 a.vy[k] = if fix_vy[i] { 0.0 } else { a.vy[k] + dt * r.ay };
                 let rho = a.rho[k];
@@ -1777,8 +1866,89 @@ impl Simulation {
         self.rates(&e.ext, &e.nb, e.n, &e.walls, e.punch)
     }
 
-    /// One step of dt (s): midpoint predictor-corrector, neighbours found once.
+    /// One step of dt (s) by the settings' [`Integrator`], neighbours found
+    /// once; then the contact corrections.
     pub fn step(&mut self, dt: f64) {
+        match self.settings.integrator {
+            Integrator::Midpoint => {
+                self.carried = None;
+                self.step_midpoint(dt);
+            }
+            Integrator::Verlet => self.step_verlet(dt),
+        }
+        self.correct_contact();
+        self.time += dt;
+        self.steps += 1;
+        if let Some(c) = &mut self.carried {
+            // The carried rates belong to the state the step leaves, contact
+            // corrections included, and to the punch as it is now.
+            c.steps = self.steps;
+            c.punch = self.punch;
+        }
+    }
+
+    /// Velocity Verlet with the trapezoidal corrector ([`Integrator::Verlet`]):
+    /// one rate evaluation, at the predicted end of the step.
+    fn step_verlet(&mut self, dt: f64) {
+        let mut base = std::mem::take(&mut self.particles);
+        let n = base.len();
+        let carried = self
+            .carried
+            .take()
+            .filter(|c| c.steps == self.steps && c.punch == self.punch && c.rates.len() == n);
+        let (r0, a0, f0) = match carried {
+            Some(c) => (c.rates, c.punch_acceleration, c.punch_force),
+            None => {
+                let e = self.evaluation(base);
+                let r = self.rates_at(&e);
+                self.evaluations += 1;
+                let (a, f) = (self.punch_acceleration(&e.ext, &r), Self::punch_force(&e.ext, &r));
+                base = e.ext;
+                base.truncate(n);
+                (r, a, f)
+            }
+        };
+        // The half-step velocities move the positions: x + dt v + dt^2 a / 2.
+        let threads = self.settings.threads.clamp(1, 64);
+        let vhx = par_map(n, threads, |i| base.vx[i] + 0.5 * dt * r0[i].ax);
+        let vhy = par_map(n, threads, |i| base.vy[i] + 0.5 * dt * r0[i].ay);
+        // The predicted end: everything advanced by the start's rates.
+        let mut pred = base.prefix_with_room(n, n / 8 + 16);
+        self.advance(&mut pred, &r0, (&vhx, &vhy), dt);
+        let punch0 = self.punch.map_or((0.0, 0.0), |p| (p.face, p.velocity));
+        let punch1 = (punch0.0 + dt * (punch0.1 + 0.5 * dt * a0), punch0.1 + dt * a0);
+        let map = self.ghost_map(&pred);
+        let walls = wall_kinds(n, &map);
+        let ext = self.with_ghosts(pred, &map, punch1);
+        let nb = Neighbours::build_forward(&ext.x, &ext.y, self.kernel.support(), self.settings.threads, n);
+        let r1 = self.rates(&ext, &nb, n, &walls, punch1);
+        self.evaluations += 1;
+        let (a1, f1) = (self.punch_acceleration(&ext, &r1), Self::punch_force(&ext, &r1));
+        drop(ext);
+        // The trapezoid of the start's and the end's rates advances the base.
+        let mean: Vec<Rates> = par_map(n, threads, |i| r0[i].mean(&r1[i]));
+        let plastic = self.advance(&mut base, &mean, (&vhx, &vhy), dt);
+        self.viscous += dt * mean.iter().zip(&base.mass).map(|(r, m)| m * r.de_visc).sum::<f64>();
+        self.plastic += plastic;
+        self.absorbed += dt * mean.iter().zip(&base.mass).map(|(r, m)| m * r.absorbed).sum::<f64>();
+        self.particles = base;
+        if let Some(p) = &mut self.punch {
+            p.force = 0.5 * (f0 + f1);
+            p.face = punch1.0;
+            p.velocity += 0.5 * dt * (a0 + a1);
+            p.deceleration = 0.5 * (a0 + a1);
+        }
+        self.carried = Some(Carried {
+            steps: 0,
+            punch: None,
+            rates: r1,
+            punch_acceleration: a1,
+            punch_force: f1,
+        });
+    }
+
+    /// One step of dt (s): midpoint predictor-corrector, neighbours found once.
+    fn step_midpoint(&mut self, dt: f64) {
         // The step's base state with its ghosts appended; its first n entries
         // are the particles, which are taken back at the end of the step.
         let particles = std::mem::take(&mut self.particles);
@@ -1792,7 +1962,7 @@ impl Simulation {
         } = self.evaluation(particles);
         let r0 = self.rates(&ext, &nb, n, &walls, punch0);
         let mut half = ext.prefix_with_room(n, map.len() + map.len() / 8 + 16);
-        self.advance(&mut half, &r0, &ext, 0.5 * dt);
+        self.advance(&mut half, &r0, (&ext.vx, &ext.vy), 0.5 * dt);
         // The punch by the same midpoint rule: its force is the reaction to the
         // wall ghosts' push on the particles (momentum is conserved).
         let a0 = self.punch_acceleration(&ext, &r0);
@@ -1800,6 +1970,7 @@ impl Simulation {
         // The same ghosts and neighbour list serve the half step.
         let half = self.with_ghosts(half, &map, punch_half);
         let r1 = self.rates(&half, &nb, n, &walls, punch_half);
+        self.evaluations += 2;
         let a1 = self.punch_acceleration(&ext, &r1);
         let force = Self::punch_force(&ext, &r1);
         if let Some(p) = &mut self.punch {
@@ -1810,11 +1981,15 @@ impl Simulation {
         }
         // The corrector updates the base state in place: it is not needed again.
         let mut next = ext;
-        let plastic = self.advance(&mut next, &r1, &half, dt);
+        let plastic = self.advance(&mut next, &r1, (&half.vx, &half.vy), dt);
         self.viscous += dt * r1.iter().zip(&next.mass).map(|(r, m)| m * r.de_visc).sum::<f64>();
         self.plastic += plastic;
         self.absorbed += dt * r1.iter().zip(&next.mass).map(|(r, m)| m * r.absorbed).sum::<f64>();
         self.particles = next;
+    }
+
+    /// Puts back a particle the step carried inside the projectile.
+    fn correct_contact(&mut self) {
         if let (Some(punch), Some(nose)) = (&mut self.punch, &self.nose) {
             // A particle the step carried inside the projectile is put back
             // across the nearer of the nose surface and the shank's side. Across
@@ -1891,8 +2066,6 @@ impl Simulation {
                 }
             }
         }
-        self.time += dt;
-        self.steps += 1;
     }
 
     /// Steps at the stable step until `t_end` (s); returns the steps taken.
@@ -1983,6 +2156,34 @@ mod tests {
         let r = sim.rates_at(&sim.evaluation(sim.particles.clone()));
         let p0 = solid().eos.pressure(2710.0 * 1.01, 0.0);
         (sim, r, p0)
+    }
+
+    #[test]
+    fn a_verlet_step_carries_its_end_rates_only_while_the_punch_is_as_it_left_it() {
+        // The held punch on the compressed target: a Verlet run evaluates the
+        // start once and then once a step; a new drive speed, or a midpoint
+        // step in between, makes the next Verlet step evaluate its start
+        // again, so no step starts from rates of another punch.
+        let (mut sim, _, _) = hydrostatic(None, 2e-3);
+        sim.settings.integrator = Integrator::Verlet;
+        let dt = 0.5 * sim.stable_step();
+        sim.step(dt);
+        assert_eq!(sim.evaluations, 2, "the start and the end");
+        sim.step(dt);
+        sim.step(dt);
+        assert_eq!(sim.evaluations, 4, "one a step");
+        sim.punch.as_mut().unwrap().velocity = -10.0;
+        sim.step(dt);
+        assert_eq!(sim.evaluations, 6, "a new drive speed: the start again");
+        sim.step(dt);
+        assert_eq!(sim.evaluations, 7);
+        sim.settings.integrator = Integrator::Midpoint;
+        sim.step(dt);
+        assert_eq!(sim.evaluations, 9, "the midpoint rule evaluates twice");
+        sim.settings.integrator = Integrator::Verlet;
+        sim.step(dt);
+        assert_eq!(sim.evaluations, 11, "nothing carried over a midpoint step");
+        assert!(sim.particles.e.iter().chain(&sim.particles.rho).all(|v| v.is_finite()));
     }
 
     #[test]

@@ -12,7 +12,7 @@ use penfit::scene_spec::parse_speeds;
 use penfit::sph::nose_surface::NoseSurface;
 use penfit::sph::penetration::Penetration;
 use penfit::sph::shock_library::ShockLibrary;
-use penfit::sph::solid::AxialForm;
+use penfit::sph::solid::{AxialForm, Integrator};
 use penfit::sph::{snapshot, sweep};
 use penfit::units::{parse_quantity, Quantity};
 use penfit::TargetLibrary;
@@ -84,6 +84,13 @@ pub struct MergeArgs {
 enum AxialArg {
     HoopSource,
     RingSymmetric,
+}
+
+/// `--integrator`'s values ([`Integrator`]'s).
+#[derive(Clone, Copy, ValueEnum)]
+enum IntegratorArg {
+    Midpoint,
+    Verlet,
 }
 
 /// What every SPH scene needs besides its target and speed.
@@ -163,6 +170,12 @@ pub struct SceneArgs {
     /// SPH: the axial form).
     #[arg(long, value_enum, default_value_t = AxialArg::HoopSource)]
     axial_form: AxialArg,
+    /// The time integrator: `midpoint` (the predictor-corrector, two rate
+    /// evaluations per step; the validated default) or `verlet` (velocity
+    /// Verlet with a trapezoidal corrector, one evaluation per step; README,
+    /// SPH: the integrator).
+    #[arg(long, value_enum, default_value_t = IntegratorArg::Midpoint)]
+    integrator: IntegratorArg,
     /// The most tension the equation of state may give (a spall or hydro
     /// tensile limit), e.g. 2GPa, or `none` (default: 1.5GPa, the library's
     /// `penetration::DEFAULT_TENSION_CUTOFF`). Mie-Gruneisen's expansion branch
@@ -272,6 +285,10 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
         AxialArg::HoopSource => AxialForm::HoopSource,
         AxialArg::RingSymmetric => AxialForm::RingSymmetric,
     };
+    scene.integrator = match a.integrator {
+        IntegratorArg::Midpoint => Integrator::Midpoint,
+        IntegratorArg::Verlet => Integrator::Verlet,
+    };
     scene.absorbing = !a.reflecting;
     match a.tension_cutoff.as_deref() {
         None => {}
@@ -325,9 +342,11 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
     atomic_write(&crater_path, chart.render().as_bytes(), a.force).map_err(anyhow::Error::msg)?;
     written.push(crater_path);
     println!(
-        "{name}: {} particles, {} steps in {:.1} s ({:.2e} particle-steps/s); final depth {:.2} mm{}; energy balance {:+.2}%; {} contact corrections ({:.1}% of the impact momentum)",
+        "{name}: {} particles, {} steps ({} integrator, {} rate evaluations) in {:.1} s ({:.2e} particle-steps/s); final depth {:.2} mm{}; energy balance {:+.2}%; {} contact corrections ({:.1}% of the impact momentum)",
         outcome.particles,
         outcome.steps,
+        scene.integrator.name(),
+        outcome.evaluations,
         wall,
         (outcome.particles * outcome.steps) as f64 / wall,
         last * 1e3,
