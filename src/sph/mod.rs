@@ -6,7 +6,8 @@
 //! - [`strength`]: the Jaumann-rate deviator with von Mises radial return,
 //!   the hoop rate included;
 //! - [`solid`]: the SPH solid in plane strain or axisymmetry (artificial
-//!   viscosity and stress, midpoint predictor-corrector, CFL step, mirror
+//!   viscosity and stress, midpoint predictor-corrector or one-evaluation
+//!   velocity Verlet, CFL step, mirror
 //!   ghosts at the axis and at a rigid punch's face, absorbing boundaries,
 //!   Shaw and Reid's acceleration correction of the viscosity);
 //! - [`nose_surface`]: any nose of the physics core as a sampled surface for
