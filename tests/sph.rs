@@ -352,8 +352,17 @@ fn curved_noses_penetrate_deeper_than_a_flat_one_and_nothing_passes_them() {
     // and leave no particle inside the projectile by more than half a spacing.
     use penfit::nose::{Flat, Hemisphere, Nose, Ogive};
     use penfit::sph::nose_surface::NoseSurface;
-    let shot = |nose: Nose| {
-        let out = coarse_al1(nose.clone(), 600.0).run(2, &|_, _| {}).unwrap();
+    let shot = |nose: Nose, integrator: Integrator, tension_cutoff: f64| {
+        let base = coarse_al1(nose.clone(), 600.0);
+        let scene = penfit::sph::penetration::Penetration {
+            integrator,
+            material: Material {
+                tension_cutoff,
+                ..base.material
+            },
+            ..base
+        };
+        let out = scene.run(2, &|_, _| {}).unwrap();
         assert!(out.stopped, "{}", nose.describe());
         assert!(
             out.energy_error().abs() < 0.02,
@@ -373,19 +382,36 @@ fn curved_noses_penetrate_deeper_than_a_flat_one_and_nothing_passes_them() {
             nose.describe()
         );
         eprintln!(
-            "{}: {:.2} mm, energy {:+.3}",
+            "{} ({integrator:?}): {:.2} mm, energy {:+.3}",
             nose.describe(),
             depth * 1e3,
             out.energy_error()
         );
         depth
     };
-    let flat = shot(Nose::Flat(Flat));
-    let hemisphere = shot(Nose::Hemisphere(Hemisphere));
-    let ogive = shot(Nose::Ogive(Ogive::new(3.0).unwrap()));
+    let none = f64::INFINITY;
+    let flat = shot(Nose::Flat(Flat), Integrator::Midpoint, none);
+    let hemisphere = shot(Nose::Hemisphere(Hemisphere), Integrator::Midpoint, none);
+    let ogive = shot(Nose::Ogive(Ogive::new(3.0).unwrap()), Integrator::Midpoint, none);
     assert!(
         hemisphere > flat && ogive > flat,
         "flat {flat}, hemisphere {hemisphere}, ogive {ogive}"
+    );
+    // The one-evaluation integrator along a curved nose, whose contact is
+    // the delicate part (the images' normal push only), with the shots'
+    // tension cutoff: the same checks, and the depth within 2% of the
+    // midpoint rule's. Measured: 9.82 mm for both, balances -0.01% and
+    // -0.00%; at 0.4 mm and 1 km/s hemisphere 26.07 against 26.07 mm, ogive
+    // CRH 3 36.67 against 36.69, cone 30 degrees 30.86 against 30.87. Without
+    // the cutoff (above) this coarse hemisphere is a documented limit of
+    // Verlet: -4.5% and 11.45 mm, where the midpoint rule keeps -0.8% and
+    // 9.80 mm (README, SPH: the integrator).
+    let cutoff = penfit::sph::penetration::DEFAULT_TENSION_CUTOFF;
+    let midpoint = shot(Nose::Hemisphere(Hemisphere), Integrator::Midpoint, cutoff);
+    let verlet = shot(Nose::Hemisphere(Hemisphere), Integrator::Verlet, cutoff);
+    assert!(
+        (verlet / midpoint - 1.0).abs() < 0.02,
+        "hemisphere: {verlet} m with Verlet, {midpoint} m with the midpoint rule"
     );
 }
 

@@ -265,7 +265,11 @@ pub enum Integrator {
     /// differs from the kinetic energy it changes by dt^2 (a_n+1 - a_n)^2 / 8
     /// per unit mass, fourth order. A change to the punch between steps (a new
     /// drive speed) makes it evaluate the start again; a change to the
-    /// particles between steps is not seen by the carried rates.
+    /// particles between steps is not seen by the carried rates. Validated
+    /// on the Table 3 shots at CFL 0.4 (within 0.34% of the midpoint rule);
+    /// a limit: a coarse curved-nose shot without a tension cutoff, torn and
+    /// ringing, lost 4.5% of its energy where the midpoint rule lost 0.8%
+    /// (README, SPH: the integrator).
     Verlet,
 }
 
