@@ -1849,10 +1849,16 @@ impl Simulation {
     /// [`Simulation::artificial_parts`], so the diagnostic sees the step's
     /// own state.
     fn evaluation(&self, particles: Particles) -> Evaluation {
+        let punch = self.punch.map_or((0.0, 0.0), |p| (p.face, p.velocity));
+        self.evaluation_at(particles, punch)
+    }
+
+    /// As [`Simulation::evaluation`], with the punch's face height and
+    /// velocity given (m, m/s): a Verlet step's predicted punch.
+    fn evaluation_at(&self, particles: Particles, punch: (f64, f64)) -> Evaluation {
         let n = particles.len();
         let map = self.ghost_map(&particles);
         let walls = wall_kinds(n, &map);
-        let punch = self.punch.map_or((0.0, 0.0), |p| (p.face, p.velocity));
         let ext = self.with_ghosts(particles, &map, punch);
         let nb = Neighbours::build_forward(&ext.x, &ext.y, self.kernel.support(), self.settings.threads, n);
         Evaluation {
@@ -1921,20 +1927,15 @@ impl Simulation {
         self.advance(&mut pred, &r0, (&vhx, &vhy), dt);
         let punch0 = self.punch.map_or((0.0, 0.0), |p| (p.face, p.velocity));
         let punch1 = (punch0.0 + dt * (punch0.1 + 0.5 * dt * a0), punch0.1 + dt * a0);
-        let map = self.ghost_map(&pred);
-        let walls = wall_kinds(n, &map);
-        let ext = self.with_ghosts(pred, &map, punch1);
-        let nb = Neighbours::build_forward(&ext.x, &ext.y, self.kernel.support(), self.settings.threads, n);
-        let r1 = self.rates(&ext, &nb, n, &walls, punch1);
+        let end = self.evaluation_at(pred, punch1);
+        let r1 = self.rates_at(&end);
         self.evaluations += 1;
-        let (a1, f1) = (self.punch_acceleration(&ext, &r1), Self::punch_force(&ext, &r1));
-        drop(ext);
+        let (a1, f1) = (self.punch_acceleration(&end.ext, &r1), Self::punch_force(&end.ext, &r1));
+        drop(end);
         // The trapezoid of the start's and the end's rates advances the base.
         let mean: Vec<Rates> = par_map(n, threads, |i| r0[i].mean(&r1[i]));
         let plastic = self.advance(&mut base, &mean, (&vhx, &vhy), dt);
-        self.viscous += dt * mean.iter().zip(&base.mass).map(|(r, m)| m * r.de_visc).sum::<f64>();
-        self.plastic += plastic;
-        self.absorbed += dt * mean.iter().zip(&base.mass).map(|(r, m)| m * r.absorbed).sum::<f64>();
+        self.book(&mean, &base.mass, dt, plastic);
         self.particles = base;
         if let Some(p) = &mut self.punch {
             p.force = 0.5 * (f0 + f1);
@@ -1986,10 +1987,17 @@ impl Simulation {
         // The corrector updates the base state in place: it is not needed again.
         let mut next = ext;
         let plastic = self.advance(&mut next, &r1, (&half.vx, &half.vy), dt);
-        self.viscous += dt * r1.iter().zip(&next.mass).map(|(r, m)| m * r.de_visc).sum::<f64>();
-        self.plastic += plastic;
-        self.absorbed += dt * r1.iter().zip(&next.mass).map(|(r, m)| m * r.absorbed).sum::<f64>();
+        self.book(&r1, &next.mass, dt, plastic);
         self.particles = next;
+    }
+
+    /// Books a step's dissipation: the viscous heating and the absorbing
+    /// boundaries' take at the rates that advanced it over dt, and the
+    /// plastic work its stress update returned (J; J/m in plane strain).
+    fn book(&mut self, rates: &[Rates], mass: &[f64], dt: f64, plastic: f64) {
+        self.viscous += dt * rates.iter().zip(mass).map(|(r, m)| m * r.de_visc).sum::<f64>();
+        self.plastic += plastic;
+        self.absorbed += dt * rates.iter().zip(mass).map(|(r, m)| m * r.absorbed).sum::<f64>();
     }
 
     /// Puts back a particle the step carried inside the projectile.
