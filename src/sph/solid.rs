@@ -1849,8 +1849,12 @@ impl Simulation {
     /// [`Simulation::artificial_parts`], so the diagnostic sees the step's
     /// own state.
     fn evaluation(&self, particles: Particles) -> Evaluation {
-        let punch = self.punch.map_or((0.0, 0.0), |p| (p.face, p.velocity));
-        self.evaluation_at(particles, punch)
+        self.evaluation_at(particles, self.punch_state())
+    }
+
+    /// The punch's face height and velocity (m, m/s); zeros without one.
+    fn punch_state(&self) -> (f64, f64) {
+        self.punch.map_or((0.0, 0.0), |p| (p.face, p.velocity))
     }
 
     /// As [`Simulation::evaluation`], with the punch's face height and
@@ -1879,27 +1883,32 @@ impl Simulation {
     /// One step of dt (s) by the settings' [`Integrator`], neighbours found
     /// once; then the contact corrections.
     pub fn step(&mut self, dt: f64) {
-        match self.settings.integrator {
+        let end = match self.settings.integrator {
             Integrator::Midpoint => {
-                self.carried = None;
                 self.step_midpoint(dt);
+                None
             }
-            Integrator::Verlet => self.step_verlet(dt),
-        }
+            Integrator::Verlet => Some(self.step_verlet(dt)),
+        };
         self.correct_contact();
         self.time += dt;
         self.steps += 1;
-        if let Some(c) = &mut self.carried {
-            // The carried rates belong to the state the step leaves, contact
-            // corrections included, and to the punch as it is now.
-            c.steps = self.steps;
-            c.punch = self.punch;
-        }
+        // The end's rates are carried for the state the step leaves, contact
+        // corrections included, and for the punch as it is now.
+        self.carried = end.map(|(rates, punch_acceleration, punch_force)| Carried {
+            steps: self.steps,
+            punch: self.punch,
+            rates,
+            punch_acceleration,
+            punch_force,
+        });
     }
 
     /// Velocity Verlet with the trapezoidal corrector ([`Integrator::Verlet`]):
-    /// one rate evaluation, at the predicted end of the step.
-    fn step_verlet(&mut self, dt: f64) {
+    /// one rate evaluation, at the predicted end of the step. Returns that
+    /// evaluation's rates and the punch's acceleration and force from them,
+    /// for the next step's start.
+    fn step_verlet(&mut self, dt: f64) -> (Vec<Rates>, f64, f64) {
         let mut base = std::mem::take(&mut self.particles);
         let n = base.len();
         let carried = self
@@ -1925,7 +1934,7 @@ impl Simulation {
         // The predicted end: everything advanced by the start's rates.
         let mut pred = base.prefix_with_room(n, n / 8 + 16);
         self.advance(&mut pred, &r0, (&vhx, &vhy), dt);
-        let punch0 = self.punch.map_or((0.0, 0.0), |p| (p.face, p.velocity));
+        let punch0 = self.punch_state();
         let punch1 = (punch0.0 + dt * (punch0.1 + 0.5 * dt * a0), punch0.1 + dt * a0);
         let end = self.evaluation_at(pred, punch1);
         let r1 = self.rates_at(&end);
@@ -1943,13 +1952,7 @@ impl Simulation {
             p.velocity += 0.5 * dt * (a0 + a1);
             p.deceleration = 0.5 * (a0 + a1);
         }
-        self.carried = Some(Carried {
-            steps: 0,
-            punch: None,
-            rates: r1,
-            punch_acceleration: a1,
-            punch_force: f1,
-        });
+        (r1, a1, f1)
     }
 
     /// One step of dt (s): midpoint predictor-corrector, neighbours found once.
