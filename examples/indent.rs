@@ -12,7 +12,7 @@
 //! 1.45-1.48 GPa when the nose comes to rest; Bishop's A0 Y0 is 1.4535 GPa.
 //!
 //! ```text
-//! cargo run --release --example indent -- SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US [DAMPING_PER_MS]] [rigid] [as=EPS] [cutoff=GPA] [gamma=G0] [dd=DELTA] [ring] [verlet] [map=STEM]
+//! cargo run --release --example indent -- SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US [DAMPING_PER_MS]] [rigid] [as=EPS] [cutoff=GPA] [gamma=G0] [dd=DELTA] [ring] [midpoint|verlet] [map=STEM]
 //! cargo run --release --example indent -- 0.4 100 16 1 2 20
 //! cargo run --release --example indent -- 0.4 50 24 1 2 20 40 200 100 rigid
 //! cargo run --release --example indent -- 0.4 50 24 1 2 20 40 200 rigid as=0.15
@@ -24,7 +24,10 @@
 //! by rounding; the spacing study of session 16 replaces 0.4 by 0.8, 0.566
 //! and 0.283; with session 17's hoop terms whole up to the axis, 1.496 GPa,
 //! +2.9%, still falling, in 1,896 s sharing the cores; at 0.283 mm, 1.486 GPa,
-//! +2.2%, in 6,465 s sharing them, session 18): the 40 mm radius matters, since a
+//! +2.2%, in 6,465 s sharing them, session 18; rerun in session 21, 1.549
+//! GPa, +6.6%, with the midpoint rule, now the `midpoint` argument; with
+//! velocity Verlet, the default since session 23, 1.511 GPa, +4.0%, in 768 s
+//! sharing the cores, session 22): the 40 mm radius matters, since a
 //! 20 mm one held 9% less (README, SPH). DAMPING_PER_MS damps the target's velocities during the
 //! hold ([`penfit::sph::indentation::Drive::damping`], in 1/ms); `as=` sets
 //! the artificial stress's coefficient (0.15, the shots', unless given) and
@@ -33,8 +36,10 @@
 //! energy), `dd=` density diffusion's delta (delta-SPH; 0, none, unless
 //! given). `ring` takes the ring-symmetric axial form
 //! ([`penfit::sph::solid::AxialForm::RingSymmetric`]) instead of the default
-//! hoop-source one, and `verlet` the one-evaluation integrator
-//! ([`penfit::sph::solid::Integrator::Verlet`]) instead of the midpoint one. `map=STEM` writes the target's particles when the hold began and
+//! hoop-source one. The integrator is velocity Verlet, one rate evaluation per
+//! step ([`penfit::sph::solid::Integrator::Verlet`], the shots' default), at
+//! CFL 0.3 (`verlet` names it); `midpoint` takes the two-evaluation midpoint
+//! rule instead. `map=STEM` writes the target's particles when the hold began and
 //! at its end (STEM_held.csv, STEM_end.csv, the shots' snapshot columns,
 //! particles in the same order).
 //! The target is twice as thick as its radius, with absorbing side and bottom
@@ -49,7 +54,7 @@ use penfit::sph::solid::{AxialForm, Integrator, Material};
 
 fn main() -> Result<(), String> {
     const USAGE: &str =
-        "usage: indent SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US [DAMPING_PER_MS]] [rigid] [as=EPS] [cutoff=GPA] [gamma=G0] [dd=DELTA] [ring] [verlet] [map=STEM]";
+        "usage: indent SPACING_MM SPEED_M_S DEPTH_MM ALPHA BETA TARGET_RADIUS_MM [RAMP_US HOLD_US [DAMPING_PER_MS]] [rigid] [as=EPS] [cutoff=GPA] [gamma=G0] [dd=DELTA] [ring] [midpoint|verlet] [map=STEM]";
     // A free side and a rigid support instead of the absorbing walls, which
     // carry a static load only by letting the target drift (README, SPH);
     // the artificial stress's coefficient (the shots' 0.15 unless given) and the tension
@@ -59,7 +64,7 @@ fn main() -> Result<(), String> {
     let mut gamma = None;
     let mut diffusion = 0.0;
     let mut axial_form = AxialForm::HoopSource;
-    let mut integrator = Integrator::Midpoint;
+    let mut integrator = penfit::sph::penetration::DEFAULT_INTEGRATOR;
     let mut numbers = Vec::new();
     for x in std::env::args().skip(1) {
         let value = |v: &str| v.parse::<f64>().map_err(|e| format!("{x:?}: {e}; {USAGE}"));
@@ -67,6 +72,8 @@ fn main() -> Result<(), String> {
             rigid = true;
         } else if x == "ring" {
             axial_form = AxialForm::RingSymmetric;
+        } else if x == "midpoint" {
+            integrator = Integrator::Midpoint;
         } else if x == "verlet" {
             integrator = Integrator::Verlet;
         } else if let Some(v) = x.strip_prefix("as=") {

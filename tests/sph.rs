@@ -447,10 +447,10 @@ fn sph_run_al1() -> std::process::Command {
 fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
     // Shaw (2012) Table 3, SPH column: 3.6 g, 6.4 mm flat nose into aluminium-1
     // at 1.0 km/s stops at 20 mm. At the coarse 0.8 mm spacing (eight particles
-    // across the nose) in a 20 x 40 mm absorbing-walled target penfit gets
-    // 14.52 mm with the default 1.5 GPa tension cutoff and 15.25 mm without
-    // (0.4 mm: 18.86 mm; 0.2 mm: 21.26 mm, both without; the paper spacing,
-    // 0.25 mm, gives 19.73 mm with the cutoff): within 30% here, the coarse
+    // across the nose) in a 20 x 40 mm absorbing-walled target penfit's
+    // defaults (Verlet at CFL 0.4, the 1.5 GPa tension cutoff) get 14.62 mm in
+    // 740 steps, and 15.80 mm without the cutoff (the paper spacing, 0.25 mm,
+    // gives 19.74 mm with it; README, SPH): within 30% here, the coarse
     // spacing's shortfall.
     let dir = tempfile::tempdir().unwrap();
     let run = |out: &std::path::Path, extra: &[&str]| {
@@ -488,9 +488,9 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
         text.contains("energy balance") && text.contains("particle-steps/s") && text.contains("of the impact momentum"),
         "{text}"
     );
-    // The default tension cutoff (1.5 GPa) can be turned off: 15.89 mm then,
-    // 8.2% deeper than 14.69 mm (5% before session 17 made the hoop terms
-    // whole up to the axis: 15.25 mm; README, SPH).
+    // The default tension cutoff (1.5 GPa) can be turned off: 15.80 mm then,
+    // 8.1% deeper (with the midpoint rule at CFL 0.3, 15.89 against 14.69 mm;
+    // README, SPH).
     let plain = tempfile::tempdir().unwrap();
     let none = run(plain.path(), &["--tension-cutoff", "none"]);
     assert!(none.status.success(), "{}", String::from_utf8_lossy(&none.stderr));
@@ -499,18 +499,24 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
         none_depth > depth && none_depth < 1.10 * depth,
         "{none_depth} mm without a cutoff, {depth} with"
     );
-    // The one-evaluation integrator: 14.70 mm against the midpoint's 14.69
-    // in 990 steps and 991 evaluations against 1,015 and 2,030 (README, SPH:
-    // the integrator); each run says which ran.
-    assert!(text.contains("(midpoint integrator, "), "{text}");
-    let verlet_dir = tempfile::tempdir().unwrap();
-    let verlet = run(verlet_dir.path(), &["--integrator", "verlet"]);
-    assert!(verlet.status.success(), "{}", String::from_utf8_lossy(&verlet.stderr));
-    let verlet_text = String::from_utf8_lossy(&verlet.stdout).to_string();
-    let verlet_depth = final_depth(&verlet_text);
+    // The default is the one-evaluation integrator at CFL 0.4: 14.62 mm in
+    // 740 steps and 741 evaluations; the two-evaluation midpoint rule at CFL
+    // 0.3 (the default before session 23) gets 14.69 mm in 1,015 steps and
+    // 2,030 evaluations (README, SPH: the integrator); each run says which
+    // ran.
+    assert!(text.contains("(verlet integrator, "), "{text}");
+    let midpoint_dir = tempfile::tempdir().unwrap();
+    let midpoint = run(midpoint_dir.path(), &["--integrator", "midpoint", "--cfl", "0.3"]);
     assert!(
-        (verlet_depth / depth - 1.0).abs() < 0.02,
-        "{verlet_depth} mm with Verlet, {depth} with the midpoint rule"
+        midpoint.status.success(),
+        "{}",
+        String::from_utf8_lossy(&midpoint.stderr)
+    );
+    let midpoint_text = String::from_utf8_lossy(&midpoint.stdout).to_string();
+    let midpoint_depth = final_depth(&midpoint_text);
+    assert!(
+        (depth / midpoint_depth - 1.0).abs() < 0.02,
+        "{depth} mm with the default Verlet, {midpoint_depth} with the midpoint rule"
     );
     let counts = |text: &str| -> (usize, usize) {
         let steps = text.split(" steps (").next().unwrap().rsplit(' ').next().unwrap();
@@ -523,12 +529,17 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
             .unwrap();
         (steps.parse().unwrap(), evaluations.parse().unwrap())
     };
-    let (steps, evaluations) = counts(&verlet_text);
-    assert!(verlet_text.contains("(verlet integrator, "), "{verlet_text}");
-    assert_eq!(evaluations, steps + 1, "{verlet_text}");
     let (steps, evaluations) = counts(&text);
-    assert_eq!(evaluations, 2 * steps, "{text}");
-    let bad = run(verlet_dir.path(), &["--integrator", "euler"]);
+    assert_eq!(evaluations, steps + 1, "{text}");
+    let (midpoint_steps, midpoint_evaluations) = counts(&midpoint_text);
+    assert!(midpoint_text.contains("(midpoint integrator, "), "{midpoint_text}");
+    assert_eq!(midpoint_evaluations, 2 * midpoint_steps, "{midpoint_text}");
+    // CFL 0.4 against 0.3: fewer steps (740 against 990 for Verlet at 0.3).
+    assert!(
+        steps < midpoint_steps,
+        "{steps} steps at CFL 0.4, {midpoint_steps} at 0.3"
+    );
+    let bad = run(midpoint_dir.path(), &["--integrator", "euler"]);
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("midpoint"));
     let shots = dir.path().join("al1_shots.csv");

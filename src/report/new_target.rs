@@ -96,7 +96,7 @@ pub fn section(data: &Path, stem: &str, target: &str, how: &str) -> Result<(Sect
         text: vec![
             format!("{how} Each shot's whole depth-velocity history is fitted for b0 (A0 from Bishop's cavity expansion), then the law forms are compared across speeds, exactly as `penfit refit` does."),
             format!("Recommended law: {}.", r.comparison.reason),
-            "Caveat: penfit's SPH is not yet converged in resolution and over-predicts the at-rest interface stress (README, SPH section), so these b0 values show the loop working end to end; they are not yet a validated copper law.".into(),
+            "Caveat: penfit's SPH is not yet converged in resolution (the depth's observed order is about 0.6) and its at-rest interface stress carries about 3% of numerical scatter (README, SPH section), so these b0 values show the loop working end to end; they are not yet a validated copper law.".into(),
         ],
         plots: vec![(format!("b0-{target}-sph"), chart.render())],
         tables: vec![shots, super::build::comparison_table(&r.comparison, &best)],

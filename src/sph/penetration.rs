@@ -42,6 +42,20 @@ pub const DEFAULT_TENSION_CUTOFF: f64 = 1.5e9;
 /// 0.2% from 0.3 to 0.15 (README, SPH).
 pub const DEFAULT_ARTIFICIAL_STRESS: f64 = 0.15;
 
+/// A shot's default time integrator: velocity Verlet, one rate evaluation per
+/// step ([`Integrator::Verlet`]). With [`DEFAULT_CFL`] it ran all ten Table 3
+/// shots at the `paper` resolution in 39-460 s each on 2 cores, within 0.34%
+/// of the midpoint rule's depths at CFL 0.3 (which took up to about 23 minutes)
+/// and -8.0% to +3.3% of the paper's SPH column (README, SPH: the integrator).
+/// Its documented limit is a coarse curved-nose shot with no tension cutoff;
+/// [`Integrator::Midpoint`] remains the alternative.
+pub const DEFAULT_INTEGRATOR: Integrator = Integrator::Verlet;
+
+/// A shot's default Courant number. At 0.4 mm, 2.5 km/s, both integrators
+/// give depths within 0.5% of one another at CFL 0.3, 0.4 and 0.5; 0.4 takes
+/// 24% fewer steps than 0.3 (README, SPH: the integrator).
+pub const DEFAULT_CFL: f64 = 0.4;
+
 /// One penetration scene (SI).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Penetration {
@@ -63,7 +77,7 @@ pub struct Penetration {
     pub target_depth: f64,
     /// Stop after this time (s) if the projectile is still moving.
     pub max_time: f64,
-    /// Courant number of the step (0.3 by default).
+    /// Courant number of the step ([`DEFAULT_CFL`], 0.4, by default).
     pub cfl: f64,
     /// Monaghan artificial viscosity's linear and quadratic coefficients
     /// (alpha, beta); (1, 2) by default.
@@ -82,7 +96,8 @@ pub struct Penetration {
     /// The axisymmetric momentum equation's axial row ([`AxialForm`]);
     /// [`AxialForm::HoopSource`] by default.
     pub axial_form: AxialForm,
-    /// The time integrator ([`Integrator`]); [`Integrator::Midpoint`] by default.
+    /// The time integrator ([`Integrator`]); [`DEFAULT_INTEGRATOR`]
+    /// ([`Integrator::Verlet`]) by default.
     pub integrator: Integrator,
     /// The target's outer side and bottom absorb outgoing waves (viscous
     /// dashpots, [`Absorb`]), standing in for a semi-infinite target; if false
@@ -183,13 +198,13 @@ impl Penetration {
             target_depth,
             // Ten times the time to cross the target at the impact speed.
             max_time: 10.0 * target_depth / speed.max(1e-9),
-            cfl: Settings::default().cfl,
+            cfl: DEFAULT_CFL,
             viscosity: (Settings::default().alpha, Settings::default().beta),
             acceleration_correction: 0.0,
             artificial_stress: DEFAULT_ARTIFICIAL_STRESS,
             density_diffusion: Settings::default().density_diffusion,
             axial_form: AxialForm::default(),
-            integrator: Integrator::default(),
+            integrator: DEFAULT_INTEGRATOR,
             absorbing: true,
         };
         p.validate()?;

@@ -251,9 +251,11 @@ pub enum AxialForm {
 /// time in a `paper` shot: `perf`, README, SPH).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Integrator {
-    /// The midpoint predictor-corrector, the default: the rates at the step's
-    /// start take the state half a step on, the rates there take it the whole
-    /// step. Two evaluations per step.
+    /// The midpoint predictor-corrector, [`Settings`]' default (a
+    /// penetration shot's is [`Integrator::Verlet`],
+    /// `penetration::DEFAULT_INTEGRATOR`): the rates at the step's start take
+    /// the state half a step on, the rates there take it the whole step. Two
+    /// evaluations per step.
     #[default]
     Midpoint,
     /// Velocity Verlet for the motion, x + dt v + dt^2 a_n / 2 and

@@ -138,8 +138,9 @@ pub struct SceneArgs {
     /// Replace existing output files.
     #[arg(long)]
     force: bool,
-    /// Courant number of the time step, in (0, 1].
-    #[arg(long, default_value_t = 0.3)]
+    /// Courant number of the time step, in (0, 1] (default: 0.4, the
+    /// library's `penetration::DEFAULT_CFL`).
+    #[arg(long, default_value_t = penfit::sph::penetration::DEFAULT_CFL)]
     cfl: f64,
     /// Artificial viscosity's linear coefficient alpha (Monaghan).
     #[arg(long, default_value_t = 1.0)]
@@ -170,11 +171,12 @@ pub struct SceneArgs {
     /// SPH: the axial form).
     #[arg(long, value_enum, default_value_t = AxialArg::HoopSource)]
     axial_form: AxialArg,
-    /// The time integrator: `midpoint` (the predictor-corrector, two rate
-    /// evaluations per step; the validated default) or `verlet` (velocity
-    /// Verlet with a trapezoidal corrector, one evaluation per step; README,
-    /// SPH: the integrator).
-    #[arg(long, value_enum, default_value_t = IntegratorArg::Midpoint)]
+    /// The time integrator: `verlet` (velocity Verlet with a trapezoidal
+    /// corrector, one rate evaluation per step; the default, the library's
+    /// `penetration::DEFAULT_INTEGRATOR`, validated on the Table 3 shots at
+    /// CFL 0.4) or `midpoint` (the predictor-corrector, two evaluations per
+    /// step; README, SPH: the integrator).
+    #[arg(long, value_enum, default_value_t = IntegratorArg::Verlet)]
     integrator: IntegratorArg,
     /// The most tension the equation of state may give (a spall or hydro
     /// tensile limit), e.g. 2GPa, or `none` (default: 1.5GPa, the library's
