@@ -314,6 +314,58 @@ fn a_slow_penetration_conserves_energy_and_a_bad_scene_is_refused() {
 }
 
 #[test]
+fn the_progress_bar_estimates_the_stop_from_the_rigid_law_and_ends_at_the_stop() {
+    // The bar's fraction is the time over an estimated stop time (the rigid
+    // law with Bishop's A0 and b0 read off the run; stop_clock), not over the
+    // run's limit, which is ten target crossings: 400 us here against a stop
+    // near 40 us, so a bar against the limit would end at a tenth.
+    use penfit::sph::penetration::{DEFAULT_CFL, DEFAULT_INTEGRATOR};
+    let scene = penfit::sph::penetration::Penetration {
+        cfl: DEFAULT_CFL,
+        integrator: DEFAULT_INTEGRATOR,
+        max_time: 400e-6,
+        ..coarse_al1(penfit::nose::Nose::Flat(penfit::nose::Flat), 1000.0)
+    };
+    // alpha = A0 Y0 pi R^2/m. With E and nu from the solid's shear modulus and
+    // the EOS's bulk modulus (69.9 GPa, 0.350) Bishop's A0 Y0 is 1.466 GPa,
+    // Shaw's Table 2 SPH value for aluminium-1, against 1.4535 GPa from Table
+    // 1's E and nu.
+    let area_per_mass = std::f64::consts::PI * 3.2e-3 * 3.2e-3 / 3.6e-3;
+    let alpha = scene.quasi_static_deceleration();
+    assert!(
+        (alpha / area_per_mass / 1.466e9 - 1.0).abs() < 2e-3,
+        "A0 Y0 = {}",
+        alpha / area_per_mass
+    );
+    let calls = std::cell::RefCell::new(Vec::new());
+    let out = scene
+        .run(2, &|done, total| calls.borrow_mut().push((done, total)))
+        .unwrap();
+    assert!(out.stopped);
+    let calls = calls.into_inner();
+    let stop = out.history.last().unwrap().time;
+    assert_eq!(*calls.last().unwrap(), (stop, stop), "the last call fills the bar");
+    let mut worst: f64 = 0.0;
+    for &(done, total) in &calls {
+        assert!(done <= total && total <= scene.max_time, "{done} of {total}");
+        if done > 0.25 * stop {
+            worst = worst.max((total / stop - 1.0).abs());
+        }
+    }
+    eprintln!(
+        "stop {stop:.3e} s, {} calls, worst estimate after a quarter {worst:.3}",
+        calls.len()
+    );
+    // Measured 0.196: the estimate runs long mid-run, as b0 rises while the
+    // projectile slows (0.26 in the 2.5 km/s `paper` shot, 0.11 in the copper
+    // shots; README, SPH).
+    assert!(
+        worst < 0.3,
+        "the estimated stop missed by {worst:.3} after a quarter of the run"
+    );
+}
+
+#[test]
 fn the_ring_symmetric_axial_form_stops_the_projectile_conserving_energy_in_fewer_steps() {
     // 1 km/s flat into aluminium-1 at 0.8 mm (README, SPH: the axial form).
     // Measured: the default 15.89 mm in 1,415 steps, the ring-symmetric form

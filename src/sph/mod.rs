@@ -13,7 +13,10 @@
 //! - [`nose_surface`]: any nose of the physics core as a sampled surface for
 //!   the contact's mirror ghosts;
 //! - [`penetration`]: a rigid projectile into an axisymmetric target,
-//!   written out as a shot the loader reads;
+//!   written out as a shot the loader reads (velocity Verlet at CFL 0.4 by
+//!   default);
+//! - [`stop_clock`]: when a running shot will stop, by the rigid model, for
+//!   the progress bar's ETA;
 //! - [`indentation`]: the projectile driven by a programme (a speed, a ramp
 //!   to rest, a hold), for the at-rest interface stress;
 //! - [`sweep`]: sweeps over targets and speeds split into shards (Slurm arrays);
@@ -29,6 +32,7 @@ pub mod penetration;
 pub mod shock_library;
 pub mod snapshot;
 pub mod solid;
+pub mod stop_clock;
 pub mod strength;
 pub mod sweep;
 

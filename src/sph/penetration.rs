@@ -10,6 +10,7 @@ use super::nose_surface::NoseSurface;
 use super::solid::{
     Absorb, AxialForm, Energies, Geometry, Integrator, Material, Particles, Punch, Settings, Simulation,
 };
+use super::stop_clock::StopClock;
 use super::SphError;
 use crate::data::{Observation, Shot, ShotHistory, Source, Uncertainty};
 use crate::nose::{Flat, Nose};
@@ -373,7 +374,35 @@ impl Penetration {
         }
     }
 
-    /// Runs the scene; `progress(time, max_time)` is called every few steps.
+    /// The quasi-static deceleration kA A0 Y0 pi R^2 / m (m/s^2) the rigid
+    /// model gives this projectile in this target: Bishop's A0 from the
+    /// solid's elastic constants (E and nu from its shear modulus and the
+    /// equation of state's bulk modulus), kA for the nose without friction.
+    /// 0 if the target has no strength or the factors cannot be had. It sets
+    /// the run's [`StopClock`], the progress bar's estimate of the stop.
+    pub fn quasi_static_deceleration(&self) -> f64 {
+        let (g, k) = (self.material.shear_modulus, self.material.eos.bulk_modulus());
+        let e = 9.0 * k * g / (3.0 * k + g);
+        let nu = (3.0 * k - 2.0 * g) / (2.0 * (3.0 * k + g));
+        let y = self.material.yield_stress;
+        let a0 = crate::cavity::A0Law::Bishop
+            .a0_from(e, nu, y)
+            .ok()
+            .flatten()
+            .unwrap_or(0.0);
+        let ka = self.nose.factors(0.0).map_or(0.0, |f| f.ka);
+        let radius = 0.5 * self.diameter;
+        let alpha = ka * a0 * y * std::f64::consts::PI * radius * radius / self.mass;
+        if alpha.is_finite() {
+            alpha.max(0.0)
+        } else {
+            0.0
+        }
+    }
+
+    /// Runs the scene. `progress(time, estimated stop time)` is called every
+    /// few steps (the estimate is the rigid model's, [`StopClock`]) and once
+    /// at the end with the two equal, so a bar reaches 100%.
     ///
     /// # Errors
     /// As [`Penetration::validate`], and [`SphError::Unstable`] if a particle's
@@ -390,6 +419,7 @@ impl Penetration {
         }];
         let every = 10;
         let mut stopped = false;
+        let mut clock = StopClock::new(self.quasi_static_deceleration(), self.max_time);
         while sim.time < self.max_time {
             let punch = sim.punch.unwrap_or_else(|| unreachable!("the punch was set above"));
             // The projectile crosses at most a tenth of a spacing per step.
@@ -409,13 +439,16 @@ impl Penetration {
                     velocity: -punch.velocity,
                     deceleration: punch.deceleration,
                 });
-                progress(sim.time, self.max_time);
+                if !done {
+                    progress(sim.time, clock.update(sim.time, -punch.velocity, punch.deceleration));
+                }
             }
             if done {
                 stopped = true;
                 break;
             }
         }
+        progress(sim.time, sim.time);
         let punch = sim.punch.unwrap_or_else(|| unreachable!("the punch was set above"));
         Ok(Outcome {
             history,
