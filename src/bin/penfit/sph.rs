@@ -138,8 +138,8 @@ pub struct SceneArgs {
     /// Replace existing output files.
     #[arg(long)]
     force: bool,
-    /// Courant number of the time step, in (0, 1] (default: 0.4, the
-    /// library's `penetration::DEFAULT_CFL`).
+    /// Courant number of the time step, in (0, 1] (the library's
+    /// `penetration::DEFAULT_CFL`).
     #[arg(long, default_value_t = penfit::sph::penetration::DEFAULT_CFL)]
     cfl: f64,
     /// Artificial viscosity's linear coefficient alpha (Monaghan).
