@@ -27,7 +27,8 @@
 //! +2.2%, in 6,465 s sharing them, session 18; rerun in session 21, 1.549
 //! GPa, +6.6%, with the midpoint rule, now the `midpoint` argument; with
 //! velocity Verlet, the default since session 23, 1.511 GPa, +4.0%, in 768 s
-//! sharing the cores, session 22): the 40 mm radius matters, since a
+//! sharing the cores, session 22, and the same in 416 s alone from the
+//! default, session 23): the 40 mm radius matters, since a
 //! 20 mm one held 9% less (README, SPH). DAMPING_PER_MS damps the target's velocities during the
 //! hold ([`penfit::sph::indentation::Drive::damping`], in 1/ms); `as=` sets
 //! the artificial stress's coefficient (0.15, the shots', unless given) and
