@@ -31,10 +31,10 @@ fn the_main_job_writes_html_markdown_and_plots() {
     assert!(!html.contains("https://") && !html.contains("<script"));
     // Every plot has axes with units, a legend and data.
     let svgs: Vec<&str> = html.split("<svg").skip(1).collect();
-    assert_eq!(svgs.len(), 11);
+    assert_eq!(svgs.len(), 12);
     for s in &svgs {
         assert!(
-            s.contains("(km/s)") || s.contains("(us)") || s.contains("relative error"),
+            s.contains("(km/s)") || s.contains("(us)") || s.contains("relative error") || s.contains("radius r (mm)"),
             "an axis with a unit"
         );
         assert!(s.contains("<polyline") || s.contains("<circle"), "data");
@@ -70,6 +70,7 @@ fn the_main_job_writes_html_markdown_and_plots() {
         "depth-time-residuals.svg",
         "speed-error.svg",
         "b0-copper-ofhc-sph.svg",
+        "crater-copper-ofhc-2500ms.svg",
     ] {
         assert!(dir.path().join("plots").join(f).exists(), "{f}");
         assert!(md.contains(&format!("plots/{f}")));
@@ -96,4 +97,56 @@ fn the_same_seed_gives_the_same_report_numbers() {
         md.split("## Speed against error").next().unwrap().to_string()
     };
     assert_eq!(strip(a.path()), strip(b.path()));
+}
+
+/// `from` copied into `to`, folders and all.
+fn copy_tree(from: &std::path::Path, to: &std::path::Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for entry in std::fs::read_dir(from).unwrap() {
+        let entry = entry.unwrap();
+        let target = to.join(entry.file_name());
+        if entry.file_type().unwrap().is_dir() {
+            copy_tree(&entry.path(), &target);
+        } else {
+            std::fs::copy(entry.path(), target).unwrap();
+        }
+    }
+}
+
+#[test]
+fn a_broken_snapshot_stops_the_report_naming_its_row_and_column_and_writes_nothing() {
+    // The copper section draws the crater from data/sph's snapshot; a value
+    // there that is not a number is an error with its place, not a silent gap.
+    let data = tempfile::tempdir().unwrap();
+    copy_tree(&repo("data"), data.path());
+    let snapshot = data.path().join("sph/copper-ofhc-2500ms_snapshot.csv");
+    let text = std::fs::read_to_string(&snapshot).unwrap();
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let mut fields: Vec<String> = lines[2].split(',').map(String::from).collect();
+    fields[1] = "deep".into();
+    lines[2] = fields.join(",");
+    std::fs::write(&snapshot, lines.join("\n")).unwrap();
+    let out_dir = tempfile::tempdir().unwrap();
+    let out = penfit()
+        .arg("report")
+        .arg("--data")
+        .arg(data.path())
+        .arg("--out")
+        .arg(out_dir.path())
+        .args(["--samples", "1024"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("copper-ofhc-2500ms_snapshot.csv")
+            && err.contains("row 3")
+            && err.contains("z_mm")
+            && err.contains("an axial position in mm, got 'deep'"),
+        "{err}"
+    );
+    assert!(
+        std::fs::read_dir(out_dir.path()).unwrap().next().is_none(),
+        "nothing written"
+    );
 }

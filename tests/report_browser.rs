@@ -77,7 +77,7 @@ fn the_report_renders_in_headless_chromium() {
         .output()
         .unwrap();
     let dom = String::from_utf8_lossy(&dom.stdout);
-    assert_eq!(dom.matches("<svg").count(), 11, "every plot is in the rendered page");
+    assert_eq!(dom.matches("<svg").count(), 12, "every plot is in the rendered page");
     assert!(dom.contains("Speed against error"));
     assert!(dom.contains("from penfit's own SPH"));
 }

@@ -6,14 +6,21 @@ use std::path::Path;
 
 use super::svg::{Chart, Series};
 use super::{Section, Table};
-use crate::data::{load, FileInfo, LoadOptions};
+use crate::data::{load, FileInfo, LoadOptions, Shot};
 use crate::fit::{refit, ShotFitOptions, DEFAULT_FORMS};
+use crate::nose::Nose;
+use crate::sph::nose_surface::NoseSurface;
+use crate::sph::snapshot::{crater_chart, FinalState};
 
 /// The section for `target` from `<data>/sph/<stem>_shots.csv` and
 /// `_histories.csv`; `how` says how the shots were made (command, spacing).
+/// If the fastest shot's final state is there too
+/// (`<data>/sph/<shot id>_snapshot.csv`, as `sph run` writes it), the section
+/// draws its crater.
 ///
 /// # Errors
-/// A message when the files cannot be loaded or no law can be fitted.
+/// A message when the files cannot be loaded, a snapshot that is there cannot
+/// be read, or no law can be fitted.
 pub fn section(data: &Path, stem: &str, target: &str, how: &str) -> Result<(Section, Vec<FileInfo>), String> {
     let files = [
         data.join(format!("sph/{stem}_shots.csv")),
@@ -91,15 +98,54 @@ pub fn section(data: &Path, stem: &str, target: &str, how: &str) -> Result<(Sect
             "-".into(),
         ]);
     }
-    let section = Section {
-        heading: format!("A target not in the paper: {target}, from penfit's own SPH"),
-        text: vec![
+    let mut plots = vec![(format!("b0-{target}-sph"), chart.render())];
+    let mut crater_text = None;
+    if let Some(fastest) = set
+        .shots
+        .iter()
+        .max_by(|a, b| a.impact_velocity.total_cmp(&b.impact_velocity))
+    {
+        let path = data.join(format!("sph/{}_snapshot.csv", fastest.id));
+        if path.exists() {
+            plots.push((format!("crater-{}", fastest.id), crater(fastest, &path, target)?));
+            crater_text = Some(format!(
+                "The crater of the fastest shot, {} at {:.1} km/s, from its final state ({}, which `sph run` and `sph sweep` write beside each shot): the particles within three diameters of the axis, banded by plastic strain, and the projectile at its final depth.",
+                fastest.id,
+                fastest.impact_velocity / 1e3,
+                path.display()
+            ));
+        }
+    }
+    let mut text = vec![
             format!("{how} Each shot's whole depth-velocity history is fitted for b0 (A0 from Bishop's cavity expansion), then the law forms are compared across speeds, exactly as `penfit refit` does."),
             format!("Recommended law: {}.", r.comparison.reason),
-            "Caveat: penfit's SPH is not yet converged in resolution (the depth's observed order is about 0.6) and its at-rest interface stress carries about 3% of numerical scatter (README, SPH section), so these b0 values show the loop working end to end; they are not yet a validated copper law.".into(),
-        ],
-        plots: vec![(format!("b0-{target}-sph"), chart.render())],
+            "Caveat: penfit's SPH is not converged in resolution: its flat face pushes on a disc about 1.2 spacings wider than the nose, so at 0.4 mm these depths are short of the converged model's (README, SPH: the convergence study), and its at-rest interface stress carries about 3% of numerical scatter. These b0 values show the loop working end to end; they are not yet a validated copper law.".into(),
+        ];
+    text.extend(crater_text);
+    let section = Section {
+        heading: format!("A target not in the paper: {target}, from penfit's own SPH"),
+        text,
+        plots,
         tables: vec![shots, super::build::comparison_table(&r.comparison, &best)],
     };
     Ok((section, set.files))
+}
+
+/// The crater chart (SVG) of `shot` from its snapshot at `path`.
+fn crater(shot: &Shot, path: &Path, target: &str) -> Result<String, String> {
+    let state = FinalState::read_csv(path).map_err(|p| {
+        let problem = p.to_string();
+        format!("SPH snapshot of {target}: {}", problem.trim_start_matches("error: "))
+    })?;
+    let diameter = shot.projectile.diameter();
+    let surface = match shot.projectile.nose() {
+        Nose::Flat(_) => None,
+        nose => Some(NoseSurface::new(nose, 0.5 * diameter).map_err(|e| format!("{}: {e}", shot.id))?),
+    };
+    let depth = shot.final_depth.as_ref().map_or(0.0, |o| o.value);
+    let title = format!(
+        "crater, {target} at {:.1} km/s: final state by plastic strain (penfit SPH)",
+        shot.impact_velocity / 1e3
+    );
+    Ok(crater_chart(&state, depth, diameter, surface.as_ref(), &title).render())
 }

@@ -9,10 +9,12 @@
 //! component s_tt = -(s_rr + s_zz).
 
 use std::fmt::Write as _;
+use std::path::Path;
 
 use super::nose_surface::NoseSurface;
 use super::solid::{Material, Particles};
 use super::strength::von_mises;
+use crate::data::Problem;
 use crate::report::svg::{Chart, Series};
 
 /// The snapshot's CSV header.
@@ -48,6 +50,107 @@ pub fn csv(particles: &Particles, material: &Material) -> String {
     out
 }
 
+/// What the crater chart draws of a final state: each particle's radius and
+/// axial position (m) and its plastic strain, from a run's particles or read
+/// back from a snapshot CSV.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct FinalState {
+    /// Radius r of each particle (m).
+    pub r: Vec<f64>,
+    /// Axial position z (m), the original surface at 0, negative into the target.
+    pub z: Vec<f64>,
+    /// Equivalent plastic strain (dimensionless).
+    pub plastic_strain: Vec<f64>,
+}
+
+impl FinalState {
+    /// The particles' positions and plastic strains.
+    pub fn of(particles: &Particles) -> Self {
+        FinalState {
+            r: particles.x.clone(),
+            z: particles.y.clone(),
+            plastic_strain: particles.plastic_strain.clone(),
+        }
+    }
+
+    /// Reads a snapshot CSV written by [`csv`] (`sph run`'s `_snapshot.csv`):
+    /// its `r_mm`, `z_mm` and `plastic_strain` columns, the others ignored.
+    ///
+    /// # Errors
+    /// A [`Problem`] naming the file, and the row and column where there is
+    /// one, with what was expected (units included): a missing column, a
+    /// value that is not a number, a radius below 0, a plastic strain below 0,
+    /// or a file with no particles.
+    pub fn read_csv(path: &Path) -> Result<Self, Problem> {
+        let file = path.display().to_string();
+        let mut reader = csv::Reader::from_path(path)
+            .map_err(|e| Problem::error(&file, None, None, format!("cannot read the snapshot: {e}")))?;
+        let headers = reader
+            .headers()
+            .map_err(|e| Problem::error(&file, Some(1), None, format!("cannot read the header: {e}")))?
+            .clone();
+        let column = |name: &str, what: &str| {
+            headers.iter().position(|h| h.trim() == name).ok_or_else(|| {
+                Problem::error(
+                    &file,
+                    Some(1),
+                    Some(name),
+                    format!("missing column '{name}' ({what}); a snapshot's header is {HEADER}"),
+                )
+            })
+        };
+        let columns = [
+            (column("r_mm", "radius, mm")?, "r_mm", "a radius >= 0 in mm"),
+            (column("z_mm", "axial position, mm")?, "z_mm", "an axial position in mm"),
+            (
+                column("plastic_strain", "equivalent plastic strain, dimensionless")?,
+                "plastic_strain",
+                "a plastic strain >= 0 (dimensionless)",
+            ),
+        ];
+        let mut state = FinalState::default();
+        for (k, record) in reader.records().enumerate() {
+            // The header is row 1.
+            let row = k + 2;
+            let record =
+                record.map_err(|e| Problem::error(&file, Some(row), None, format!("cannot read the row: {e}")))?;
+            let mut values = [0.0; 3];
+            for (value, &(index, name, expected)) in values.iter_mut().zip(&columns) {
+                let text = record.get(index).unwrap_or("").trim();
+                let v: f64 = text.parse().ok().filter(|v: &f64| v.is_finite()).ok_or_else(|| {
+                    Problem::error(
+                        &file,
+                        Some(row),
+                        Some(name),
+                        format!("expected {expected}, got '{text}'"),
+                    )
+                })?;
+                if v < 0.0 && name != "z_mm" {
+                    return Err(Problem::error(
+                        &file,
+                        Some(row),
+                        Some(name),
+                        format!("expected {expected}, got {v}"),
+                    ));
+                }
+                *value = v;
+            }
+            state.r.push(values[0] * 1e-3);
+            state.z.push(values[1] * 1e-3);
+            state.plastic_strain.push(values[2]);
+        }
+        if state.r.is_empty() {
+            return Err(Problem::error(
+                &file,
+                None,
+                None,
+                "no particles: expected one row per particle after the header",
+            ));
+        }
+        Ok(state)
+    }
+}
+
 /// Bands of plastic strain, each drawn in its own colour.
 const BANDS: [(f64, f64, &str, &str); 5] = [
     (0.0, 1e-6, "elastic", "#bbbbbb"),
@@ -62,22 +165,16 @@ const BANDS: [(f64, f64, &str, &str); 5] = [
 /// strain, and the projectile's outline (nose tip at `depth` m below the
 /// surface, diameter `diameter` m; the nose's profile if given, else a flat
 /// face). Radius and depth in mm.
-pub fn crater_chart(
-    particles: &Particles,
-    depth: f64,
-    diameter: f64,
-    nose: Option<&NoseSurface>,
-    title: &str,
-) -> Chart {
-    let p = particles;
+pub fn crater_chart(state: &FinalState, depth: f64, diameter: f64, nose: Option<&NoseSurface>, title: &str) -> Chart {
+    let p = state;
     let r_max = 3.0 * diameter;
     let z_min = -(depth + 3.0 * diameter);
     let mut series = Vec::new();
     for (lo, hi, name, color) in BANDS {
-        let points: Vec<(f64, f64)> = (0..p.len())
-            .filter(|&i| p.x[i] <= r_max && p.y[i] >= z_min)
+        let points: Vec<(f64, f64)> = (0..p.r.len())
+            .filter(|&i| p.r[i] <= r_max && p.z[i] >= z_min)
             .filter(|&i| p.plastic_strain[i] >= lo && p.plastic_strain[i] < hi)
-            .map(|i| (p.x[i] * 1e3, p.y[i] * 1e3))
+            .map(|i| (p.r[i] * 1e3, p.z[i] * 1e3))
             .collect();
         if !points.is_empty() {
             series.push(Series::Points {
@@ -140,11 +237,63 @@ mod tests {
     }
 
     #[test]
+    fn a_snapshot_reads_back_as_the_state_it_was_written_from() {
+        let mut p = Particles::rings(3, 2, 1e-3, -1.5e-3, 2710.0);
+        p.plastic_strain[2] = 0.75;
+        p.y[4] = -12.25e-3;
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s_snapshot.csv");
+        std::fs::write(&path, csv(&p, &aluminium(0.4e9))).unwrap();
+        let back = FinalState::read_csv(&path).unwrap();
+        let want = FinalState::of(&p);
+        assert_eq!(back.r.len(), 6);
+        for i in 0..6 {
+            // Six decimals of a mm in the file.
+            assert!(
+                (back.r[i] - want.r[i]).abs() < 1e-9 && (back.z[i] - want.z[i]).abs() < 1e-9,
+                "{i}"
+            );
+            assert!((back.plastic_strain[i] - want.plastic_strain[i]).abs() < 1e-6, "{i}");
+        }
+    }
+
+    #[test]
+    fn a_bad_snapshot_is_refused_naming_the_file_row_and_column() {
+        let dir = tempfile::tempdir().unwrap();
+        let refuse = |name: &str, text: &str| {
+            let path = dir.path().join(name);
+            std::fs::write(&path, text).unwrap();
+            FinalState::read_csv(&path).unwrap_err()
+        };
+        let e = refuse("a.csv", "r_mm,plastic_strain\n1,0\n");
+        assert_eq!((e.row, e.column.as_deref()), (Some(1), Some("z_mm")), "{e}");
+        assert!(
+            e.to_string().contains("a.csv") && e.message.contains("axial position, mm"),
+            "{e}"
+        );
+        let e = refuse("b.csv", "r_mm,z_mm,plastic_strain\n1,-2,0\n1.5,-2,x\n");
+        assert_eq!((e.row, e.column.as_deref()), (Some(3), Some("plastic_strain")), "{e}");
+        assert!(
+            e.message.contains("got 'x'") && e.message.contains("dimensionless"),
+            "{e}"
+        );
+        let e = refuse("c.csv", "r_mm,z_mm,plastic_strain\n-1,-2,0\n");
+        assert_eq!((e.row, e.column.as_deref()), (Some(2), Some("r_mm")), "{e}");
+        assert!(e.message.contains(">= 0 in mm"), "{e}");
+        let e = refuse("d.csv", "r_mm,z_mm,plastic_strain\n1,NaN,0\n");
+        assert_eq!((e.row, e.column.as_deref()), (Some(2), Some("z_mm")), "{e}");
+        let e = refuse("e.csv", "r_mm,z_mm,plastic_strain\n");
+        assert!(e.message.contains("no particles"), "{e}");
+        let e = FinalState::read_csv(&dir.path().join("missing.csv")).unwrap_err();
+        assert!(e.to_string().contains("missing.csv"), "{e}");
+    }
+
+    #[test]
     fn the_crater_chart_bands_particles_by_plastic_strain() {
         let mut p = Particles::rings(4, 4, 1e-3, -3.5e-3, 2710.0);
         p.plastic_strain[0] = 2.0;
         p.plastic_strain[1] = 0.3;
-        let chart = crater_chart(&p, 1e-3, 2e-3, None, "t");
+        let chart = crater_chart(&FinalState::of(&p), 1e-3, 2e-3, None, "t");
         let count = |want: &str| {
             chart.series.iter().find_map(|s| match s {
                 Series::Points { name, points, .. } if name == want => Some(points.len()),

@@ -340,7 +340,13 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
         Nose::Flat(_) => None,
         _ => Some(NoseSurface::new(&scene.nose, 0.5 * scene.diameter)?),
     };
-    let chart = snapshot::crater_chart(&outcome.target, last, scene.diameter, surface.as_ref(), &title);
+    let chart = snapshot::crater_chart(
+        &snapshot::FinalState::of(&outcome.target),
+        last,
+        scene.diameter,
+        surface.as_ref(),
+        &title,
+    );
     atomic_write(&crater_path, chart.render().as_bytes(), a.force).map_err(anyhow::Error::msg)?;
     written.push(crater_path);
     println!(
