@@ -725,7 +725,7 @@ fn a_sharded_sweep_merges_into_one_data_set_with_no_loss_or_duplication() {
     // Two targets x two speeds split into two shards, one by --shard and one
     // from a Slurm array's environment; the merge holds each pair once.
     let dir = tempfile::tempdir().unwrap();
-    let sweep = |shard: Option<&str>, slurm: Option<&str>| {
+    let sweep_with = |shard: Option<&str>, slurm: Option<&str>, extra: &[&str]| {
         let mut c = common::penfit();
         c.args([
             "sph",
@@ -755,12 +755,38 @@ fn a_sharded_sweep_merges_into_one_data_set_with_no_loss_or_duplication() {
                 .env("SLURM_ARRAY_TASK_MIN", "1")
                 .env("SLURM_ARRAY_TASK_COUNT", "2");
         }
-        let out = c.output().unwrap();
+        c.args(extra).output().unwrap()
+    };
+    let sweep = |shard: Option<&str>, slurm: Option<&str>| {
+        let out = sweep_with(shard, slurm, &[]);
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         String::from_utf8_lossy(&out.stdout).to_string()
     };
     assert!(sweep(Some("1/2"), None).contains("shard 1/2: 2 of 4 jobs"));
     assert!(sweep(None, Some("2")).contains("shard 2/2: 2 of 4 jobs"));
+    // A resubmitted task: refused as it stands (the files are there), and
+    // with --skip-done it skips its finished shots and leaves them as they
+    // were. With one of a shot's four files gone, that shot is run again,
+    // and refused without --force since the other three are there.
+    let first = dir.path().join("aluminium-1-300ms_histories.csv");
+    let before = std::fs::read(&first).unwrap();
+    let again = sweep_with(Some("1/2"), None, &[]);
+    assert!(!again.status.success());
+    assert!(String::from_utf8_lossy(&again.stderr).contains("exists; pass --force"));
+    let resumed = sweep_with(Some("1/2"), None, &["--skip-done"]);
+    assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
+    let text = String::from_utf8_lossy(&resumed.stdout);
+    assert_eq!(text.matches(", skipped").count(), 2, "{text}");
+    assert_eq!(std::fs::read(&first).unwrap(), before);
+    std::fs::remove_file(dir.path().join("aluminium-1-300ms_crater.svg")).unwrap();
+    let partial = sweep_with(Some("1/2"), None, &["--skip-done"]);
+    assert!(!partial.status.success());
+    assert!(String::from_utf8_lossy(&partial.stderr).contains("aluminium-1-300ms_shots.csv exists"));
+    let redone = sweep_with(Some("1/2"), None, &["--skip-done", "--force"]);
+    assert!(redone.status.success(), "{}", String::from_utf8_lossy(&redone.stderr));
+    let text = String::from_utf8_lossy(&redone.stdout);
+    assert_eq!(text.matches(", skipped").count(), 1, "{text}");
+    assert!(dir.path().join("aluminium-1-300ms_crater.svg").exists());
     let merge = || {
         common::penfit()
             .args(["sph", "merge"])

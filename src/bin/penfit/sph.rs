@@ -51,7 +51,7 @@ pub struct RunArgs {
 #[command(
     after_help = "A Slurm job array runs one shard per task, e.g. with #SBATCH --array=1-8:\n  \
 penfit sph sweep --targets aluminium-1,aluminium-2 --speeds 0.5:2.5:0.5km/s --mass 3.6g --diameter 6.4mm \
---resolution paper --out sweep\nthen, once all tasks are done: penfit sph merge sweep --name sweep"
+--resolution paper --out sweep --skip-done\n(--skip-done: a resubmitted task skips the shots it finished)\nthen, once all tasks are done: penfit sph merge sweep --name sweep"
 )]
 pub struct SweepArgs {
     /// Target presets, comma-separated.
@@ -63,6 +63,11 @@ pub struct SweepArgs {
     /// This job's shard K of N (1-based); default: the Slurm array task, else all.
     #[arg(long)]
     shard: Option<String>,
+    /// Skip a job whose four output files (shots, histories, snapshot, crater)
+    /// are all there, so a resubmitted Slurm task resumes where it stopped. A
+    /// job with only some of them is run, and refused unless --force.
+    #[arg(long)]
+    skip_done: bool,
     #[command(flatten)]
     scene: SceneArgs,
 }
@@ -219,12 +224,25 @@ pub fn run(command: Command) -> Result<()> {
             let mine = sweep::shard(&all, k, n)?;
             println!("shard {k}/{n}: {} of {} jobs", mine.len(), all.len());
             for job in mine {
-                shoot(&a.scene, &job.target, job.speed, &job.id())?;
+                let name = job.id();
+                if a.skip_done && outputs(&a.scene.out, &name).iter().all(|p| p.exists()) {
+                    println!(
+                        "{name}: done (its four files are in {}), skipped",
+                        a.scene.out.display()
+                    );
+                    continue;
+                }
+                shoot(&a.scene, &job.target, job.speed, &name)?;
             }
             Ok(())
         }
         Command::Merge(a) => merge(&a),
     }
+}
+
+/// A shot's output files in `out`: shots, histories, snapshot, crater.
+fn outputs(out: &std::path::Path, name: &str) -> [PathBuf; 4] {
+    ["shots.csv", "histories.csv", "snapshot.csv", "crater.svg"].map(|end| out.join(format!("{name}_{end}")))
 }
 
 /// One shot: simulate, print the bookkeeping, write the shot files.
@@ -302,14 +320,8 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     // Refuse to overwrite before spending the run's time.
-    let snapshot_path = a.out.join(format!("{name}_snapshot.csv"));
-    let crater_path = a.out.join(format!("{name}_crater.svg"));
-    for p in [
-        a.out.join(format!("{name}_shots.csv")),
-        a.out.join(format!("{name}_histories.csv")),
-        snapshot_path.clone(),
-        crater_path.clone(),
-    ] {
+    let [shots_path, histories_path, snapshot_path, crater_path] = outputs(&a.out, name);
+    for p in [&shots_path, &histories_path, &snapshot_path, &crater_path] {
         if p.exists() && !a.force {
             bail!("{} exists; pass --force to replace it", p.display());
         }
