@@ -8,8 +8,6 @@ use super::svg::{Chart, Series};
 use super::{Section, Table};
 use crate::data::{load, FileInfo, LoadOptions, Shot};
 use crate::fit::{refit, ShotFitOptions, DEFAULT_FORMS};
-use crate::nose::Nose;
-use crate::sph::nose_surface::NoseSurface;
 use crate::sph::snapshot::{crater_chart, FinalState};
 
 /// The section for `target` from `<data>/sph/<stem>_shots.csv` and
@@ -138,14 +136,12 @@ fn crater(shot: &Shot, path: &Path, target: &str) -> Result<String, String> {
         format!("SPH snapshot of {target}: {}", problem.trim_start_matches("error: "))
     })?;
     let diameter = shot.projectile.diameter();
-    let surface = match shot.projectile.nose() {
-        Nose::Flat(_) => None,
-        nose => Some(NoseSurface::new(nose, 0.5 * diameter).map_err(|e| format!("{}: {e}", shot.id))?),
-    };
     let depth = shot.final_depth.as_ref().map_or(0.0, |o| o.value);
     let title = format!(
         "crater, {target} at {:.1} km/s: final state by plastic strain (penfit SPH)",
         shot.impact_velocity / 1e3
     );
-    Ok(crater_chart(&state, depth, diameter, surface.as_ref(), &title).render())
+    let chart = crater_chart(&state, depth, diameter, shot.projectile.nose(), &title)
+        .map_err(|e| format!("{}: {e}", shot.id))?;
+    Ok(chart.render())
 }

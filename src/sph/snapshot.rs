@@ -14,7 +14,9 @@ use std::path::Path;
 use super::nose_surface::NoseSurface;
 use super::solid::{Material, Particles};
 use super::strength::von_mises;
+use super::SphError;
 use crate::data::Problem;
+use crate::nose::Nose;
 use crate::report::svg::{Chart, Series};
 
 /// The snapshot's CSV header.
@@ -99,13 +101,20 @@ impl FinalState {
                 )
             })
         };
+        // (index, name, what is expected, whether it must be >= 0)
         let columns = [
-            (column("r_mm", "radius, mm")?, "r_mm", "a radius >= 0 in mm"),
-            (column("z_mm", "axial position, mm")?, "z_mm", "an axial position in mm"),
+            (column("r_mm", "radius, mm")?, "r_mm", "a radius >= 0 in mm", true),
+            (
+                column("z_mm", "axial position, mm")?,
+                "z_mm",
+                "an axial position in mm",
+                false,
+            ),
             (
                 column("plastic_strain", "equivalent plastic strain, dimensionless")?,
                 "plastic_strain",
                 "a plastic strain >= 0 (dimensionless)",
+                true,
             ),
         ];
         let mut state = FinalState::default();
@@ -115,7 +124,7 @@ impl FinalState {
             let record =
                 record.map_err(|e| Problem::error(&file, Some(row), None, format!("cannot read the row: {e}")))?;
             let mut values = [0.0; 3];
-            for (value, &(index, name, expected)) in values.iter_mut().zip(&columns) {
+            for (value, &(index, name, expected, non_negative)) in values.iter_mut().zip(&columns) {
                 let text = record.get(index).unwrap_or("").trim();
                 let v: f64 = text.parse().ok().filter(|v: &f64| v.is_finite()).ok_or_else(|| {
                     Problem::error(
@@ -125,7 +134,7 @@ impl FinalState {
                         format!("expected {expected}, got '{text}'"),
                     )
                 })?;
-                if v < 0.0 && name != "z_mm" {
+                if non_negative && v < 0.0 {
                     return Err(Problem::error(
                         &file,
                         Some(row),
@@ -163,9 +172,22 @@ const BANDS: [(f64, f64, &str, &str); 5] = [
 /// The crater as a chart: the particles within three projectile diameters of
 /// the axis and down to three diameters below the nose, banded by plastic
 /// strain, and the projectile's outline (nose tip at `depth` m below the
-/// surface, diameter `diameter` m; the nose's profile if given, else a flat
-/// face). Radius and depth in mm.
-pub fn crater_chart(state: &FinalState, depth: f64, diameter: f64, nose: Option<&NoseSurface>, title: &str) -> Chart {
+/// surface, diameter `diameter` m, the nose's profile). Radius and depth in mm.
+///
+/// # Errors
+/// As [`NoseSurface::new`], for a curved nose whose surface cannot be sampled.
+pub fn crater_chart(
+    state: &FinalState,
+    depth: f64,
+    diameter: f64,
+    nose: &Nose,
+    title: &str,
+) -> Result<Chart, SphError> {
+    let surface = match nose {
+        Nose::Flat(_) => None,
+        curved => Some(NoseSurface::new(curved, 0.5 * diameter)?),
+    };
+    let nose = surface.as_ref();
     let p = state;
     let r_max = 3.0 * diameter;
     let z_min = -(depth + 3.0 * diameter);
@@ -198,14 +220,14 @@ pub fn crater_chart(state: &FinalState, depth: f64, diameter: f64, nose: Option<
         points: outline,
         dashed: false,
     });
-    Chart {
+    Ok(Chart {
         title: title.to_string(),
         x_label: "radius r (mm)".to_string(),
         y_label: "axial position z (mm)".to_string(),
         log_x: false,
         log_y: false,
         series,
-    }
+    })
 }
 
 #[cfg(test)]
@@ -293,7 +315,7 @@ mod tests {
         let mut p = Particles::rings(4, 4, 1e-3, -3.5e-3, 2710.0);
         p.plastic_strain[0] = 2.0;
         p.plastic_strain[1] = 0.3;
-        let chart = crater_chart(&FinalState::of(&p), 1e-3, 2e-3, None, "t");
+        let chart = crater_chart(&FinalState::of(&p), 1e-3, 2e-3, &Nose::Flat(crate::nose::Flat), "t").unwrap();
         let count = |want: &str| {
             chart.series.iter().find_map(|s| match s {
                 Series::Points { name, points, .. } if name == want => Some(points.len()),

@@ -9,7 +9,6 @@ use penfit::data::{load, write_dataset, Dataset, Format, LoadOptions};
 use penfit::io::atomic_write;
 use penfit::nose::Nose;
 use penfit::scene_spec::parse_speeds;
-use penfit::sph::nose_surface::NoseSurface;
 use penfit::sph::penetration::Penetration;
 use penfit::sph::shock_library::ShockLibrary;
 use penfit::sph::solid::{AxialForm, Integrator};
@@ -348,17 +347,13 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
         speed,
         scene.spacing * 1e3
     );
-    let surface = match scene.nose {
-        Nose::Flat(_) => None,
-        _ => Some(NoseSurface::new(&scene.nose, 0.5 * scene.diameter)?),
-    };
     let chart = snapshot::crater_chart(
         &snapshot::FinalState::of(&outcome.target),
         last,
         scene.diameter,
-        surface.as_ref(),
+        &scene.nose,
         &title,
-    );
+    )?;
     atomic_write(&crater_path, chart.render().as_bytes(), a.force).map_err(anyhow::Error::msg)?;
     written.push(crater_path);
     println!(
