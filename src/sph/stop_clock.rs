@@ -33,12 +33,13 @@ const SMOOTHING: f64 = 0.2;
 
 impl StopClock {
     /// A clock for a shot whose quasi-static deceleration is `alpha` (m/s^2,
-    /// 0 or not finite for none) and whose run stops at `limit` (s).
+    /// 0 or not finite for none) and whose run stops at `limit` (s; a limit
+    /// that is NaN or not positive counts as none, infinity).
     pub fn new(alpha: f64, limit: f64) -> Self {
         StopClock {
             alpha: if alpha.is_finite() && alpha > 0.0 { alpha } else { 0.0 },
             beta: None,
-            limit,
+            limit: if limit > 0.0 { limit } else { f64::INFINITY },
         }
     }
 
@@ -169,5 +170,14 @@ mod tests {
         assert_eq!(StopClock::new(1.0, 4e-4).update(1e-5, 800.0, 1.0), 4e-4);
         // Past the limit: the limit, never more.
         assert_eq!(StopClock::new(1e7, 4e-4).update(5e-4, 800.0, 1e7), 4e-4);
+        // No limit (NaN or not positive): the estimate alone, and no panic
+        // (clamp would panic on a NaN bound); a speed that is not a number
+        // counts as stopped.
+        for limit in [f64::NAN, 0.0, -1.0] {
+            let e = StopClock::new(1e7, limit).update(0.0, 100.0, 1e7);
+            assert!((e - 1e-5).abs() < 1e-18, "{e}");
+            assert_eq!(StopClock::new(0.0, limit).update(1e-5, 800.0, 1e8), f64::INFINITY);
+        }
+        assert_eq!(StopClock::new(1e7, 4e-4).update(1e-5, f64::NAN, 1e7), 1e-5);
     }
 }
