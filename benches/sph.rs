@@ -1,6 +1,7 @@
 //! SPH throughput (issue 6): particle-steps per second on all cores for the
-//! plane-strain solid, one step = two rate evaluations (the default midpoint
-//! rule) or one (`Integrator::Verlet`) plus a neighbour search. Run: `cargo
+//! plane-strain solid, one step = two rate evaluations (the midpoint rule,
+//! `Settings`' default) or one (`Integrator::Verlet`, a penetration shot's
+//! default) plus a neighbour search. Run: `cargo
 //! bench --bench sph`; particle-steps/s = particles x steps / the time shown
 //! (criterion prints it as elements/s).
 
