@@ -27,6 +27,7 @@ fn benches(c: &mut Criterion) {
         nose: Nose::Flat(Flat),
         a0: A0Law::Bishop,
         law: LawDraw::Fixed(LawLibrary::shipped().resolve("quartic-0.4gpa", None).unwrap()),
+        model_error: penfit::mc::ModelErrorDraw::None,
     };
     let samples = 1 << 20;
     let options = McOptions {

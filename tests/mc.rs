@@ -23,6 +23,7 @@ fn inputs(law: LawDraw, v0_scatter: Dist) -> McInputs {
         nose: Nose::Flat(Flat),
         a0: A0Law::Bishop,
         law,
+        model_error: penfit::mc::ModelErrorDraw::None,
     }
 }
 

@@ -68,6 +68,51 @@ pub struct ArtifactFile {
     pub sha256: String,
 }
 
+/// One source's model error in a saved fit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArtifactSourceError {
+    /// The source (sph, experiment, synthetic).
+    pub source: String,
+    /// Shots from it.
+    pub shots: usize,
+    /// Between-shot standard deviation.
+    pub tau: f64,
+    /// Its profile-likelihood interval at the artifact's level.
+    pub interval: [f64; 2],
+}
+
+/// An offset of ln b0 for a source other than the reference.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArtifactOffset {
+    /// The source.
+    pub source: String,
+    /// ln(b0 of this source / b0 of the law).
+    pub value: f64,
+    /// Its standard error.
+    pub se: f64,
+}
+
+/// How far shots scatter about the law beyond their own errors.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArtifactModelError {
+    /// Where it enters: ln-depth (a share of Lf) or ln-b0.
+    pub form: String,
+    /// The reference source, whose tau a prediction draws.
+    pub source: String,
+    /// That source's tau.
+    pub tau: f64,
+    /// Every source's model error.
+    pub sources: Vec<ArtifactSourceError>,
+    /// Offsets of the other sources' b0.
+    #[serde(default)]
+    pub offsets: Vec<ArtifactOffset>,
+    /// How the law was chosen: the rule and each form's weight.
+    pub selection_rule: String,
+}
+
 /// A saved fit.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -116,6 +161,9 @@ pub struct Artifact {
     pub selection: Vec<ArtifactScore>,
     /// The data files.
     pub provenance: Vec<ArtifactFile>,
+    /// The law's model error, when it was calibrated on final depths.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model_error: Option<ArtifactModelError>,
 }
 
 fn finite(x: f64) -> Option<f64> {
@@ -199,6 +247,27 @@ impl Artifact {
                     sha256: f.sha256.clone(),
                 })
                 .collect(),
+            model_error: None,
+        }
+    }
+
+    /// The model error a prediction band draws.
+    ///
+    /// # Errors
+    /// A message if its form is not ln-depth or ln-b0, or its tau is not a
+    /// finite number >= 0.
+    pub fn model_error_draw(&self) -> Result<crate::mc::ModelErrorDraw, String> {
+        use crate::mc::ModelErrorDraw;
+        let Some(m) = &self.model_error else {
+            return Ok(ModelErrorDraw::None);
+        };
+        if !(m.tau.is_finite() && m.tau >= 0.0) {
+            return Err(format!("model_error.tau = {} must be a finite number >= 0", m.tau));
+        }
+        match super::ModelErrorForm::parse(&m.form) {
+            Some(super::ModelErrorForm::LnDepth) if m.form == "ln-depth" => Ok(ModelErrorDraw::LnDepth(m.tau)),
+            Some(super::ModelErrorForm::LnB0) if m.form == "ln-b0" => Ok(ModelErrorDraw::LnB0(m.tau)),
+            _ => Err(format!("model_error.form = '{}' is not ln-depth or ln-b0", m.form)),
         }
     }
 
@@ -234,6 +303,7 @@ impl Artifact {
             ));
         }
         a.law().map_err(|e| format!("{}: {e}", path.display()))?;
+        a.model_error_draw().map_err(|e| format!("{}: {e}", path.display()))?;
         Ok(a)
     }
 

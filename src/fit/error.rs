@@ -8,16 +8,41 @@ use thiserror::Error;
 pub enum FitError {
     /// Too little data for the parameters asked for.
     #[error("{what}: {needed} are needed, got {got}")]
-    TooLittleData { what: String, needed: usize, got: usize },
+    TooLittleData {
+        /// What is counted.
+        what: String,
+        /// How many are needed.
+        needed: usize,
+        /// How many there are.
+        got: usize,
+    },
     /// The data determine the parameters exactly, so no interval can be honest.
     #[error("{0}")]
     Degenerate(String),
     /// A shot lacks what the fit needs.
     #[error("shot '{shot}': {message}")]
-    Shot { shot: String, message: String },
+    Shot {
+        /// The shot.
+        shot: String,
+        /// What it lacks.
+        message: String,
+    },
     /// The physics refused a value.
     #[error(transparent)]
     Physics(#[from] crate::PhysicsError),
+    /// No b0 >= 0 reproduces the final depth: the strength term alone stops
+    /// the projectile sooner.
+    #[error("shot '{shot}': its final depth {depth_mm:.1} mm cannot be reached with any b0 >= 0 - the strength term alone (b0 = 0) stops it at {strength_only_mm:.1} mm at {v0:.0} m/s; the shot lies outside the rigid-projectile model with this A0")]
+    Unreachable {
+        /// The shot.
+        shot: String,
+        /// Its final depth (mm).
+        depth_mm: f64,
+        /// The depth with b0 = 0 (mm).
+        strength_only_mm: f64,
+        /// Its impact speed (m/s).
+        v0: f64,
+    },
     /// The optimiser failed.
     #[error("the optimiser failed: {0}")]
     Optimiser(String),

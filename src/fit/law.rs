@@ -211,7 +211,28 @@ impl LawFit {
     }
 }
 
-fn eval_form(form: LawForm, p: &[f64], center: f64, scale: f64, v0: f64) -> f64 {
+/// d b0 / d parameters of `form` at v0 into `out` (one slot per parameter).
+pub(crate) fn form_gradient(form: LawForm, p: &[f64], center: f64, scale: f64, v0: f64, out: &mut [f64]) {
+    match form {
+        LawForm::Constant => out[0] = 1.0,
+        LawForm::Polynomial(_) => {
+            let u = (v0 - center) / scale;
+            let mut x = 1.0;
+            for o in out.iter_mut() {
+                *o = x;
+                x *= u;
+            }
+        }
+        LawForm::Bounded => {
+            let e = (-v0 / p[1]).exp();
+            out[0] = e;
+            out[1] = p[0] * v0 / (p[1] * p[1]) * e;
+        }
+    }
+}
+
+/// b0 of `form` with parameters `p` at v0 (m/s).
+pub(crate) fn eval_form(form: LawForm, p: &[f64], center: f64, scale: f64, v0: f64) -> f64 {
     match form {
         LawForm::Constant => p[0],
         LawForm::Polynomial(_) => {

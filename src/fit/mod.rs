@@ -15,16 +15,25 @@
 //!   without being asked.
 
 pub mod artifact;
+mod calibration;
 mod chain;
+mod depth_law;
 mod error;
 mod law;
+pub mod random_effects;
 mod select;
 mod shot;
 mod stats;
+pub mod validate;
 
+pub use calibration::{calibrate, Calibration, FormCalibration, SelectionRule};
 pub use chain::{check_against, refit, BandCheck, Refit, DEFAULT_FORMS};
+pub use depth_law::{
+    fit_depth_law, observations, sources_of, Coefficient, DepthLawFit, DepthLawOptions, DepthObservation,
+    DepthPrediction, ModelError, ModelErrorForm,
+};
 pub use error::FitError;
 pub use law::{fit_law, B0Point, LawFit, LawForm};
 pub use select::{compare_laws, Comparison, FormScore};
 pub use shot::{fit_shot, Estimate, FitData, ShotFit, ShotFitOptions};
-pub use stats::student_t_quantile;
+pub use stats::{chi2_quantile, normal_quantile, student_t_cdf, student_t_quantile};

@@ -554,6 +554,16 @@ fn build_model(shot: &Shot, options: &ShotFitOptions) -> Result<(Model, &'static
         let lf = shot
             .final_depth
             .ok_or_else(|| fail("has neither a history nor a final depth".into()))?;
+        // b0 = 0 is the deepest the model reaches: the strength term alone.
+        let reach = shot.projectile.mass() * shot.impact_velocity.powi(2) / (2.0 * scene.strength_force());
+        if lf.value >= reach {
+            return Err(FitError::Unreachable {
+                shot: shot.id.clone(),
+                depth_mm: lf.value * 1e3,
+                strength_only_mm: reach * 1e3,
+                v0: shot.impact_velocity,
+            });
+        }
         blocks.push(Block {
             kind: Kind::FinalDepth,
             t: vec![],

@@ -1,7 +1,7 @@
 //! Quantiles (statrs) and small linear-algebra helpers.
 
 use nalgebra::{DMatrix, DVector};
-use statrs::distribution::{ContinuousCDF, Normal, StudentsT};
+use statrs::distribution::{ChiSquared, ContinuousCDF, Normal, StudentsT};
 
 /// The two-sided quantile of Student's t with `dof` degrees of freedom for
 /// confidence `level` (0.95 gives t_{0.975}); the normal quantile if `dof` is
@@ -12,6 +12,27 @@ pub fn student_t_quantile(level: f64, dof: f64) -> f64 {
         return Normal::new(0.0, 1.0).map_or(1.959_963_984_540_054, |n| n.inverse_cdf(p));
     }
     StudentsT::new(0.0, 1.0, dof.max(1e-3)).map_or(f64::NAN, |t| t.inverse_cdf(p))
+}
+
+/// The upper `level` quantile of the chi-square distribution with `dof` degrees
+/// of freedom (0.95 and 1 give 3.8415). `level` is clamped to (0, 1) so statrs
+/// never panics.
+pub fn chi2_quantile(level: f64, dof: f64) -> f64 {
+    let p = level.clamp(1e-12, 1.0 - 1e-12);
+    ChiSquared::new(dof.max(1e-3)).map_or(f64::NAN, |c| c.inverse_cdf(p))
+}
+
+/// The standard normal quantile at probability `p`, clamped to (0, 1).
+pub fn normal_quantile(p: f64) -> f64 {
+    Normal::new(0.0, 1.0).map_or(f64::NAN, |n| n.inverse_cdf(p.clamp(1e-15, 1.0 - 1e-15)))
+}
+
+/// The Student-t CDF with `dof` degrees of freedom (the normal's if infinite).
+pub fn student_t_cdf(x: f64, dof: f64) -> f64 {
+    if dof.is_infinite() || dof > 1e7 {
+        return Normal::new(0.0, 1.0).map_or(f64::NAN, |n| n.cdf(x));
+    }
+    StudentsT::new(0.0, 1.0, dof.max(1e-3)).map_or(f64::NAN, |t| t.cdf(x))
 }
 
 /// Weighted least squares by QR: minimises ||W^(1/2) (X c - y)||. Returns the
@@ -48,5 +69,12 @@ mod tests {
         assert!((student_t_quantile(0.95, 5.0) - 2.570582).abs() < 1e-6);
         assert!((student_t_quantile(0.95, 1.0) - 12.7062).abs() < 1e-3);
         assert!(student_t_quantile(2.0, 3.0).is_finite());
+        // Chi-square(1) at 0.95 and chi-square(3) at 0.99 (Abramowitz and Stegun, Table 26.8).
+        assert!((chi2_quantile(0.95, 1.0) - 3.841459).abs() < 1e-5);
+        assert!((chi2_quantile(0.99, 3.0) - 11.344867).abs() < 1e-5);
+        assert!((normal_quantile(0.975) - 1.959964).abs() < 1e-6);
+        // t with 4 dof: P(T < 2.776445) = 0.975.
+        assert!((student_t_cdf(2.776445, 4.0) - 0.975).abs() < 1e-6);
+        assert!((student_t_quantile(0.95, 4.0) - 2.776445).abs() < 1e-6);
     }
 }

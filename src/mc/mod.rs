@@ -9,17 +9,19 @@
 //! its own generator seeded by (seed, chunk), so the numbers do not depend on
 //! the number of threads.
 //!
-//! Layout: `distribution` (the input laws and their draws), `kernel` (the
+//! Layout: `band` (confidence or prediction, and the model error), `distribution` (the input laws and their draws), `kernel` (the
 //! column loops: the lognormal's exponential, F0 and k, Lf and tf), `order`
 //! (exact order statistics of large samples), `propagate` (chunks, bands,
 //! delta method), `sobol` (indices).
 
+mod band;
 mod distribution;
 mod kernel;
 mod order;
 mod propagate;
 mod sobol;
 
+pub use band::{BandKind, ModelErrorDraw};
 pub use distribution::Dist;
 pub use propagate::{propagate, sobol_depth, Band, BandEdge, LawDraw, McInputs, McOptions, McResult};
 pub use sobol::{sobol, SobolIndex};

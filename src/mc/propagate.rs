@@ -14,7 +14,7 @@ use std::sync::Mutex;
 use nalgebra::{DMatrix, DVector};
 use rand_distr::{Distribution, StandardNormal};
 
-use super::{chunk_rng, kernel, order, Dist, CHUNK};
+use super::{chunk_rng, kernel, order, Dist, ModelErrorDraw, CHUNK};
 use crate::b0::{B0Law, NamedLaw};
 use crate::cavity::A0Law;
 use crate::fit::artifact::Artifact;
@@ -59,6 +59,8 @@ pub struct McInputs {
     pub a0: A0Law,
     /// The b0 law.
     pub law: LawDraw,
+    /// The model error drawn on top (none for a confidence band).
+    pub model_error: ModelErrorDraw,
 }
 
 impl McInputs {
@@ -84,6 +86,7 @@ impl McInputs {
             nose: projectile.nose().clone(),
             a0,
             law,
+            model_error: ModelErrorDraw::None,
         }
     }
 
@@ -283,6 +286,11 @@ fn law_b0(law: &FastLaw, theta: &[f64], v0: f64) -> f64 {
 
 /// The model at one set of inputs: Some(stop) or None if outside its domain.
 fn evaluate(inputs: &McInputs, prep: &Prepared, x: &[f64; 8], theta: &[f64]) -> Option<Stop> {
+    evaluate_scaled(inputs, prep, x, theta, 1.0)
+}
+
+/// As [`evaluate`], with b0 multiplied by `b0_factor` (a model-error draw).
+fn evaluate_scaled(inputs: &McInputs, prep: &Prepared, x: &[f64; 8], theta: &[f64], b0_factor: f64) -> Option<Stop> {
     let [v0, m, d, rho, e, nu, y0, mu] = *x;
     let domain =
         v0 >= 0.0 && m > 0.0 && d > 0.0 && rho > 0.0 && e > 0.0 && nu > -1.0 && nu < 0.5 && y0 >= 0.0 && mu >= 0.0;
@@ -316,7 +324,7 @@ fn evaluate(inputs: &McInputs, prep: &Prepared, x: &[f64; 8], theta: &[f64]) -> 
         .ok()?;
         return motion.solve(SolverChoice::Auto, 1e-8).ok().map(|r| r.stop);
     }
-    let b0 = law_b0(&prep.law, theta, v0);
+    let b0 = law_b0(&prep.law, theta, v0) * b0_factor;
     if !(b0.is_finite() && b0 >= 0.0) {
         return None;
     }
@@ -434,6 +442,8 @@ struct Scratch {
     ln_yield: Vec<f64>,
     v0: Vec<f64>,
     b0: Vec<f64>,
+    /// exp(tau z) per sample: the model error's factor on Lf or b0.
+    error: Vec<f64>,
 }
 
 /// One chunk: the inputs are drawn column by column (v0 scatter, m, D0, rho_t,
@@ -493,6 +503,9 @@ fn run_chunk(
             }
         }
     }
+    // The model error has a stream of its own, so a run without it draws the
+    // same numbers as before it existed.
+    let model_error = inputs.model_error.draw_factors(seed, chunk as u64, count, &mut w.error);
     let [scatter, mass, diameter, density, youngs, poisson, yield_stress, friction] = &w.cols;
     w.ka.clear();
     w.kb.clear();
@@ -541,6 +554,11 @@ fn run_chunk(
         w.v0.clear();
         w.v0.extend(scatter.iter().map(|s| v + s));
         law_b0_column(&prep.law, theta, &w.v0, &mut w.b0);
+        if let Some(ModelErrorDraw::LnB0(_)) = model_error {
+            for (b, f) in w.b0.iter_mut().zip(&w.error) {
+                *b *= f;
+            }
+        }
         let (depth, time) = (&mut *out.depth[k], &mut *out.time[k]);
         kernel::stops(mass, &w.forces, &w.b0, &w.v0, depth, time);
         // A count without an early exit vectorises; most chunks have nothing
@@ -548,6 +566,11 @@ fn run_chunk(
         let left = depth.iter().map(|d| usize::from(d.is_nan())).sum::<usize>();
         counts.kernel[k] += count - left;
         if left == 0 {
+            if let Some(ModelErrorDraw::LnDepth(_)) = model_error {
+                for (d, f) in depth.iter_mut().zip(&w.error) {
+                    *d *= f;
+                }
+            }
             continue;
         }
         for s in 0..count {
@@ -559,7 +582,7 @@ fn run_chunk(
             }
             x[0] = w.v0[s];
             theta.sample_into(s, &mut th);
-            (depth[s], time[s]) = match evaluate(inputs, prep, &x, &th) {
+            (depth[s], time[s]) = match evaluate_scaled(inputs, prep, &x, &th, b0_factor(model_error, &w.error, s)) {
                 // The physics never answers NaN; were it to, the sample would
                 // count as invalid rather than poison the band.
                 Some(Stop::At { depth, time }) if !(depth.is_nan() || time.is_nan()) => (depth, time),
@@ -573,8 +596,21 @@ fn run_chunk(
                 }
             };
         }
+        if let Some(ModelErrorDraw::LnDepth(_)) = model_error {
+            for (d, f) in depth.iter_mut().zip(&w.error) {
+                *d *= f;
+            }
+        }
     }
     counts
+}
+
+/// The factor on b0 of sample `s`: its model-error draw in the ln-b0 form, else 1.
+fn b0_factor(model_error: Option<ModelErrorDraw>, factors: &[f64], s: usize) -> f64 {
+    match model_error {
+        Some(ModelErrorDraw::LnB0(_)) => factors[s],
+        _ => 1.0,
+    }
 }
 
 /// The positions (h = (n - 1) p, R type 7) a band edge and its MC error need.
@@ -695,6 +731,20 @@ fn delta(inputs: &McInputs, prep: &Prepared, v: f64) -> (f64, f64) {
             g[j] = (lf(&x0, &tp) - lf(&x0, &tm)) / (2.0 * h);
         }
         var += (g.transpose() * cov * &g)[(0, 0)];
+    }
+    // The model error to first order: ln Lf moves by tau, or by tau d ln Lf / d ln b0.
+    match inputs.model_error {
+        ModelErrorDraw::None => {}
+        ModelErrorDraw::LnDepth(tau) => var += (nominal * tau).powi(2),
+        ModelErrorDraw::LnB0(tau) => {
+            let h: f64 = 1e-4;
+            let at = |f: f64| match evaluate_scaled(inputs, prep, &x0, &prep.theta, f) {
+                Some(Stop::At { depth, .. }) => depth,
+                _ => f64::NAN,
+            };
+            let g = (at((h).exp()) - at((-h).exp())) / (2.0 * h);
+            var += (g * tau).powi(2);
+        }
     }
     (nominal, var.max(0.0).sqrt())
 }
@@ -1027,6 +1077,7 @@ mod tests {
             nose: Nose::Ogive(Ogive::new(3.0).unwrap()),
             a0: A0Law::Bishop,
             law: LawDraw::Fixed(LawLibrary::shipped().resolve(law, Some("aluminium-1")).unwrap()),
+            model_error: super::ModelErrorDraw::None,
         }
     }
 

@@ -7,8 +7,84 @@ use anyhow::{anyhow, bail, Result};
 use penfit::b0::LawLibrary;
 use penfit::data::{load, Dataset, LoadOptions};
 use penfit::fit::artifact::Artifact;
-use penfit::fit::{check_against, fit_shot, refit, FitData, LawForm, Refit, ShotFitOptions, DEFAULT_FORMS};
+use penfit::fit::{
+    calibrate, check_against, fit_shot, observations, refit, Calibration, DepthLawOptions, DepthObservation, FitData,
+    LawForm, ModelErrorForm, Refit, SelectionRule, ShotFitOptions, DEFAULT_FORMS,
+};
 use penfit::{A0Law, TargetLibrary};
+
+/// How the law is calibrated on final depths.
+#[derive(clap::Args, Clone)]
+pub struct DepthArgs {
+    /// How the law form is chosen: loo (leave-one-out predictive density, the
+    /// default), aicc, aicc-simpler or bic.
+    #[arg(long, default_value = "loo")]
+    rule: String,
+    /// Where the model error enters: ln-depth (a share of Lf, the default) or ln-b0.
+    #[arg(long, default_value = "ln-depth")]
+    model_error: String,
+    /// Give each source after the first (experiments first) an offset of ln b0.
+    #[arg(long)]
+    source_offsets: bool,
+    /// Fit a factor on A0 (the strength term) together with the law.
+    #[arg(long)]
+    joint_a0: bool,
+}
+
+/// The calibration options and the selection rule the flags ask for.
+pub fn depth_options(d: &DepthArgs, level: f64) -> Result<(DepthLawOptions, SelectionRule)> {
+    let model_error = ModelErrorForm::parse(&d.model_error)
+        .ok_or_else(|| anyhow!("--model-error '{}' is not ln-depth or ln-b0", d.model_error))?;
+    let rule = SelectionRule::parse(&d.rule)
+        .ok_or_else(|| anyhow!("--rule '{}' is not loo, aicc, aicc-simpler or bic", d.rule))?;
+    Ok((
+        DepthLawOptions {
+            fit_a0: d.joint_a0,
+            source_offsets: d.source_offsets,
+            model_error,
+            level,
+        },
+        rule,
+    ))
+}
+
+/// The law forms named by --forms (all when None).
+pub fn parse_forms(list: Option<&[String]>) -> Result<Vec<LawForm>> {
+    match list {
+        None => Ok(DEFAULT_FORMS.to_vec()),
+        Some(list) => list
+            .iter()
+            .map(|f| LawForm::parse(f).map_err(|e| anyhow!("--forms: {e}")))
+            .collect(),
+    }
+}
+
+/// Each shot's final depth as the calibration sees it, for the shots on
+/// `target` (all when None): measured, or implied by its history fit.
+pub fn depth_observations(
+    data: &Dataset,
+    target: Option<&str>,
+    a0: A0Law,
+) -> Result<(Vec<DepthObservation>, Vec<(String, String)>)> {
+    let shots: Vec<_> = data
+        .shots
+        .iter()
+        .filter(|s| target.is_none_or(|t| s.target.name().eq_ignore_ascii_case(t)))
+        .collect();
+    if shots.is_empty() {
+        bail!("no shot in the data is on target '{}'", target.unwrap_or("?"));
+    }
+    let options = ShotFitOptions {
+        a0,
+        ..Default::default()
+    };
+    let fits: Vec<_> = shots
+        .iter()
+        .filter(|s| s.final_depth.is_none())
+        .filter_map(|s| fit_shot(s, &options).ok())
+        .collect();
+    Ok(observations(&shots, &fits, a0))
+}
 
 #[derive(clap::Args, Clone)]
 pub struct Common {
@@ -65,6 +141,8 @@ pub struct LawArgs {
     /// Do not write an artifact.
     #[arg(long)]
     dry_run: bool,
+    #[command(flatten)]
+    depth: DepthArgs,
 }
 
 #[derive(clap::Args)]
@@ -98,11 +176,16 @@ fn options(c: &Common) -> Result<ShotFitOptions> {
 }
 
 fn read(c: &Common) -> Result<Dataset> {
+    read_files(&c.files, c.targets.as_deref())
+}
+
+/// Loads the tables, printing the loader's warnings; the problems are an error.
+pub fn read_files(files: &[PathBuf], targets: Option<&std::path::Path>) -> Result<Dataset> {
     let mut o = LoadOptions::default();
-    if let Some(p) = &c.targets {
+    if let Some(p) = targets {
         o.targets.extend(TargetLibrary::from_file(p)?);
     }
-    match load(&c.files, &o) {
+    match load(files, &o) {
         Ok((d, warnings)) => {
             for w in warnings {
                 eprintln!("{w}");
@@ -164,62 +247,190 @@ fn shot_table(out: &mut String, fits: &[penfit::fit::ShotFit], level: f64) {
     }
 }
 
-fn law_table(out: &mut String, r: &Refit) {
+fn forms(args: &LawArgs) -> Result<Vec<LawForm>> {
+    parse_forms(args.forms.as_deref())
+}
+
+fn calibration_table(out: &mut String, cal: &Calibration) {
     let _ = writeln!(
         out,
-        "{:<10} {:>3} {:>10} {:>10} {:>10} {:>10}  parameters",
-        "form", "p", "AIC", "AICc", "BIC", "LOO-CV"
+        "laws calibrated on final depths, model error in {} (chosen by {}):",
+        cal.forms
+            .iter()
+            .find_map(|f| f.fit.as_ref().ok())
+            .map_or("ln-depth", |f| f.error_form.label()),
+        cal.rule.label()
     );
-    for (i, s) in r.comparison.scores.iter().enumerate() {
-        let mark = if Some(i) == r.comparison.recommended { "*" } else { " " };
-        match &s.fit {
-            Ok(f) => {
-                let params = f
+    let _ = writeln!(
+        out,
+        "{:<10} {:>3} {:>22} {:>9} {:>9} {:>9} {:>7}  parameters",
+        "form", "p", "model error tau (95%)", "AICc", "BIC", "LOO elpd", "weight"
+    );
+    for (i, f) in cal.forms.iter().enumerate() {
+        let mark = if Some(i) == cal.chosen { "*" } else { " " };
+        match &f.fit {
+            Ok(fit) => {
+                let tau = fit.model_error.first().map_or("-".into(), |m| {
+                    format!("{:.4} [{:.4}, {:.4}]", m.tau, m.interval.0, m.interval.1)
+                });
+                let params = fit
+                    .law
                     .names
                     .iter()
-                    .zip(&f.parameters)
-                    .zip(&f.intervals)
+                    .zip(&fit.law.parameters)
+                    .zip(&fit.law.intervals)
                     .map(|((n, v), (lo, hi))| format!("{n} = {v:.5} [{lo:.5}, {hi:.5}]"))
                     .collect::<Vec<_>>()
                     .join(", ");
                 let _ = writeln!(
                     out,
-                    "{mark}{:<9} {:>3} {:>10.2} {:>10.2} {:>10.2} {:>10.3}  {params}",
-                    s.form.label(),
-                    f.p(),
-                    f.aic(),
-                    f.aicc(),
-                    f.bic(),
-                    f.loo
+                    "{mark}{:<9} {:>3} {:>22} {:>9.2} {:>9.2} {:>9.2} {:>6.0}%  {params}",
+                    f.form.label(),
+                    fit.law.p(),
+                    tau,
+                    fit.aicc(),
+                    fit.bic(),
+                    f.elpd_loo,
+                    100.0 * cal.weights[i]
                 );
             }
             Err(e) => {
                 let _ = writeln!(
                     out,
                     "{mark}{:<9} {:>3} not fitted: {e}",
-                    s.form.label(),
-                    s.form.parameters()
+                    f.form.label(),
+                    f.form.parameters()
                 );
             }
         }
     }
-    let _ = writeln!(out, "recommended: {}", r.comparison.reason);
+    if let Some(best) = cal.best() {
+        for m in best.model_error.iter().skip(1) {
+            let _ = writeln!(
+                out,
+                "model error of the {} shots ({}): {:.4} [{:.4}, {:.4}]",
+                m.source.label(),
+                m.shots,
+                m.tau,
+                m.interval.0,
+                m.interval.1
+            );
+        }
+        for (src, c) in &best.offsets {
+            let _ = writeln!(
+                out,
+                "{} b0 sits at {:.3}x the law's (ln offset {:+.4} +- {:.4})",
+                src.label(),
+                c.value.exp(),
+                c.value,
+                c.se
+            );
+        }
+        if let Some(a) = best.a0_factor {
+            let _ = writeln!(out, "A0 fitted: {:.4} +- {:.4} times the A0 law", a.value, a.se);
+        }
+        for w in &best.law.warnings {
+            let _ = writeln!(out, "note: {w}");
+        }
+    }
+    let _ = writeln!(out, "chosen: {}", cal.reason);
 }
 
-fn forms(args: &LawArgs) -> Result<Vec<LawForm>> {
-    match &args.forms {
-        None => Ok(DEFAULT_FORMS.to_vec()),
-        Some(list) => list
+/// The artifact of the calibrated law `fit`.
+fn calibrated_artifact(
+    name: &str,
+    r: &Refit,
+    cal: &Calibration,
+    fit: &penfit::fit::DepthLawFit,
+    a0: &str,
+    data: &Dataset,
+) -> Result<Artifact> {
+    let a0_label = match fit.a0_factor {
+        Some(f) => {
+            let law = A0Law::parse(a0).map_err(|e| anyhow!("--a0: {e}"))?;
+            let base = law.a0(&r.target)?.ok_or_else(|| anyhow!("the target has no A0"))?;
+            format!("{}", base * f.value)
+        }
+        None => a0.to_string(),
+    };
+    let mut artifact = Artifact::new(
+        name,
+        &fit.law,
+        &r.comparison,
+        &r.points,
+        &r.target,
+        &a0_label,
+        &data.files,
+    );
+    artifact.recommended_reason = cal.reason.clone();
+    artifact.selection = cal
+        .forms
+        .iter()
+        .map(|f| match &f.fit {
+            Ok(x) => penfit::fit::artifact::ArtifactScore {
+                form: f.form.label(),
+                aic: None,
+                aicc: x.aicc().is_finite().then(|| x.aicc()),
+                bic: x.bic().is_finite().then(|| x.bic()),
+                loo: f.elpd_loo.is_finite().then_some(f.elpd_loo),
+                error: None,
+            },
+            Err(e) => penfit::fit::artifact::ArtifactScore {
+                form: f.form.label(),
+                aic: None,
+                aicc: None,
+                bic: None,
+                loo: None,
+                error: Some(e.clone()),
+            },
+        })
+        .collect();
+    let sources: Vec<_> = fit
+        .model_error
+        .iter()
+        .map(|m| penfit::fit::artifact::ArtifactSourceError {
+            source: m.source.label().into(),
+            shots: m.shots,
+            tau: m.tau,
+            interval: [m.interval.0, m.interval.1],
+        })
+        .collect();
+    let reference = fit
+        .model_error
+        .first()
+        .ok_or_else(|| anyhow!("the fit has no model error"))?;
+    artifact.model_error = Some(penfit::fit::artifact::ArtifactModelError {
+        form: fit.error_form.label().into(),
+        source: reference.source.label().into(),
+        tau: reference.tau,
+        sources,
+        offsets: fit
+            .offsets
             .iter()
-            .map(|f| LawForm::parse(f).map_err(anyhow::Error::msg))
+            .map(|(s, c)| penfit::fit::artifact::ArtifactOffset {
+                source: s.label().into(),
+                value: c.value,
+                se: c.se,
+            })
             .collect(),
-    }
+        selection_rule: cal.rule.label().into(),
+    });
+    Ok(artifact)
 }
 
 /// Runs the chain, prints it, saves the artifact; returns the report text.
 fn law(args: &LawArgs, data: &Dataset) -> Result<(Refit, String, Option<PathBuf>)> {
     let opts = options(&args.common)?;
-    let r = refit(data, args.target.as_deref(), &opts, &forms(args)?).map_err(anyhow::Error::msg)?;
+    let forms = forms(args)?;
+    let r = refit(data, args.target.as_deref(), &opts, &forms).map_err(anyhow::Error::msg)?;
+    let (depth_opts, rule) = depth_options(&args.depth, opts.level)?;
+    let shots: Vec<_> = data
+        .shots
+        .iter()
+        .filter(|s| s.target.name().eq_ignore_ascii_case(r.target.name()))
+        .collect();
+    let (obs, skipped) = observations(&shots, &r.shots, opts.a0);
+    let cal = calibrate(&obs, &forms, &depth_opts, rule);
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -232,22 +443,20 @@ fn law(args: &LawArgs, data: &Dataset) -> Result<(Refit, String, Option<PathBuf>
     for (id, why) in &r.failures {
         let _ = writeln!(out, "not fitted: {id}: {why}");
     }
+    for (id, why) in &skipped {
+        let _ = writeln!(out, "not in the law: {id}: {why}");
+    }
     let _ = writeln!(out);
-    law_table(&mut out, &r);
+    calibration_table(&mut out, &cal);
     let chosen = match &args.save {
         Some(f) => {
             let form = LawForm::parse(f).map_err(anyhow::Error::msg)?;
-            r.comparison
-                .scores
-                .iter()
-                .find(|s| s.form == form)
-                .and_then(|s| s.fit.as_ref().ok())
+            cal.get(form)
                 .ok_or_else(|| anyhow!("--save {f}: that form was not fitted"))?
         }
-        None => r
-            .comparison
+        None => cal
             .best()
-            .ok_or_else(|| anyhow!("no law form could be fitted: {}", r.comparison.reason))?,
+            .ok_or_else(|| anyhow!("no law form could be fitted: {}", cal.reason))?,
     };
     // Where the target's published laws fall relative to the fitted band.
     let published: Vec<_> = LawLibrary::shipped()
@@ -255,19 +464,19 @@ fn law(args: &LawArgs, data: &Dataset) -> Result<(Refit, String, Option<PathBuf>
         .filter(|l| l.target.as_deref() == Some(r.target.name()))
         .cloned()
         .collect();
-    let mut speeds: Vec<f64> = r.points.iter().map(|p| p.v0).collect();
+    let mut speeds: Vec<f64> = obs.iter().map(|p| p.v0).collect();
     speeds.sort_by(f64::total_cmp);
     speeds.dedup();
     for law in &published {
-        let checks = check_against(chosen, &law.law, &speeds);
+        let checks = check_against(&chosen.law, &law.law, &speeds);
         let inside = checks.iter().filter(|c| c.inside()).count();
         let _ = writeln!(
             out,
-            "\n{} ({}) against the fitted {} band ({:.0}%): inside at {inside} of {} speeds",
+            "\n{} ({}) against the fitted {} confidence band of b0 ({:.0}%): inside at {inside} of {} speeds",
             law.name,
             law.source,
-            chosen.form.label(),
-            chosen.level * 100.0,
+            chosen.law.form.label(),
+            chosen.law.level * 100.0,
             checks.len()
         );
         for c in &checks {
@@ -293,15 +502,7 @@ fn law(args: &LawArgs, data: &Dataset) -> Result<(Refit, String, Option<PathBuf>
         None
     } else {
         let name = args.name.clone().unwrap_or_else(|| format!("{}-b0", r.target.name()));
-        let artifact = Artifact::new(
-            &name,
-            chosen,
-            &r.comparison,
-            &r.points,
-            &r.target,
-            &args.common.a0,
-            &data.files,
-        );
+        let artifact = calibrated_artifact(&name, &r, &cal, chosen, &args.common.a0, data)?;
         Some(artifact.save(&args.fits, args.force).map_err(anyhow::Error::msg)?)
     };
     Ok((r, out, saved))

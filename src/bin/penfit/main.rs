@@ -7,6 +7,7 @@ mod predict;
 mod progress;
 mod report;
 mod sph;
+mod validate;
 
 use std::process::ExitCode;
 
@@ -38,6 +39,8 @@ enum Command {
     Mc(mc::Args),
     /// The main job: refit, choose the law, Monte Carlo, report (HTML and Markdown) on the shipped data.
     Report(report::Args),
+    /// Leave-one-group-out validation: coverage, PIT, interval score, bias and RMSE of held-out shots.
+    Validate(validate::Args),
     /// Simulate a penetration with SPH (axisymmetric target, rigid flat nose).
     #[command(subcommand)]
     Sph(sph::Command),
@@ -75,6 +78,7 @@ fn main() -> ExitCode {
         Command::Mc(args) => mc::run(args).map(|()| 0),
         Command::Report(args) => report::run(args).map(|()| 0),
         Command::Sph(command) => sph::run(command).map(|()| 0),
+        Command::Validate(args) => validate::run(args).map(|()| 0),
     };
     match result {
         Ok(code) => ExitCode::from(code),

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::{anyhow, bail, Result};
 use penfit::b0::LawLibrary;
 use penfit::fit::artifact::{artifact_path, Artifact};
-use penfit::mc::{propagate, sobol_depth, Dist, LawDraw, McInputs, McOptions, McResult};
+use penfit::mc::{propagate, sobol_depth, BandKind, Dist, LawDraw, McInputs, McOptions, McResult, ModelErrorDraw};
 use penfit::nose::Nose;
 use penfit::scene_spec::parse_speeds;
 use penfit::units::{parse_quantity, Quantity};
@@ -52,6 +52,10 @@ pub struct Args {
     /// Yield stress (default: the preset's).
     #[arg(long)]
     yield_stress: Option<String>,
+    /// Band: prediction (the next shot: coefficients, input scatter and the
+    /// fit's model error) or confidence (the mean law: coefficients only).
+    #[arg(long, default_value = "prediction")]
+    band: String,
     /// b0 law: a name, a number, or a saved fit (fit:NAME or a .toml path) whose
     /// coefficients are drawn from its covariance.
     #[arg(long)]
@@ -131,7 +135,11 @@ pub fn build(args: &Args) -> Result<(McInputs, McOptions)> {
         nose: Nose::parse(&args.nose, diameter.mean()).map_err(|e| anyhow!("--nose: {e}"))?,
         a0: A0Law::parse(&args.a0).map_err(|e| anyhow!("--a0: {e}"))?,
         law,
+        model_error: ModelErrorDraw::None,
     };
+    let band =
+        BandKind::parse(&args.band).ok_or_else(|| anyhow!("--band '{}' is not prediction or confidence", args.band))?;
+    let inputs = inputs.for_band(band).map_err(|e| anyhow!("--b0 {}: {e}", args.b0))?;
     let mut options = McOptions {
         samples: args.samples,
         seed: args.seed,
