@@ -25,7 +25,7 @@ fn refit_writes_an_artifact_and_a_report_and_never_overwrites_silently() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
-        text.contains("target aluminium-1: 9 shot(s) fitted") && text.contains("recommended:"),
+        text.contains("target aluminium-1: 9 shot(s) fitted") && text.contains("chosen:"),
         "{text}"
     );
     let artifact = fits.join("aluminium-1-b0.toml");
@@ -110,4 +110,178 @@ fn bad_data_stop_the_fit_with_the_problems_listed() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("negative_mass.csv: row 3, column 'mass_g'"), "{err}");
+}
+
+/// forrestal-ogival-1 (440 m/s, 44 mm) lies beyond the strength term's reach:
+/// a clear message with the strength-only depth, and the other 20 shots fit.
+#[test]
+fn an_unreachable_experiment_is_named_with_its_strength_only_depth() {
+    let out = common::penfit()
+        .args(["fit", "shots"])
+        .arg(common::repo("data/forrestal1988/shots.csv"))
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        text.lines().filter(|l| l.starts_with("forrestal-")).count(),
+        20,
+        "{text}"
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("forrestal-ogival-1")
+            && err.contains("44.0 mm cannot be reached with any b0 >= 0")
+            && err.contains("35.5 mm"),
+        "{err}"
+    );
+    assert!(!err.contains("optimiser"), "{err}");
+}
+
+/// fit law on final depths saves a law with its model error; mc draws it for
+/// a prediction band, which is wider than the confidence band.
+#[test]
+fn a_law_calibrated_on_experiments_carries_its_model_error_into_mc() {
+    let dir = tempfile::tempdir().unwrap();
+    let fits = dir.path().join("fits");
+    let out = common::penfit()
+        .args(["fit", "law"])
+        .arg(common::repo("data/forrestal1988/shots.csv"))
+        .args(["--target", "aluminium-1", "--name", "forrestal", "--fits"])
+        .arg(&fits)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("model error in ln-depth") && text.contains("chosen: linear"),
+        "{text}"
+    );
+    let saved = std::fs::read_to_string(fits.join("forrestal.toml")).unwrap();
+    assert!(
+        saved.contains("[model_error]") && saved.contains("form = \"ln-depth\""),
+        "{saved}"
+    );
+    let band = |kind: &str| {
+        let out = common::penfit()
+            .args([
+                "mc",
+                "--target",
+                "aluminium-1",
+                "--speeds",
+                "1km/s",
+                "--mass",
+                "23.7g",
+                "--diameter",
+                "7.1mm",
+            ])
+            .args([
+                "--nose",
+                "cone:18.352deg",
+                "--friction",
+                "0.1",
+                "--samples",
+                "20000",
+                "--json",
+                "--band",
+                kind,
+            ])
+            .args(["--b0", "fit:forrestal", "--fits"])
+            .arg(&fits)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let d = &v["bands"][0]["depth_mm"];
+        (d[0]["value"].as_f64().unwrap(), d[2]["value"].as_f64().unwrap())
+    };
+    let (cl, ch) = band("confidence");
+    let (pl, ph) = band("prediction");
+    assert!(pl < cl && ch < ph, "confidence [{cl}, {ch}] prediction [{pl}, {ph}]");
+    // The prediction half-width holds tau = 0.035: at least 1.96 x 3.5% of the depth.
+    assert!((ph - pl) / (ph + pl) > 1.959 * 0.0353 * 0.95, "[{pl}, {ph}]");
+    let bad = common::penfit()
+        .args([
+            "mc",
+            "--target",
+            "aluminium-1",
+            "--speeds",
+            "1km/s",
+            "--mass",
+            "23.7g",
+            "--diameter",
+            "7.1mm",
+        ])
+        .args(["--b0", "fit:forrestal", "--band", "wide", "--fits"])
+        .arg(&fits)
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--band 'wide' is not prediction or confidence"));
+    // A tampered model error is refused, naming the file.
+    let tampered = saved.replace("form = \"ln-depth\"", "form = \"ln-speed\"");
+    std::fs::write(fits.join("tampered.toml"), tampered).unwrap();
+    let out = common::penfit()
+        .args([
+            "mc",
+            "--target",
+            "aluminium-1",
+            "--speeds",
+            "1km/s",
+            "--mass",
+            "23.7g",
+            "--diameter",
+            "7.1mm",
+        ])
+        .args(["--b0", "fit:tampered", "--fits"])
+        .arg(&fits)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("tampered.toml") && err.contains("'ln-speed' is not ln-depth or ln-b0"),
+        "{err}"
+    );
+}
+
+#[test]
+fn validate_prints_json_with_its_scores() {
+    let out = common::penfit()
+        .arg("validate")
+        .arg(common::repo("data/forrestal1988/shots.csv"))
+        .args(["--by", "nose", "--json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["n"], 21);
+    for level in ["0.5", "0.8", "0.95"] {
+        let c = v["coverage"][level].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&c), "{level}: {c}");
+    }
+    assert!((v["coverage"]["0.95"].as_f64().unwrap() * 21.0).round() >= 19.0);
+    for key in ["median_relative_half_width", "interval_score", "bias_mm", "rmse_mm"] {
+        assert!(v[key].as_f64().unwrap().is_finite(), "{key}");
+    }
+    for (flag, value, message) in [
+        ("--by", "barrel", "--by 'barrel' is not shot, nose, source or target"),
+        ("--rule", "eyeball", "--rule 'eyeball' is not loo"),
+        (
+            "--model-error",
+            "ln-speed",
+            "--model-error 'ln-speed' is not ln-depth or ln-b0",
+        ),
+        ("--held-source", "oracle", "--held-source 'oracle' is not sph"),
+    ] {
+        let out = common::penfit()
+            .arg("validate")
+            .arg(common::repo("data/forrestal1988/shots.csv"))
+            .args([flag, value])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{flag}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(message), "{flag}: {err}");
+    }
 }

@@ -70,20 +70,30 @@ fn the_tau_interval_brackets_the_estimate_where_the_profile_rises_by_the_chi2_qu
     let fit = fit_random_effects(&model, &obs, &[1.0, 0.0], Likelihood::Reml).unwrap();
     let (lo, hi) = tau_interval(&model, &obs, &fit, 0, 0.95).unwrap();
     assert!(lo < fit.tau[0] && fit.tau[0] < hi, "{lo} < {} < {hi}", fit.tau[0]);
-    // At each end -2 l is 3.8415 above its minimum.
+    // At each end the REML -2 l (computed here by generalised least squares)
+    // is 3.8415 above its value at the estimate.
+    let m2l = |tau: f64| {
+        let n = obs.y.len();
+        let x = DMatrix::from_fn(n, 2, |i, j| {
+            if j == 0 {
+                1.0
+            } else {
+                r["data"][i]["x"].as_f64().unwrap()
+            }
+        });
+        let w: Vec<f64> = obs.known_variance.iter().map(|v| 1.0 / (v + tau * tau)).collect();
+        let xtwx = DMatrix::from_fn(2, 2, |a, b| (0..n).map(|i| w[i] * x[(i, a)] * x[(i, b)]).sum::<f64>());
+        let xtwy = nalgebra::DVector::from_fn(2, |a, _| (0..n).map(|i| w[i] * x[(i, a)] * obs.y[i]).sum::<f64>());
+        let beta = xtwx.clone().lu().solve(&xtwy).unwrap();
+        let chi2: f64 = (0..n)
+            .map(|i| w[i] * (obs.y[i] - beta[0] - beta[1] * x[(i, 1)]).powi(2))
+            .sum();
+        -w.iter().map(|x| x.ln()).sum::<f64>() + chi2 + xtwx.determinant().ln()
+    };
+    let at_hat = m2l(fit.tau[0]);
     for end in [lo, hi] {
-        let mut o = obs.clone();
-        // Fixing tau: known variances raised by tau^2 and a tau of 0.
-        o.known_variance.iter_mut().for_each(|v| *v += end * end);
-        let at = {
-            let f = fit_random_effects(&model, &o, &fit.theta, Likelihood::Reml).unwrap();
-            assert_eq!(f.tau[0], 0.0, "with tau inside the known variances the excess is 0");
-            f.log_likelihood
-        };
-        let rise = 2.0 * (fit.log_likelihood - at);
-        if end > 0.0 {
-            assert!((rise - 3.841459).abs() < 1e-3, "end {end}: rise {rise}");
-        }
+        let rise = m2l(end) - at_hat;
+        assert!((rise - 3.841459).abs() < 1e-4, "end {end}: rise {rise}");
     }
 }
 
@@ -111,4 +121,111 @@ fn too_few_observations_are_an_error_not_a_fake_interval() {
     };
     let e = fit_random_effects(&model, &obs, &[0.0, 0.0], Likelihood::Reml).unwrap_err();
     assert!(e.to_string().contains("are needed, got 2"), "{e}");
+}
+
+use penfit::data::Source;
+use penfit::fit::{fit_depth_law, DepthLawOptions, DepthObservation, LawForm};
+use rand::{Rng, SeedableRng};
+use rand_distr::{Distribution, StandardNormal};
+
+/// A flat 3.6 g, 6.4 mm projectile into aluminium-1 (Bishop A0 Y0 = 1.4535 GPa,
+/// docs/physics.md), at `v0`, with depth `depth`.
+fn flat_al1(id: usize, v0: f64, depth: f64, sd_rel: f64) -> DepthObservation {
+    let area = std::f64::consts::PI * 0.0064f64.powi(2) / 4.0;
+    DepthObservation {
+        shot_id: format!("s{id}"),
+        source: Source::Synthetic,
+        nose: "flat".into(),
+        target: "aluminium-1".into(),
+        v0,
+        mass: 3.6e-3,
+        strength_force: area * 1.4535e9,
+        inertia_per_b0: area * 2710.0,
+        depth,
+        depth_sd: depth * sd_rel,
+        derived: false,
+    }
+}
+
+/// Shaw's linear law for aluminium-1 (docs/physics.md): b0 = -0.1971 v + 1.2854, v in km/s.
+fn shaw_linear(v0: f64) -> f64 {
+    -0.1971 * v0 / 1e3 + 1.2854
+}
+
+/// Draws a shot from the linear law with model error `tau` in ln Lf and a
+/// measurement error of `sd_rel`.
+fn draw(rng: &mut impl Rng, id: usize, v0: f64, tau: f64, sd_rel: f64) -> DepthObservation {
+    let mut o = flat_al1(id, v0, 1.0, sd_rel);
+    let (ln_l, _) = o.ln_depth_and_slope(shaw_linear(v0), 0.0);
+    let z: f64 = StandardNormal.sample(rng);
+    let e: f64 = StandardNormal.sample(rng);
+    o.depth = (ln_l + tau * z + sd_rel * e).exp();
+    o.depth_sd = o.depth * sd_rel;
+    o
+}
+
+/// 1000 seeded replicates of 20 shots with a known model error of 0.05 in
+/// ln Lf: the 95% prediction bands of new shots cover 93-97% of them, and
+/// tau is recovered within 10% on average.
+#[test]
+fn prediction_bands_hold_their_coverage_and_tau_is_recovered() {
+    let (tau, sd_rel, reps, fresh) = (0.05, 0.005, 1000, 5);
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(20120322);
+    let (mut inside, mut total, mut tau_sum) = (0usize, 0usize, 0.0);
+    for _ in 0..reps {
+        let shots: Vec<_> = (0..20)
+            .map(|i| draw(&mut rng, i, 500.0 + 2000.0 * i as f64 / 19.0, tau, sd_rel))
+            .collect();
+        let fit = fit_depth_law(&shots, LawForm::Polynomial(1), &DepthLawOptions::default()).unwrap();
+        tau_sum += fit.model_error[0].tau;
+        for k in 0..fresh {
+            let v0 = rng.random_range(500.0..2500.0);
+            let o = draw(&mut rng, 100 + k, v0, tau, sd_rel);
+            let (lo, hi) = fit.predict(&o).unwrap().band(0.95, true);
+            inside += usize::from(o.depth >= lo && o.depth <= hi);
+            total += 1;
+        }
+    }
+    let coverage = inside as f64 / total as f64;
+    assert!((0.93..=0.97).contains(&coverage), "coverage {coverage}");
+    let mean_tau = tau_sum / reps as f64;
+    assert!((mean_tau / tau - 1.0).abs() <= 0.10, "mean tau {mean_tau}");
+}
+
+#[test]
+fn a_confidence_band_is_narrower_than_the_prediction_band_and_both_contain_the_median() {
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(7);
+    let shots: Vec<_> = (0..12)
+        .map(|i| draw(&mut rng, i, 500.0 + 150.0 * i as f64, 0.05, 0.005))
+        .collect();
+    let fit = fit_depth_law(&shots, LawForm::Polynomial(1), &DepthLawOptions::default()).unwrap();
+    let p = fit.predict(&flat_al1(99, 1000.0, 0.02, 0.005)).unwrap();
+    let (cl, ch) = p.band(0.95, false);
+    let (pl, ph) = p.band(0.95, true);
+    assert!(pl < cl && cl < p.median && p.median < ch && ch < ph);
+    // The prediction sd holds tau: sqrt(conf^2 + tau^2 + own^2).
+    let tau = fit.model_error[0].tau;
+    let want = (p.sd_confidence.powi(2) + tau * tau + 0.005f64.powi(2)).sqrt();
+    assert!((p.sd_prediction / want - 1.0).abs() < 1e-12);
+    // A PIT value at the median is one half.
+    assert!((p.cdf(p.median) - 0.5).abs() < 1e-12);
+}
+
+#[test]
+fn an_unreachable_depth_is_left_out_of_the_law_with_a_warning() {
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(11);
+    let mut shots: Vec<_> = (0..8)
+        .map(|i| draw(&mut rng, i, 500.0 + 200.0 * i as f64, 0.03, 0.005))
+        .collect();
+    let mut deep = flat_al1(50, 600.0, 1.0, 0.005);
+    deep.depth = deep.strength_only_depth() * 1.2;
+    shots.push(deep);
+    let fit = fit_depth_law(&shots, LawForm::Constant, &DepthLawOptions::default()).unwrap();
+    assert_eq!(fit.observations.len(), 8);
+    assert_eq!(fit.unreachable.len(), 1);
+    assert!(fit
+        .law
+        .warnings
+        .iter()
+        .any(|w| w.contains("s50") && w.contains("no b0 >= 0")));
 }

@@ -219,3 +219,67 @@ fn sobol_indices_of_the_ishigami_function() {
     // The ignored input: exactly zero effect.
     assert_eq!((idx[3].first, idx[3].total), (0.0, 0.0));
 }
+
+/// The model error's draw: with every input and the law fixed, Lf is the
+/// nominal depth times exp(tau z), so its 2.5 and 97.5 percentiles are the
+/// nominal times exp(-+1.959964 tau), within their stated MC errors.
+#[test]
+fn the_model_error_spreads_lf_as_a_lognormal_factor() {
+    use penfit::mc::ModelErrorDraw;
+    let law = LawDraw::Fixed(LawLibrary::shipped().resolve("quartic", Some("aluminium-1")).unwrap());
+    let mut i = inputs(law, Dist::Fixed(0.0));
+    i.speeds = vec![1000.0];
+    let nominal = propagate(
+        &i,
+        &McOptions {
+            samples: 4096,
+            ..Default::default()
+        },
+        &|_, _| {},
+    )
+    .unwrap()
+    .bands[0]
+        .depth_nominal;
+    for draw in [ModelErrorDraw::LnDepth(0.1), ModelErrorDraw::LnB0(0.3)] {
+        i.model_error = draw;
+        let o = McOptions {
+            samples: 200_000,
+            percentiles: vec![2.5, 50.0, 97.5],
+            ..Default::default()
+        };
+        let b = &propagate(&i, &o, &|_, _| {}).unwrap().bands[0];
+        let want: Vec<f64> = match draw {
+            ModelErrorDraw::LnDepth(t) => [-1.959964, 0.0, 1.959964]
+                .iter()
+                .map(|z| nominal * (z * t).exp())
+                .collect(),
+            _ => {
+                // Lf falls as b0 rises, so the upper b0 quantile gives the lower
+                // Lf edge. Shaw's quartic at 1 km/s (docs/physics.md):
+                // 0.0019 - 0.0373 + 0.2860 - 1.0059 + 1.8603 = 1.1050.
+                let (t, b0) = (draw.tau(), 0.0019 - 0.0373 + 0.2860 - 1.0059 + 1.8603);
+                let area = std::f64::consts::PI * 6.4e-3f64.powi(2) / 4.0;
+                let target = TargetLibrary::shipped().get("aluminium-1").unwrap().clone();
+                let f0 = area * A0Law::Bishop.strength(&target).unwrap();
+                [1.959964, 0.0, -1.959964]
+                    .iter()
+                    .map(|z: &f64| {
+                        let k = area * target.density() * b0 * (z * t).exp();
+                        penfit::solver::closed_form_depth(3.6e-3, 1000.0, f0, k).unwrap()
+                    })
+                    .collect()
+            }
+        };
+        for (e, w) in b.depth.iter().zip(&want) {
+            assert!(
+                (e.value - w).abs() <= 4.0 * e.mc_se + 1e-9,
+                "{draw:?} p{}: {} vs {w} (mc se {})",
+                e.percentile,
+                e.value,
+                e.mc_se
+            );
+        }
+        // The delta method carries the model error too.
+        assert!(b.delta_agrees, "{draw:?}: delta sd {} vs MC {}", b.delta_sd, b.depth_sd);
+    }
+}

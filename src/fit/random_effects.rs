@@ -351,7 +351,8 @@ pub fn fit_random_effects(
                 .map_err(|e| FitError::Optimiser(e.to_string()))?;
             let best = result.state.get_best_param().copied().unwrap_or(0.0);
             let best_cost = result.state.get_best_cost();
-            if at_zero <= best_cost || !best_cost.is_finite() {
+            // A tau that lowers -2 l by less than rounding is no better than 0.
+            if at_zero <= best_cost + 1e-9 * (1.0 + at_zero.abs()) || !best_cost.is_finite() {
                 tau[g] = 0.0;
                 theta = start_theta;
             } else {

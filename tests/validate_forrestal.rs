@@ -1,0 +1,77 @@
+//! Leave-one-nose-out validation on the Forrestal, Okajima & Luk (1988)
+//! experiments shipped in data/forrestal1988 (Shaw 2012, Tables 6-8): the law
+//! is calibrated on two noses and predicts the third.
+
+mod common;
+
+use penfit::data::{load, LoadOptions};
+use penfit::fit::validate::{validate, GroupBy};
+use penfit::fit::{observations, DepthLawOptions, SelectionRule, DEFAULT_FORMS};
+use penfit::A0Law;
+
+fn forrestal() -> Vec<penfit::fit::DepthObservation> {
+    let (d, _) = load(&[common::repo("data/forrestal1988/shots.csv")], &LoadOptions::default()).unwrap();
+    let shots: Vec<_> = d.shots.iter().collect();
+    let (obs, skipped) = observations(&shots, &[], A0Law::Bishop);
+    assert!(skipped.is_empty(), "{skipped:?}");
+    assert_eq!(obs.len(), 21);
+    obs
+}
+
+/// docs/validation.md, "Calibration against experiments": 19 of 21 inside the
+/// 95% prediction band (at least 19 asked), a median relative half-width of
+/// 8.3% (at most 15% asked), RMSE 7.43 mm (the paper's model: 5.9 mm).
+#[test]
+fn leave_one_nose_out_holds_its_coverage_and_sharpness() {
+    let v = validate(
+        &forrestal(),
+        GroupBy::Nose,
+        &DEFAULT_FORMS,
+        &DepthLawOptions::default(),
+        SelectionRule::Loo,
+    )
+    .unwrap();
+    assert_eq!(v.n, 21);
+    let inside95 = (v.coverage["0.95"] * 21.0).round() as usize;
+    assert!(inside95 >= 19, "{inside95} of 21");
+    assert!(v.median_relative_half_width <= 0.15, "{}", v.median_relative_half_width);
+    assert!(
+        (v.median_relative_half_width - 0.083).abs() < 0.001,
+        "{}",
+        v.median_relative_half_width
+    );
+    assert!((v.rmse_mm - 7.43).abs() < 0.01, "rmse {}", v.rmse_mm);
+    assert_eq!(v.folds.len(), 3);
+    // The unreachable ogive (44 mm where b0 = 0 gives 35.5 mm) is still scored.
+    let ogive1 = v.shots.iter().find(|s| s.shot_id == "forrestal-ogival-1").unwrap();
+    assert!(ogive1.pit > 0.99);
+    assert_eq!(v.pit_histogram.iter().sum::<usize>(), 21);
+}
+
+#[test]
+fn leave_one_shot_out_covers_at_least_nineteen_of_twenty_one() {
+    let v = validate(
+        &forrestal(),
+        GroupBy::Shot,
+        &DEFAULT_FORMS,
+        &DepthLawOptions::default(),
+        SelectionRule::Loo,
+    )
+    .unwrap();
+    assert_eq!(v.folds.len(), 21);
+    assert!((v.coverage["0.95"] * 21.0).round() as usize >= 19, "{:?}", v.coverage);
+}
+
+#[test]
+fn one_group_cannot_be_validated() {
+    let obs: Vec<_> = forrestal().into_iter().filter(|o| o.nose == "hemisphere").collect();
+    let e = validate(
+        &obs,
+        GroupBy::Nose,
+        &DEFAULT_FORMS,
+        &DepthLawOptions::default(),
+        SelectionRule::Loo,
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("at least two groups; the data hold 1"), "{e}");
+}
