@@ -7,7 +7,9 @@ use std::hint::black_box;
 use criterion::{criterion_group, criterion_main, Criterion};
 use penfit::data::{load, LoadOptions, Source};
 use penfit::fit::validate::{validate, GroupBy};
-use penfit::fit::{fit_depth_law, observations, DepthLawOptions, DepthObservation, LawForm, SelectionRule, DEFAULT_FORMS};
+use penfit::fit::{
+    fit_depth_law, observations, DepthLawOptions, DepthObservation, LawForm, SelectionRule, DEFAULT_FORMS,
+};
 use penfit::A0Law;
 
 /// Twenty flat-nose shots into aluminium-1 on Shaw's linear law, with a 4%
@@ -44,14 +46,19 @@ fn benches(c: &mut Criterion) {
     c.bench_function("linear law with model error (REML, tau interval), 20 shots", |b| {
         b.iter(|| black_box(fit_depth_law(&shots, LawForm::Polynomial(1), &options).unwrap()))
     });
-    let (d, _) = load(&[std::path::PathBuf::from("data/forrestal1988/shots.csv")], &LoadOptions::default()).unwrap();
+    let (d, _) = load(
+        &[std::path::PathBuf::from("data/forrestal1988/shots.csv")],
+        &LoadOptions::default(),
+    )
+    .unwrap();
     let all: Vec<_> = d.shots.iter().collect();
     let (obs, _) = observations(&all, &[], A0Law::Bishop);
     let mut g = c.benchmark_group("validate");
     g.sample_size(10);
-    g.bench_function("leave-one-nose-out, Forrestal 21 shots, six forms, LOO selection", |b| {
-        b.iter(|| black_box(validate(&obs, GroupBy::Nose, &DEFAULT_FORMS, &options, SelectionRule::Loo).unwrap()))
-    });
+    g.bench_function(
+        "leave-one-nose-out, Forrestal 21 shots, six forms, LOO selection",
+        |b| b.iter(|| black_box(validate(&obs, GroupBy::Nose, &DEFAULT_FORMS, &options, SelectionRule::Loo).unwrap())),
+    );
     g.finish();
 }
 

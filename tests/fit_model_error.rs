@@ -129,7 +129,7 @@ use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, StandardNormal};
 
 /// A flat 3.6 g, 6.4 mm projectile into aluminium-1 (Bishop A0 Y0 = 1.4535 GPa,
-/// docs/physics.md), at `v0`, with depth `depth`.
+/// Shaw 2012 Table 2), at `v0`, with depth `depth`.
 fn flat_al1(id: usize, v0: f64, depth: f64, sd_rel: f64) -> DepthObservation {
     let area = std::f64::consts::PI * 0.0064f64.powi(2) / 4.0;
     DepthObservation {
@@ -147,7 +147,7 @@ fn flat_al1(id: usize, v0: f64, depth: f64, sd_rel: f64) -> DepthObservation {
     }
 }
 
-/// Shaw's linear law for aluminium-1 (docs/physics.md): b0 = -0.1971 v + 1.2854, v in km/s.
+/// Shaw's linear law for aluminium-1 (Shaw 2012, section 4): b0 = -0.1971 v + 1.2854, v in km/s.
 fn shaw_linear(v0: f64) -> f64 {
     -0.1971 * v0 / 1e3 + 1.2854
 }

@@ -255,7 +255,7 @@ fn the_model_error_spreads_lf_as_a_lognormal_factor() {
                 .collect(),
             _ => {
                 // Lf falls as b0 rises, so the upper b0 quantile gives the lower
-                // Lf edge. Shaw's quartic at 1 km/s (docs/physics.md):
+                // Lf edge. Shaw's quartic at 1 km/s (Shaw 2012, eq. 19):
                 // 0.0019 - 0.0373 + 0.2860 - 1.0059 + 1.8603 = 1.1050.
                 let (t, b0) = (draw.tau(), 0.0019 - 0.0373 + 0.2860 - 1.0059 + 1.8603);
                 let area = std::f64::consts::PI * 6.4e-3f64.powi(2) / 4.0;

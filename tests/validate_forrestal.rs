@@ -75,3 +75,45 @@ fn one_group_cannot_be_validated() {
     .unwrap_err();
     assert!(e.to_string().contains("at least two groups; the data hold 1"), "{e}");
 }
+
+/// With Shaw's flat-nose SPH shots (data/shaw2012, aluminium-1) always in the
+/// training data as a second source with its own model error and b0 offset,
+/// and the linear law: 20 of 21 inside the 95% band, half-width 8.6%, RMSE
+/// 5.92 mm, against 5.97 mm for the paper's model on the same shots
+/// (the reference depths of Shaw 2012 Tables 6-8 in tests/reference_tables.rs).
+#[test]
+fn with_the_sph_shots_as_a_second_source_the_rmse_meets_the_papers_model() {
+    use penfit::data::Source;
+    use penfit::fit::validate::validate_held;
+    use penfit::fit::LawForm;
+    let files = [
+        common::repo("data/forrestal1988/shots.csv"),
+        common::repo("data/shaw2012/flat_sph_shots.csv"),
+    ];
+    let (d, _) = load(&files, &LoadOptions::default()).unwrap();
+    let shots: Vec<_> = d.shots.iter().filter(|s| s.target.name() == "aluminium-1").collect();
+    let (obs, _) = observations(&shots, &[], A0Law::Bishop);
+    let options = DepthLawOptions {
+        source_offsets: true,
+        ..Default::default()
+    };
+    let v = validate_held(
+        &obs,
+        GroupBy::Nose,
+        &[LawForm::Polynomial(1)],
+        &options,
+        SelectionRule::Loo,
+        Some(Source::Experiment),
+    )
+    .unwrap();
+    assert_eq!(v.n, 21);
+    assert_eq!((v.coverage["0.95"] * 21.0).round() as usize, 20);
+    assert!(
+        (v.median_relative_half_width - 0.086).abs() < 0.001,
+        "{}",
+        v.median_relative_half_width
+    );
+    // The paper's model: sqrt(mean squared error) of the reference depths
+    // against the measured ones is 5.97 mm.
+    assert!(v.rmse_mm <= 5.97 && (v.rmse_mm - 5.92).abs() < 0.01, "{}", v.rmse_mm);
+}

@@ -12,7 +12,7 @@
 //! with `eta_i ~ N(0, tau_s(i)^2)` (the model error, [`ModelErrorForm::LnDepth`])
 //! or `eta_i ~ N(0, tau^2 (d ln Lf / d ln b0)^2)` ([`ModelErrorForm::LnB0`]: a
 //! scatter of b0 itself), and `eps_i` the shot's own measurement or numerical
-//! error. `Lf` is the closed form of docs/physics.md:
+//! error. `Lf` is the closed form of Shaw (2012), section 3:
 //! `Lf = m/(2k) ln(1 + k v0^2 / F0)`, `k = (pi D0^2/4) kB rho_t b0`,
 //! `F0 = (pi D0^2/4) kA A0 Y0`, whose logarithmic derivatives are
 //! `d ln Lf / d ln k = rho(x) - 1` and `d ln Lf / d ln F0 = -rho(x)` with
@@ -267,7 +267,7 @@ impl MeanModel for DepthModel<'_> {
     fn eval(&self, theta: &[f64], mu: &mut [f64], jac: &mut [f64], scale: &mut [f64]) -> bool {
         let (pl, p) = (self.p_law(), self.p());
         let law = &theta[..pl];
-        if self.form == LawForm::Bounded && !(law[1] > 0.0) {
+        if self.form == LawForm::Bounded && (law[1].is_nan() || law[1] <= 0.0) {
             return false;
         }
         let phi = if self.fit_a0 { theta[pl] } else { 0.0 };

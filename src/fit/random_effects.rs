@@ -171,13 +171,13 @@ fn weighted_fit(
         // Normal equations (J^T V^-1 J) d = J^T V^-1 r, in a p x p system.
         let mut a = DMatrix::<f64>::zeros(p, p);
         let mut b = DVector::<f64>::zeros(p);
-        for i in 0..n {
+        for (i, vi) in v.iter().enumerate() {
             let row = &w.jac[i * p..(i + 1) * p];
             let r = obs.y[i] - w.mu[i];
             for j in 0..p {
-                b[j] += row[j] * r / v[i];
+                b[j] += row[j] * r / vi;
                 for k in 0..=j {
-                    a[(j, k)] += row[j] * row[k] / v[i];
+                    a[(j, k)] += row[j] * row[k] / vi;
                 }
             }
         }
@@ -208,7 +208,7 @@ fn weighted_fit(
                         cost = c;
                         accepted = true;
                         if done {
-                            return finish(obs, p, w, &v, cost);
+                            return finish(p, w, &v, cost);
                         }
                         break;
                     }
@@ -219,20 +219,18 @@ fn weighted_fit(
         if !accepted {
             // No descent along the Gauss-Newton direction: at the optimum to
             // rounding.
-            return finish(obs, p, w, &v, cost);
+            return finish(p, w, &v, cost);
         }
     }
-    finish(obs, p, w, &v, cost)
+    finish(p, w, &v, cost)
 }
 
-fn finish(obs: &Observations, p: usize, w: &Work, v: &[f64], chi2: f64) -> Option<Inner> {
-    let n = obs.y.len();
+fn finish(p: usize, w: &Work, v: &[f64], chi2: f64) -> Option<Inner> {
     let mut a = DMatrix::<f64>::zeros(p, p);
-    for i in 0..n {
-        let row = &w.jac[i * p..(i + 1) * p];
+    for (row, vi) in w.jac.chunks_exact(p).zip(v) {
         for j in 0..p {
             for k in 0..p {
-                a[(j, k)] += row[j] * row[k] / v[i];
+                a[(j, k)] += row[j] * row[k] / vi;
             }
         }
     }
@@ -370,7 +368,7 @@ pub fn fit_random_effects(
     let scaled = DMatrix::from_fn(n, p, |i, j| jacobian[(i, j)] / v[i].sqrt());
     let svd = scaled.clone().svd(false, false);
     let (smax, smin) = (svd.singular_values.max(), svd.singular_values.min());
-    if !(smin > smax * 1e-13) {
+    if smin.is_nan() || smin <= smax * 1e-13 {
         return Err(FitError::Degenerate(
             "the data do not determine every coefficient (the design is singular)".into(),
         ));
