@@ -64,11 +64,7 @@ pub type Skipped = Vec<(String, String)>;
 
 /// Each shot's final depth as the calibration sees it, for the shots on
 /// `target` (all when None): measured, or implied by its history fit.
-pub fn depth_observations(
-    data: &Dataset,
-    target: Option<&str>,
-    a0: A0Law,
-) -> Result<(Vec<DepthObservation>, Skipped)> {
+pub fn depth_observations(data: &Dataset, target: Option<&str>, a0: A0Law) -> Result<(Vec<DepthObservation>, Skipped)> {
     let shots: Vec<_> = data
         .shots
         .iter()
