@@ -264,9 +264,9 @@ impl Artifact {
         if !(m.tau.is_finite() && m.tau >= 0.0) {
             return Err(format!("model_error.tau = {} must be a finite number >= 0", m.tau));
         }
-        match super::ModelErrorForm::parse(&m.form) {
-            Some(super::ModelErrorForm::LnDepth) if m.form == "ln-depth" => Ok(ModelErrorDraw::LnDepth(m.tau)),
-            Some(super::ModelErrorForm::LnB0) if m.form == "ln-b0" => Ok(ModelErrorDraw::LnB0(m.tau)),
+        match m.form.as_str() {
+            "ln-depth" => Ok(ModelErrorDraw::LnDepth(m.tau)),
+            "ln-b0" => Ok(ModelErrorDraw::LnB0(m.tau)),
             _ => Err(format!("model_error.form = '{}' is not ln-depth or ln-b0", m.form)),
         }
     }

@@ -120,7 +120,7 @@ impl DepthObservation {
         };
         let strength = a0.strength(&shot.target)?;
         let f = shot.projectile.nose().factors(shot.projectile.friction())?;
-        let area = std::f64::consts::PI * shot.projectile.diameter().powi(2) / 4.0;
+        let area = shot.projectile.area();
         let f0 = area * f.ka * strength;
         if !(f0 > 0.0 && f0.is_finite()) {
             return Err(fail(
@@ -236,23 +236,74 @@ pub fn sources_of(obs: &[DepthObservation]) -> Vec<Source> {
     s
 }
 
-/// The mean model: the law's coefficients, then ln A0 factor, then offsets.
-pub(crate) struct DepthModel<'a> {
-    pub obs: &'a [DepthObservation],
+/// How the coefficients are laid out (the law's, then the ln A0 factor, then
+/// the offsets), and each shot's mean, Jacobian row and model-error scale.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Layout {
     pub form: LawForm,
     pub center: f64,
     pub scale: f64,
     pub fit_a0: bool,
-    /// Offset index (into the offsets) of each observation, if any.
-    pub offset_of: Vec<Option<usize>>,
-    pub offsets: usize,
     pub error_form: ModelErrorForm,
 }
 
-impl DepthModel<'_> {
+impl Layout {
     fn p_law(&self) -> usize {
         self.form.parameters()
     }
+
+    /// ln Lf of `o` at `theta` with its b0 offset `offset` (an index among the
+    /// offsets), its Jacobian in `row` (every coefficient) and the model-error
+    /// scale; None when `theta` is outside the model's domain for this shot.
+    fn row(&self, theta: &[f64], o: &DepthObservation, offset: Option<usize>, row: &mut [f64]) -> Option<(f64, f64)> {
+        let pl = self.p_law();
+        let law = &theta[..pl];
+        if self.form == LawForm::Bounded && (law[1].is_nan() || law[1] <= 0.0) {
+            return None;
+        }
+        let phi = if self.fit_a0 { theta[pl] } else { 0.0 };
+        let first_offset = pl + usize::from(self.fit_a0);
+        let shift = offset.map_or(0.0, |k| theta[first_offset + k]);
+        if !(phi.is_finite() && phi.abs() <= 5.0 && shift.is_finite() && shift.abs() <= 5.0) {
+            return None;
+        }
+        let b0 = eval_form(self.form, law, self.center, self.scale, o.v0) * shift.exp();
+        if !(b0 >= 0.0 && b0.is_finite()) {
+            return None;
+        }
+        let (mu, slope) = o.ln_depth_and_slope(b0, phi);
+        // d ln Lf / d b0 = slope / b0, finite as b0 -> 0 (slope ~ -x/2).
+        let per_b0 = if b0 > 0.0 {
+            slope / b0
+        } else {
+            -0.5 * o.inertia_per_b0 * o.v0 * o.v0 / (o.strength_force * phi.exp())
+        };
+        row.fill(0.0);
+        form_gradient(self.form, law, self.center, self.scale, o.v0, &mut row[..pl]);
+        for g in &mut row[..pl] {
+            *g *= per_b0 * shift.exp();
+        }
+        if self.fit_a0 {
+            row[pl] = -(slope + 1.0);
+        }
+        if let Some(k) = offset {
+            row[first_offset + k] = slope;
+        }
+        let scale = match self.error_form {
+            ModelErrorForm::LnDepth => 1.0,
+            ModelErrorForm::LnB0 => slope.abs().max(1e-6),
+        };
+        Some((mu, scale))
+    }
+}
+
+/// The mean model over a set of shots.
+pub(crate) struct DepthModel<'a> {
+    pub obs: &'a [DepthObservation],
+    pub layout: Layout,
+    /// Offset index (into the offsets) of each observation, if any.
+    pub offset_of: Vec<Option<usize>>,
+    pub offsets: usize,
 }
 
 impl MeanModel for DepthModel<'_> {
@@ -261,53 +312,22 @@ impl MeanModel for DepthModel<'_> {
     }
 
     fn p(&self) -> usize {
-        self.p_law() + usize::from(self.fit_a0) + self.offsets
+        self.layout.p_law() + usize::from(self.layout.fit_a0) + self.offsets
     }
 
     fn eval(&self, theta: &[f64], mu: &mut [f64], jac: &mut [f64], scale: &mut [f64]) -> bool {
-        let (pl, p) = (self.p_law(), self.p());
-        let law = &theta[..pl];
-        if self.form == LawForm::Bounded && (law[1].is_nan() || law[1] <= 0.0) {
-            return false;
-        }
-        let phi = if self.fit_a0 { theta[pl] } else { 0.0 };
-        if !phi.is_finite() || phi.abs() > 5.0 {
-            return false;
-        }
-        let mut grad = [0.0; 16];
+        let p = self.p();
         for (i, o) in self.obs.iter().enumerate() {
-            let base = eval_form(self.form, law, self.center, self.scale, o.v0);
-            let shift = self.offset_of[i].map_or(0.0, |k| theta[pl + usize::from(self.fit_a0) + k]);
-            if !shift.is_finite() || shift.abs() > 5.0 {
-                return false;
+            match self
+                .layout
+                .row(theta, o, self.offset_of[i], &mut jac[i * p..(i + 1) * p])
+            {
+                Some((m, s)) => {
+                    mu[i] = m;
+                    scale[i] = s;
+                }
+                None => return false,
             }
-            let b0 = base * shift.exp();
-            if !(b0 >= 0.0 && b0.is_finite()) {
-                return false;
-            }
-            let (m, slope) = o.ln_depth_and_slope(b0, phi);
-            mu[i] = m;
-            let row = &mut jac[i * p..(i + 1) * p];
-            // d ln Lf / d b0 = slope / b0, finite as b0 -> 0 (slope ~ -x/2).
-            let per_b0 = if b0 > 0.0 {
-                slope / b0
-            } else {
-                -0.5 * o.inertia_per_b0 * o.v0 * o.v0 / (o.strength_force * phi.exp())
-            };
-            form_gradient(self.form, law, self.center, self.scale, o.v0, &mut grad[..pl]);
-            for j in 0..pl {
-                row[j] = per_b0 * shift.exp() * grad[j];
-            }
-            if self.fit_a0 {
-                row[pl] = -(slope + 1.0);
-            }
-            for k in 0..self.offsets {
-                row[pl + usize::from(self.fit_a0) + k] = if self.offset_of[i] == Some(k) { slope } else { 0.0 };
-            }
-            scale[i] = match self.error_form {
-                ModelErrorForm::LnDepth => 1.0,
-                ModelErrorForm::LnB0 => slope.abs().max(1e-6),
-            };
         }
         true
     }
@@ -522,13 +542,15 @@ pub(crate) fn fit_core(
         .collect();
     let model = DepthModel {
         obs,
-        form,
-        center,
-        scale,
-        fit_a0: options.fit_a0,
+        layout: Layout {
+            form,
+            center,
+            scale,
+            fit_a0: options.fit_a0,
+            error_form: options.model_error,
+        },
         offset_of,
         offsets,
-        error_form: options.model_error,
     };
     let data = Observations {
         y: obs.iter().map(|o| o.depth.ln()).collect(),
@@ -681,51 +703,17 @@ impl DepthLawFit {
 
     /// The predictive distribution of a shot like `o` (its depth is not used).
     pub fn predict(&self, o: &DepthObservation) -> Option<DepthPrediction> {
-        let pl = self.law.p();
-        let theta = &self.fit.theta;
-        let phi = if self.options.fit_a0 { theta[pl] } else { 0.0 };
-        let shift = self
-            .offsets
-            .iter()
-            .position(|(s, _)| *s == o.source)
-            .map(|k| (k, theta[pl + usize::from(self.options.fit_a0) + k]));
-        let base = self.law.eval(o.v0);
-        let b0 = base * shift.map_or(0.0, |s| s.1).exp();
-        if !(b0 >= 0.0 && b0.is_finite()) {
-            return None;
-        }
-        let (mu, slope) = o.ln_depth_and_slope(b0, phi);
-        let p = theta.len();
-        let mut g = vec![0.0; p];
-        let mut grad = [0.0; 16];
-        form_gradient(
-            self.law.form,
-            &self.law.parameters,
-            self.law.center,
-            self.law.scale,
-            o.v0,
-            &mut grad[..pl],
-        );
-        let per_b0 = if b0 > 0.0 {
-            slope / b0
-        } else {
-            -0.5 * o.inertia_per_b0 * o.v0 * o.v0 / (o.strength_force * phi.exp())
+        let layout = Layout {
+            form: self.law.form,
+            center: self.law.center,
+            scale: self.law.scale,
+            fit_a0: self.options.fit_a0,
+            error_form: self.error_form,
         };
-        for j in 0..pl {
-            g[j] = per_b0 * shift.map_or(0.0, |s| s.1).exp() * grad[j];
-        }
-        if self.options.fit_a0 {
-            g[pl] = -(slope + 1.0);
-        }
-        if let Some((k, _)) = shift {
-            g[pl + usize::from(self.options.fit_a0) + k] = slope;
-        }
-        let gv = nalgebra::DVector::from_vec(g);
-        let var_conf = (gv.transpose() * &self.fit.covariance * &gv)[(0, 0)].max(0.0);
-        let scale = match self.error_form {
-            ModelErrorForm::LnDepth => 1.0,
-            ModelErrorForm::LnB0 => slope.abs().max(1e-6),
-        };
+        let offset = self.offsets.iter().position(|(s, _)| *s == o.source);
+        let mut g = nalgebra::DVector::zeros(self.fit.theta.len());
+        let (mu, scale) = layout.row(&self.fit.theta, o, offset, g.as_mut_slice())?;
+        let var_conf = (g.transpose() * &self.fit.covariance * &g)[(0, 0)].max(0.0);
         let tau = self.tau_for(o.source) * scale;
         let own = (o.depth_sd / o.depth).powi(2);
         let own = if own.is_finite() { own } else { 0.0 };

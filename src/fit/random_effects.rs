@@ -320,7 +320,7 @@ pub fn fit_random_effects(
     let mut theta = theta0.to_vec();
     let mut w = Work::new(n, p);
     // tau = 0 first: the residuals bound how large tau can be.
-    weighted_fit(model, obs, &tau, &mut theta, &mut w)
+    let mut inner = weighted_fit(model, obs, &tau, &mut theta, &mut w)
         .ok_or_else(|| FitError::Degenerate("the model has no valid solution near its starting values".into()))?;
     let spread: f64 = {
         let ss: f64 = obs.y.iter().zip(&w.mu).map(|(y, m)| (y - m) * (y - m)).sum();
@@ -356,12 +356,12 @@ pub fn fit_random_effects(
             } else {
                 tau[g] = best;
             }
-            weighted_fit(model, obs, &tau, &mut theta, &mut w)
+            // The solution at the new tau: the next group's start, and at the
+            // end the estimate.
+            inner = weighted_fit(model, obs, &tau, &mut theta, &mut w)
                 .ok_or_else(|| FitError::Degenerate("the model lost its solution while tau was profiled".into()))?;
         }
     }
-    let inner = weighted_fit(model, obs, &tau, &mut theta, &mut w)
-        .ok_or_else(|| FitError::Degenerate("the model has no valid solution at the estimate".into()))?;
     let mut v = vec![0.0; n];
     variances(obs, &tau, &w.scale, &mut v);
     let jacobian = DMatrix::from_row_slice(n, p, &w.jac);

@@ -565,36 +565,31 @@ fn run_chunk(
         // left for the checked path, and then the loop below is skipped.
         let left = depth.iter().map(|d| usize::from(d.is_nan())).sum::<usize>();
         counts.kernel[k] += count - left;
-        if left == 0 {
-            if let Some(ModelErrorDraw::LnDepth(_)) = model_error {
-                for (d, f) in depth.iter_mut().zip(&w.error) {
-                    *d *= f;
+        if left > 0 {
+            for s in 0..count {
+                if !depth[s].is_nan() {
+                    continue;
                 }
-            }
-            continue;
-        }
-        for s in 0..count {
-            if !depth[s].is_nan() {
-                continue;
-            }
-            for (xi, col) in x.iter_mut().zip(&w.cols) {
-                *xi = col[s];
-            }
-            x[0] = w.v0[s];
-            theta.sample_into(s, &mut th);
-            (depth[s], time[s]) = match evaluate_scaled(inputs, prep, &x, &th, b0_factor(model_error, &w.error, s)) {
-                // The physics never answers NaN; were it to, the sample would
-                // count as invalid rather than poison the band.
-                Some(Stop::At { depth, time }) if !(depth.is_nan() || time.is_nan()) => (depth, time),
-                Some(Stop::Never) => {
-                    counts.never[k] += 1;
-                    (f64::INFINITY, f64::INFINITY)
+                for (xi, col) in x.iter_mut().zip(&w.cols) {
+                    *xi = col[s];
                 }
-                _ => {
-                    counts.invalid[k] += 1;
-                    (f64::NAN, f64::NAN)
-                }
-            };
+                x[0] = w.v0[s];
+                theta.sample_into(s, &mut th);
+                (depth[s], time[s]) = match evaluate_scaled(inputs, prep, &x, &th, b0_factor(model_error, &w.error, s))
+                {
+                    // The physics never answers NaN; were it to, the sample would
+                    // count as invalid rather than poison the band.
+                    Some(Stop::At { depth, time }) if !(depth.is_nan() || time.is_nan()) => (depth, time),
+                    Some(Stop::Never) => {
+                        counts.never[k] += 1;
+                        (f64::INFINITY, f64::INFINITY)
+                    }
+                    _ => {
+                        counts.invalid[k] += 1;
+                        (f64::NAN, f64::NAN)
+                    }
+                };
+            }
         }
         if let Some(ModelErrorDraw::LnDepth(_)) = model_error {
             for (d, f) in depth.iter_mut().zip(&w.error) {
