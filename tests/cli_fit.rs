@@ -162,34 +162,20 @@ fn a_law_calibrated_on_experiments_carries_its_model_error_into_mc() {
         saved.contains("[model_error]") && saved.contains("form = \"ln-depth\""),
         "{saved}"
     );
-    let band = |kind: &str| {
-        let out = common::penfit()
-            .args([
-                "mc",
-                "--target",
-                "aluminium-1",
-                "--speeds",
-                "1km/s",
-                "--mass",
-                "23.7g",
-                "--diameter",
-                "7.1mm",
-            ])
-            .args([
-                "--nose",
-                "cone:18.352deg",
-                "--friction",
-                "0.1",
-                "--samples",
-                "20000",
-                "--json",
-                "--band",
-                kind,
-            ])
-            .args(["--b0", "fit:forrestal", "--fits"])
+    // `penfit mc` for a Forrestal cone at 1 km/s with the saved fit `law`.
+    let mc = |law: &str, extra: &[&str]| {
+        common::penfit()
+            .args(["mc", "--target", "aluminium-1", "--speeds", "1km/s", "--mass", "23.7g"])
+            .args(["--diameter", "7.1mm", "--nose", "cone:18.352deg", "--friction", "0.1"])
+            .args(["--samples", "20000", "--b0", law])
+            .args(extra)
+            .arg("--fits")
             .arg(&fits)
             .output()
-            .unwrap();
+            .unwrap()
+    };
+    let band = |kind: &str| {
+        let out = mc("fit:forrestal", &["--json", "--band", kind]);
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
         let d = &v["bands"][0]["depth_mm"];
@@ -200,43 +186,13 @@ fn a_law_calibrated_on_experiments_carries_its_model_error_into_mc() {
     assert!(pl < cl && ch < ph, "confidence [{cl}, {ch}] prediction [{pl}, {ph}]");
     // The prediction half-width holds tau = 0.035: at least 1.96 x 3.5% of the depth.
     assert!((ph - pl) / (ph + pl) > 1.959 * 0.0353 * 0.95, "[{pl}, {ph}]");
-    let bad = common::penfit()
-        .args([
-            "mc",
-            "--target",
-            "aluminium-1",
-            "--speeds",
-            "1km/s",
-            "--mass",
-            "23.7g",
-            "--diameter",
-            "7.1mm",
-        ])
-        .args(["--b0", "fit:forrestal", "--band", "wide", "--fits"])
-        .arg(&fits)
-        .output()
-        .unwrap();
+    let bad = mc("fit:forrestal", &["--band", "wide"]);
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--band 'wide' is not prediction or confidence"));
     // A tampered model error is refused, naming the file.
     let tampered = saved.replace("form = \"ln-depth\"", "form = \"ln-speed\"");
     std::fs::write(fits.join("tampered.toml"), tampered).unwrap();
-    let out = common::penfit()
-        .args([
-            "mc",
-            "--target",
-            "aluminium-1",
-            "--speeds",
-            "1km/s",
-            "--mass",
-            "23.7g",
-            "--diameter",
-            "7.1mm",
-        ])
-        .args(["--b0", "fit:tampered", "--fits"])
-        .arg(&fits)
-        .output()
-        .unwrap();
+    let out = mc("fit:tampered", &[]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(

@@ -9,11 +9,18 @@ use penfit::fit::validate::{validate, GroupBy};
 use penfit::fit::{observations, DepthLawOptions, SelectionRule, DEFAULT_FORMS};
 use penfit::A0Law;
 
-fn forrestal() -> Vec<penfit::fit::DepthObservation> {
-    let (d, _) = load(&[common::repo("data/forrestal1988/shots.csv")], &LoadOptions::default()).unwrap();
-    let shots: Vec<_> = d.shots.iter().collect();
+/// The final depths of the shots on aluminium-1 in the shipped `files`.
+fn depths(files: &[&str]) -> Vec<penfit::fit::DepthObservation> {
+    let paths: Vec<_> = files.iter().map(|f| common::repo(f)).collect();
+    let (d, _) = load(&paths, &LoadOptions::default()).unwrap();
+    let shots: Vec<_> = d.shots.iter().filter(|s| s.target.name() == "aluminium-1").collect();
     let (obs, skipped) = observations(&shots, &[], A0Law::Bishop);
     assert!(skipped.is_empty(), "{skipped:?}");
+    obs
+}
+
+fn forrestal() -> Vec<penfit::fit::DepthObservation> {
+    let obs = depths(&["data/forrestal1988/shots.csv"]);
     assert_eq!(obs.len(), 21);
     obs
 }
@@ -86,13 +93,7 @@ fn with_the_sph_shots_as_a_second_source_the_rmse_meets_the_papers_model() {
     use penfit::data::Source;
     use penfit::fit::validate::validate_held;
     use penfit::fit::LawForm;
-    let files = [
-        common::repo("data/forrestal1988/shots.csv"),
-        common::repo("data/shaw2012/flat_sph_shots.csv"),
-    ];
-    let (d, _) = load(&files, &LoadOptions::default()).unwrap();
-    let shots: Vec<_> = d.shots.iter().filter(|s| s.target.name() == "aluminium-1").collect();
-    let (obs, _) = observations(&shots, &[], A0Law::Bishop);
+    let obs = depths(&["data/forrestal1988/shots.csv", "data/shaw2012/flat_sph_shots.csv"]);
     let options = DepthLawOptions {
         source_offsets: true,
         ..Default::default()
