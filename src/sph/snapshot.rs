@@ -75,7 +75,7 @@ impl FinalState {
         }
     }
 
-    /// Reads a snapshot CSV written by [`csv`] (`sph run`'s `_snapshot.csv`):
+    /// Reads a snapshot CSV written by [`csv()`] (`sph run`'s `_snapshot.csv`):
     /// its `r_mm`, `z_mm` and `plastic_strain` columns, the others ignored.
     ///
     /// # Errors
