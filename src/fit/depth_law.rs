@@ -20,7 +20,9 @@
 
 use super::error::FitError;
 use super::law::{eval_form, fit_law, form_gradient, B0Point, LawFit, LawForm};
-use super::random_effects::{fit_random_effects, tau_interval, Likelihood, MeanModel, Observations, RandomEffectsFit};
+use super::random_effects::{
+    fit_random_effects, fit_random_effects_near, tau_interval, Likelihood, MeanModel, Observations, RandomEffectsFit,
+};
 use super::shot::ShotFit;
 use super::stats::student_t_quantile;
 use crate::cavity::A0Law;
@@ -159,10 +161,25 @@ impl DepthObservation {
 
     /// ln Lf at `b0` with A0 scaled by exp(phi), and d ln Lf / d ln b0.
     pub fn ln_depth_and_slope(&self, b0: f64, phi: f64) -> (f64, f64) {
-        let f0 = self.strength_force * phi.exp();
+        self.ln_depth_from(self.ln_work_ratio(), b0, phi)
+    }
+
+    /// ln(m v0^2 / 2 F0): the depth's scale with A0 unscaled, the part of
+    /// [`DepthObservation::ln_depth_and_slope`] that a fit can compute once.
+    pub(crate) fn ln_work_ratio(&self) -> f64 {
+        (self.mass * self.v0 * self.v0 / (2.0 * self.strength_force)).ln()
+    }
+
+    /// [`DepthObservation::ln_depth_and_slope`] given its `ln_work_ratio`.
+    pub(crate) fn ln_depth_from(&self, ln_work_ratio: f64, b0: f64, phi: f64) -> (f64, f64) {
+        let f0 = if phi == 0.0 {
+            self.strength_force
+        } else {
+            self.strength_force * phi.exp()
+        };
         let k = self.inertia_per_b0 * b0;
         let x = k * self.v0 * self.v0 / f0;
-        let base = (self.mass * self.v0 * self.v0 / (2.0 * f0)).ln();
+        let base = ln_work_ratio - phi;
         let (ratio, rho) = if x < 1e-8 {
             (1.0 - 0.5 * x, 1.0 - 0.5 * x)
         } else {
@@ -178,22 +195,25 @@ impl DepthObservation {
             return None;
         }
         let target = self.depth.ln();
-        let (mut lo, mut hi) = (-30.0f64, 12.0f64);
+        let (lo, hi) = (-30.0f64, 12.0f64);
         if self.ln_depth_and_slope(hi.exp(), 0.0).0 > target {
             return None;
         }
-        for _ in 0..200 {
-            let mid = 0.5 * (lo + hi);
-            if self.ln_depth_and_slope(mid.exp(), 0.0).0 > target {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-            if hi - lo < 1e-13 {
+        // ln Lf is decreasing and concave in u = ln b0 (its slope falls from 0
+        // towards -1), so Newton's iterates land right of the root and then
+        // approach it monotonically from there.
+        let mut u = 0.0f64;
+        for _ in 0..100 {
+            let (ln_l, slope) = self.ln_depth_and_slope(u.exp(), 0.0);
+            let h = ln_l - target;
+            let next = if slope < 0.0 { (u - h / slope).clamp(lo, hi) } else { hi };
+            let done = (next - u).abs() <= 1e-13 * (1.0 + u.abs());
+            u = next;
+            if done {
                 break;
             }
         }
-        Some((0.5 * (lo + hi)).exp())
+        Some(u.exp())
     }
 }
 
@@ -255,7 +275,15 @@ impl Layout {
     /// ln Lf of `o` at `theta` with its b0 offset `offset` (an index among the
     /// offsets), its Jacobian in `row` (every coefficient) and the model-error
     /// scale; None when `theta` is outside the model's domain for this shot.
-    fn row(&self, theta: &[f64], o: &DepthObservation, offset: Option<usize>, row: &mut [f64]) -> Option<(f64, f64)> {
+    /// `ln_work_ratio` is `o.ln_work_ratio()`, which a fit computes once.
+    fn row(
+        &self,
+        theta: &[f64],
+        o: &DepthObservation,
+        ln_work_ratio: f64,
+        offset: Option<usize>,
+        row: &mut [f64],
+    ) -> Option<(f64, f64)> {
         let pl = self.p_law();
         let law = &theta[..pl];
         if self.form == LawForm::Bounded && (law[1].is_nan() || law[1] <= 0.0) {
@@ -267,11 +295,12 @@ impl Layout {
         if !(phi.is_finite() && phi.abs() <= 5.0 && shift.is_finite() && shift.abs() <= 5.0) {
             return None;
         }
-        let b0 = eval_form(self.form, law, self.center, self.scale, o.v0) * shift.exp();
+        let e_shift = if shift == 0.0 { 1.0 } else { shift.exp() };
+        let b0 = eval_form(self.form, law, self.center, self.scale, o.v0) * e_shift;
         if !(b0 >= 0.0 && b0.is_finite()) {
             return None;
         }
-        let (mu, slope) = o.ln_depth_and_slope(b0, phi);
+        let (mu, slope) = o.ln_depth_from(ln_work_ratio, b0, phi);
         // d ln Lf / d b0 = slope / b0, finite as b0 -> 0 (slope ~ -x/2).
         let per_b0 = if b0 > 0.0 {
             slope / b0
@@ -281,7 +310,7 @@ impl Layout {
         row.fill(0.0);
         form_gradient(self.form, law, self.center, self.scale, o.v0, &mut row[..pl]);
         for g in &mut row[..pl] {
-            *g *= per_b0 * shift.exp();
+            *g *= per_b0 * e_shift;
         }
         if self.fit_a0 {
             row[pl] = -(slope + 1.0);
@@ -304,6 +333,8 @@ pub(crate) struct DepthModel<'a> {
     /// Offset index (into the offsets) of each observation, if any.
     pub offset_of: Vec<Option<usize>>,
     pub offsets: usize,
+    /// Each observation's ln(m v0^2 / 2 F0).
+    pub ln_work_ratio: Vec<f64>,
 }
 
 impl MeanModel for DepthModel<'_> {
@@ -318,10 +349,13 @@ impl MeanModel for DepthModel<'_> {
     fn eval(&self, theta: &[f64], mu: &mut [f64], jac: &mut [f64], scale: &mut [f64]) -> bool {
         let p = self.p();
         for (i, o) in self.obs.iter().enumerate() {
-            match self
-                .layout
-                .row(theta, o, self.offset_of[i], &mut jac[i * p..(i + 1) * p])
-            {
+            match self.layout.row(
+                theta,
+                o,
+                self.ln_work_ratio[i],
+                self.offset_of[i],
+                &mut jac[i * p..(i + 1) * p],
+            ) {
                 Some((m, s)) => {
                     mu[i] = m;
                     scale[i] = s;
@@ -516,9 +550,9 @@ pub(crate) fn fit_core(
     // A depth that no b0 >= 0 reaches lies outside what the model can
     // represent (its strength term alone stops the projectile sooner): it is
     // reported, not fitted. Validation still predicts and scores such shots.
-    let (obs, unreachable): (Vec<DepthObservation>, Vec<DepthObservation>) =
+    let (kept, unreachable): (Vec<DepthObservation>, Vec<DepthObservation>) =
         all.iter().cloned().partition(|o| o.feasible());
-    let obs = obs.as_slice();
+    let obs = kept.as_slice();
     let mut speeds: Vec<f64> = obs.iter().map(|o| o.v0).collect();
     speeds.sort_by(f64::total_cmp);
     speeds.dedup_by(|a, b| (*a - *b).abs() <= 1e-9 * b.abs().max(1.0));
@@ -551,6 +585,7 @@ pub(crate) fn fit_core(
         },
         offset_of,
         offsets,
+        ln_work_ratio: obs.iter().map(DepthObservation::ln_work_ratio).collect(),
     };
     let data = Observations {
         y: obs.iter().map(|o| o.depth.ln()).collect(),
@@ -571,7 +606,7 @@ pub(crate) fn fit_core(
     };
     let fit = fit_random_effects(&model, &data, &theta0, Likelihood::Reml)?;
     let log_likelihood_ml = if full {
-        fit_random_effects(&model, &data, &fit.theta, Likelihood::Ml)?.log_likelihood_ml
+        fit_random_effects_near(&model, &data, &fit.theta, Likelihood::Ml, Some(&fit.tau))?.log_likelihood_ml
     } else {
         f64::NAN
     };
@@ -665,7 +700,7 @@ pub(crate) fn fit_core(
         error_form: options.model_error,
         a0_factor,
         offsets,
-        observations: obs.to_vec(),
+        observations: kept,
         unreachable,
         log_likelihood_ml,
         k,
@@ -712,7 +747,7 @@ impl DepthLawFit {
         };
         let offset = self.offsets.iter().position(|(s, _)| *s == o.source);
         let mut g = nalgebra::DVector::zeros(self.fit.theta.len());
-        let (mu, scale) = layout.row(&self.fit.theta, o, offset, g.as_mut_slice())?;
+        let (mu, scale) = layout.row(&self.fit.theta, o, o.ln_work_ratio(), offset, g.as_mut_slice())?;
         let var_conf = (g.transpose() * &self.fit.covariance * &g)[(0, 0)].max(0.0);
         let tau = self.tau_for(o.source) * scale;
         let own = (o.depth_sd / o.depth).powi(2);
@@ -809,6 +844,13 @@ mod tests {
         let mut o = obs(1000.0, 0.0);
         o.depth = closed_form_depth(o.mass, o.v0, o.strength_force, o.inertia_per_b0 * 1.1).unwrap();
         assert!((o.inverted_b0().unwrap() / 1.1 - 1.0).abs() < 1e-9);
+        // From a nearly strength-only depth to a nearly pure-inertia one.
+        for b0 in [1e-7, 1e-3, 0.05, 3.0, 40.0, 1e4] {
+            o.depth = closed_form_depth(o.mass, o.v0, o.strength_force, o.inertia_per_b0 * b0).unwrap();
+            let got = o.inverted_b0().unwrap();
+            let tol = if b0 < 1e-6 { 1e-4 } else { 1e-9 };
+            assert!((got / b0 - 1.0).abs() < tol, "b0 {b0}: inverted {got}");
+        }
         o.depth = o.strength_only_depth() * 1.01;
         assert!(!o.feasible());
         assert_eq!(o.inverted_b0(), None);
