@@ -102,6 +102,11 @@ impl Calibration {
         self.chosen.and_then(|i| self.forms[i].fit.as_ref().ok())
     }
 
+    /// The form that `rule` would choose from these same fits.
+    pub fn pick(&self, rule: SelectionRule) -> Option<usize> {
+        choose(&self.forms, &self.weights, rule).0
+    }
+
     /// The fit of `form`, if it was made.
     pub fn get(&self, form: LawForm) -> Option<&DepthLawFit> {
         self.forms

@@ -22,6 +22,7 @@ mod error;
 mod law;
 pub mod random_effects;
 mod select;
+pub mod selection_study;
 mod shot;
 mod stats;
 pub mod validate;

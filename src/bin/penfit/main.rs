@@ -7,6 +7,7 @@ mod predict;
 mod progress;
 mod report;
 mod sph;
+mod study;
 mod validate;
 
 use std::process::ExitCode;
@@ -41,6 +42,9 @@ enum Command {
     Report(report::Args),
     /// Leave-one-group-out validation: coverage, PIT, interval score, bias and RMSE of held-out shots.
     Validate(validate::Args),
+    /// Simulation studies of penfit's own methods, such as the law-choice rule.
+    #[command(subcommand)]
+    Study(study::Command),
     /// Simulate a penetration with SPH (axisymmetric target, rigid flat nose).
     #[command(subcommand)]
     Sph(sph::Command),
@@ -79,6 +83,7 @@ fn main() -> ExitCode {
         Command::Report(args) => report::run(args).map(|()| 0),
         Command::Sph(command) => sph::run(command).map(|()| 0),
         Command::Validate(args) => validate::run(args).map(|()| 0),
+        Command::Study(command) => study::run(command).map(|()| 0),
     };
     match result {
         Ok(code) => ExitCode::from(code),
