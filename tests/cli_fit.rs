@@ -186,6 +186,49 @@ fn a_law_calibrated_on_experiments_carries_its_model_error_into_mc() {
     assert!(pl < cl && ch < ph, "confidence [{cl}, {ch}] prediction [{pl}, {ph}]");
     // The prediction half-width holds tau = 0.035: at least 1.96 x 3.5% of the depth.
     assert!((ph - pl) / (ph + pl) > 1.959 * 0.0353 * 0.95, "[{pl}, {ph}]");
+    // `penfit predict` with the saved fit prints both bands beside the depth;
+    // with the scene's inputs fixed they are mc's bands to Monte Carlo error.
+    let predict = |extra: &[&str]| {
+        common::penfit()
+            .current_dir(dir.path())
+            .args([
+                "predict",
+                "--target",
+                "aluminium-1",
+                "--speeds",
+                "1km/s",
+                "--mass",
+                "23.7g",
+            ])
+            .args(["--diameter", "7.1mm", "--nose", "cone:18.352deg", "--friction", "0.1"])
+            .args(["--b0", "fit:forrestal"])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let out = predict(&["--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let p = &v["predictions"][0];
+    let depth = p["depth_mm"].as_f64().unwrap();
+    let edge = |key: &str, i: usize| p[key][i].as_f64().unwrap();
+    let (qcl, qch, qpl, qph) = (
+        edge("confidence_95_mm", 0),
+        edge("confidence_95_mm", 1),
+        edge("prediction_95_mm", 0),
+        edge("prediction_95_mm", 1),
+    );
+    assert!(qpl < qcl && qcl < depth && depth < qch && qch < qph, "{p}");
+    for (a, b) in [(qcl, cl), (qch, ch), (qpl, pl), (qph, ph)] {
+        assert!((a / b - 1.0).abs() < 0.005, "predict {a} against mc {b}");
+    }
+    let table = String::from_utf8_lossy(&predict(&[]).stdout).to_string();
+    assert!(
+        table.contains("95% confidence (mm)")
+            && table.contains("95% prediction (mm)")
+            && table.contains("model error (0.0353 in ln Lf)"),
+        "{table}"
+    );
     let bad = mc("fit:forrestal", &["--band", "wide"]);
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--band 'wide' is not prediction or confidence"));

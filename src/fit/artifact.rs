@@ -251,6 +251,90 @@ impl Artifact {
         }
     }
 
+    /// The artifact of a law calibrated on final depths: `fit`, chosen by
+    /// `cal` among the forms, with its model error; `r` gives the per-shot
+    /// points and the b0-space comparison, `a0` the A0 law (named
+    /// `a0_label`), scaled by the fitted A0 factor if there is one.
+    ///
+    /// # Errors
+    /// A message if the fitted A0 factor has no A0 to scale, or the fit has no
+    /// model error.
+    pub fn calibrated(
+        name: &str,
+        r: &super::Refit,
+        cal: &super::Calibration,
+        fit: &super::DepthLawFit,
+        a0: crate::cavity::A0Law,
+        a0_label: &str,
+        files: &[FileInfo],
+    ) -> Result<Artifact, String> {
+        let a0_label = match fit.a0_factor {
+            Some(f) => {
+                let base = a0
+                    .a0(&r.target)
+                    .map_err(|e| e.to_string())?
+                    .ok_or_else(|| format!("target '{}' has no A0 (Y0 = 0)", r.target.name()))?;
+                format!("{}", base * f.value)
+            }
+            None => a0_label.to_string(),
+        };
+        let mut artifact = Artifact::new(name, &fit.law, &r.comparison, &r.points, &r.target, &a0_label, files);
+        artifact.recommended_reason = cal.reason.clone();
+        artifact.selection = cal
+            .forms
+            .iter()
+            .map(|f| match &f.fit {
+                Ok(x) => ArtifactScore {
+                    form: f.form.label(),
+                    aic: None,
+                    aicc: x.aicc().is_finite().then(|| x.aicc()),
+                    bic: x.bic().is_finite().then(|| x.bic()),
+                    loo: f.elpd_loo.is_finite().then_some(f.elpd_loo),
+                    error: None,
+                },
+                Err(e) => ArtifactScore {
+                    form: f.form.label(),
+                    aic: None,
+                    aicc: None,
+                    bic: None,
+                    loo: None,
+                    error: Some(e.clone()),
+                },
+            })
+            .collect();
+        let sources: Vec<_> = fit
+            .model_error
+            .iter()
+            .map(|m| ArtifactSourceError {
+                source: m.source.label().into(),
+                shots: m.shots,
+                tau: m.tau,
+                interval: [m.interval.0, m.interval.1],
+            })
+            .collect();
+        let reference = fit
+            .model_error
+            .first()
+            .ok_or_else(|| "the fit has no model error".to_string())?;
+        artifact.model_error = Some(ArtifactModelError {
+            form: fit.error_form.label().into(),
+            source: reference.source.label().into(),
+            tau: reference.tau,
+            sources,
+            offsets: fit
+                .offsets
+                .iter()
+                .map(|(s, c)| ArtifactOffset {
+                    source: s.label().into(),
+                    value: c.value,
+                    se: c.se,
+                })
+                .collect(),
+            selection_rule: cal.rule.label().into(),
+        });
+        Ok(artifact)
+    }
+
     /// The model error a prediction band draws.
     ///
     /// # Errors

@@ -335,7 +335,6 @@ fn calibration_table(out: &mut String, cal: &Calibration) {
     let _ = writeln!(out, "chosen: {}", cal.reason);
 }
 
-/// The artifact of the calibrated law `fit`.
 fn calibrated_artifact(
     name: &str,
     r: &Refit,
@@ -344,77 +343,8 @@ fn calibrated_artifact(
     a0: &str,
     data: &Dataset,
 ) -> Result<Artifact> {
-    let a0_label = match fit.a0_factor {
-        Some(f) => {
-            let law = A0Law::parse(a0).map_err(|e| anyhow!("--a0: {e}"))?;
-            let base = law.a0(&r.target)?.ok_or_else(|| anyhow!("the target has no A0"))?;
-            format!("{}", base * f.value)
-        }
-        None => a0.to_string(),
-    };
-    let mut artifact = Artifact::new(
-        name,
-        &fit.law,
-        &r.comparison,
-        &r.points,
-        &r.target,
-        &a0_label,
-        &data.files,
-    );
-    artifact.recommended_reason = cal.reason.clone();
-    artifact.selection = cal
-        .forms
-        .iter()
-        .map(|f| match &f.fit {
-            Ok(x) => penfit::fit::artifact::ArtifactScore {
-                form: f.form.label(),
-                aic: None,
-                aicc: x.aicc().is_finite().then(|| x.aicc()),
-                bic: x.bic().is_finite().then(|| x.bic()),
-                loo: f.elpd_loo.is_finite().then_some(f.elpd_loo),
-                error: None,
-            },
-            Err(e) => penfit::fit::artifact::ArtifactScore {
-                form: f.form.label(),
-                aic: None,
-                aicc: None,
-                bic: None,
-                loo: None,
-                error: Some(e.clone()),
-            },
-        })
-        .collect();
-    let sources: Vec<_> = fit
-        .model_error
-        .iter()
-        .map(|m| penfit::fit::artifact::ArtifactSourceError {
-            source: m.source.label().into(),
-            shots: m.shots,
-            tau: m.tau,
-            interval: [m.interval.0, m.interval.1],
-        })
-        .collect();
-    let reference = fit
-        .model_error
-        .first()
-        .ok_or_else(|| anyhow!("the fit has no model error"))?;
-    artifact.model_error = Some(penfit::fit::artifact::ArtifactModelError {
-        form: fit.error_form.label().into(),
-        source: reference.source.label().into(),
-        tau: reference.tau,
-        sources,
-        offsets: fit
-            .offsets
-            .iter()
-            .map(|(s, c)| penfit::fit::artifact::ArtifactOffset {
-                source: s.label().into(),
-                value: c.value,
-                se: c.se,
-            })
-            .collect(),
-        selection_rule: cal.rule.label().into(),
-    });
-    Ok(artifact)
+    let law = A0Law::parse(a0).map_err(|e| anyhow!("--a0: {e}"))?;
+    Artifact::calibrated(name, r, cal, fit, law, a0, &data.files).map_err(anyhow::Error::msg)
 }
 
 /// Runs the chain, prints it, saves the artifact; returns the report text.

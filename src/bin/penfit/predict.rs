@@ -133,6 +133,10 @@ pub fn run(args: Args) -> Result<()> {
         rel_tol: args.rel_tol,
     };
     spec.override_with(flags);
+    let saved_fit = spec
+        .b0
+        .as_deref()
+        .and_then(|name| penfit::fit::artifact::artifact_path(name, std::path::Path::new("fits")));
     let scene = PreparedScene::new(spec.build(&targets, &laws)?)?;
     let t_end = quantity("t-end", &args.t_end, Quantity::Time)?;
     let predictions = scene.predict_all()?;
@@ -145,11 +149,23 @@ pub fn run(args: Args) -> Result<()> {
 
     let s = scene.scene();
     let f = scene.factors();
+    let bands = match &saved_fit {
+        Some(path) => Some(fit_bands(s, path)?),
+        None => None,
+    };
     if args.json {
         let rows: Vec<_> = predictions
             .iter()
-            .map(|p| {
+            .enumerate()
+            .map(|(i, p)| {
+                let band = |k: usize| {
+                    bands
+                        .as_ref()
+                        .map(|b| json!([b.edges[i][k].0 * 1e3, b.edges[i][k].1 * 1e3]))
+                };
                 json!({
+                    "confidence_95_mm": band(0),
+                    "prediction_95_mm": band(1),
                     "v0_m_s": p.v0,
                     "b0": b0_json(&p.b0),
                     "depth_mm": p.result.stop.depth().map(|d| d * 1e3),
@@ -176,6 +192,7 @@ pub fn run(args: Args) -> Result<()> {
             },
             "a0_law": s.a0.label(), "a0": scene.a0(),
             "b0_law": s.b0.name, "b0_form": s.b0.law.form(),
+            "bands": bands.as_ref().map(|b| b.note.clone()),
             "predictions": rows,
         });
         println!("{}", serde_json::to_string_pretty(&out)?);
@@ -201,11 +218,16 @@ pub fn run(args: Args) -> Result<()> {
         );
         let a0 = scene.a0().map_or("none (Y0 = 0)".into(), |a| format!("{a:.4}"));
         println!("A0 {} = {a0}; b0 law {} ({})", s.a0.label(), s.b0.name, s.b0.law.form());
+        let band_head = if bands.is_some() {
+            format!("  {:>20} {:>20}", "95% confidence (mm)", "95% prediction (mm)")
+        } else {
+            String::new()
+        };
         println!(
-            "{:>10} {:>10} {:>10} {:>10}  {:<12} {:>10}",
+            "{:>10} {:>10} {:>10} {:>10}  {:<12} {:>10}{band_head}",
             "v0 (km/s)", "b0", "Lf (mm)", "tf (us)", "solver", "rel. error"
         );
-        for p in &predictions {
+        for (i, p) in predictions.iter().enumerate() {
             let (lf, tf) = match p.result.stop {
                 Stop::At { depth, time } => (format!("{:.2}", depth * 1e3), format!("{:.2}", time * 1e6)),
                 Stop::Never => ("never stops".into(), "-".into()),
@@ -214,8 +236,12 @@ pub fn run(args: Args) -> Result<()> {
                 B0AtShot::Impact(b) => format!("{b:.4}"),
                 B0AtShot::Instantaneous { .. } => format!("{:.4}*", p.b0.at(p.v0)),
             };
+            let cells = bands.as_ref().map_or(String::new(), |b| {
+                let cell = |(lo, hi): (f64, f64)| format!("{:>20}", format!("[{:.2}, {:.2}]", lo * 1e3, hi * 1e3));
+                format!("  {} {}", cell(b.edges[i][0]), cell(b.edges[i][1]))
+            });
             println!(
-                "{:>10.4} {:>10} {:>10} {:>10}  {:<12} {:>10.1e}",
+                "{:>10.4} {:>10} {:>10} {:>10}  {:<12} {:>10.1e}{cells}",
                 p.v0 / 1e3,
                 b0,
                 lf,
@@ -223,6 +249,9 @@ pub fn run(args: Args) -> Result<()> {
                 p.result.solver.label(),
                 p.result.rel_error
             );
+        }
+        if let Some(b) = &bands {
+            println!("{}", b.note);
         }
         if predictions
             .iter()
@@ -251,6 +280,67 @@ pub fn run(args: Args) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// The 95% confidence and prediction bands of Lf at each speed of a scene
+/// whose b0 is a saved fit.
+struct FitBands {
+    /// Per speed: (confidence, prediction) as (low, high) in m.
+    edges: Vec<[(f64, f64); 2]>,
+    /// How they were computed, in one line.
+    note: String,
+}
+
+/// Samples per band: the 2.5 and 97.5 percentiles to about 0.3% of their width.
+const BAND_SAMPLES: usize = 40_960;
+
+/// Monte Carlo bands of Lf for the scene's projectile and speeds with the saved
+/// fit at `path`: the coefficients alone (confidence), and the coefficients
+/// with the fit's model error (prediction). The scene's inputs are fixed; `mc`
+/// adds their scatter.
+fn fit_bands(s: &penfit::Scene, path: &std::path::Path) -> Result<FitBands> {
+    use penfit::mc::{propagate, BandKind, LawDraw, McInputs, McOptions};
+    let artifact = penfit::fit::artifact::Artifact::load(path).map_err(anyhow::Error::msg)?;
+    let tau = artifact.model_error_draw().map_err(anyhow::Error::msg)?;
+    let options = McOptions {
+        samples: BAND_SAMPLES,
+        percentiles: vec![2.5, 97.5],
+        ..Default::default()
+    };
+    let mut edges = vec![[(f64::NAN, f64::NAN); 2]; s.speeds.len()];
+    for (k, kind) in [BandKind::Confidence, BandKind::Prediction].into_iter().enumerate() {
+        let inputs = McInputs::nominal(
+            &s.target,
+            &s.projectile,
+            s.speeds.clone(),
+            s.a0,
+            LawDraw::Artifact(Box::new(artifact.clone())),
+        )
+        .for_band(kind)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        let r = propagate(&inputs, &options, &|_, _| {}).map_err(anyhow::Error::msg)?;
+        for (e, b) in edges.iter_mut().zip(&r.bands) {
+            e[k] = (b.depth[0].value, b.depth[1].value);
+        }
+    }
+    let error = match tau.tau() {
+        t if t > 0.0 => format!(
+            "the fit's model error ({t:.4} in {})",
+            if matches!(tau, penfit::mc::ModelErrorDraw::LnB0(_)) {
+                "ln b0"
+            } else {
+                "ln Lf"
+            }
+        ),
+        _ => "no model error (the saved fit has none)".to_string(),
+    };
+    Ok(FitBands {
+        edges,
+        note: format!(
+            "bands: Monte Carlo, {BAND_SAMPLES} samples per speed, seed {}; confidence = the law's coefficients, prediction = coefficients and {error}; the scene's inputs are fixed (penfit mc adds their scatter)",
+            options.seed
+        ),
+    })
 }
 
 /// A number with at most 10 significant digits, trailing zeros dropped (3.6, not 3.6000000000000005).
