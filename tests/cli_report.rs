@@ -31,10 +31,14 @@ fn the_main_job_writes_html_markdown_and_plots() {
     assert!(!html.contains("https://") && !html.contains("<script"));
     // Every plot has axes with units, a legend and data.
     let svgs: Vec<&str> = html.split("<svg").skip(1).collect();
-    assert_eq!(svgs.len(), 12);
+    assert_eq!(svgs.len(), 13);
     for s in &svgs {
         assert!(
-            s.contains("(km/s)") || s.contains("(us)") || s.contains("relative error") || s.contains("radius r (mm)"),
+            s.contains("(km/s)")
+                || s.contains("(us)")
+                || s.contains("relative error")
+                || s.contains("radius r (mm)")
+                || s.contains("(dimensionless)"),
             "an axis with a unit"
         );
         assert!(s.contains("<polyline") || s.contains("<circle"), "data");
@@ -42,16 +46,33 @@ fn the_main_job_writes_html_markdown_and_plots() {
     }
     for heading in [
         "b0 refitted for aluminium-1",
-        "Confidence bands on the final depth, aluminium-2",
+        "Confidence bands (the mean law) on the final depth, aluminium-2",
         "Depth-time fits and their residuals",
         "Constant against velocity-dependent models",
         "Speed against error",
-        "Confidence bands against the experiments",
+        "Confidence and prediction bands against the experiments",
+        "Calibration against experiments",
         "Provenance and notes",
         "A target not in the paper: copper-ofhc, from penfit's own SPH",
     ] {
         assert!(html.contains(heading) && md.contains(heading), "{heading}");
     }
+    // Held-out calibration on the experiments, and the copper law chosen on
+    // its final depths with how sure the choice is.
+    assert!(md.contains("19 of 21 held-out shots fall inside"), "calibration");
+    assert!(md.contains("| one nose at a time | 21 |"), "calibration table");
+    assert!(
+        md.contains("bounded (chosen)") && md.contains("its weight among the forms is 93%"),
+        "copper"
+    );
+    assert!(
+        html.contains("95% prediction band") && html.contains("95% confidence band"),
+        "both bands in the legends"
+    );
+    assert!(
+        md.contains("the confidence band (the mean law") && md.contains("the prediction band (the next shot"),
+        "both bands named in the text"
+    );
     // Provenance: seed, version and the input files' hashes.
     assert!(md.contains("seed 20120322") && md.contains(env!("CARGO_PKG_VERSION")));
     for file in ["data/forrestal1988/shots.csv", "data/sph/copper-ofhc_histories.csv"] {
@@ -71,6 +92,8 @@ fn the_main_job_writes_html_markdown_and_plots() {
         "speed-error.svg",
         "b0-copper-ofhc-sph.svg",
         "crater-copper-ofhc-2500ms.svg",
+        "pit-by-nose.svg",
+        "lf-experiments-ogival.svg",
     ] {
         assert!(dir.path().join("plots").join(f).exists(), "{f}");
         assert!(md.contains(&format!("plots/{f}")));

@@ -1,6 +1,8 @@
 //! The report opens in headless Chromium (Debian's `chromium` package) without
-//! errors and renders to a PNG. `.ci/run` installs Chromium; on a machine
-//! without it this test fails and says how to get it, rather than passing
+//! errors and renders to a PNG. It needs a browser, so `cargo test` skips it
+//! (ignored); `.ci/run` installs Chromium and runs it with
+//! `cargo test --test report_browser -- --ignored`. Run that way on a machine
+//! without Chromium, it fails and says how to get it, rather than passing
 //! without looking.
 
 mod common;
@@ -19,6 +21,7 @@ fn chromium() -> Option<std::path::PathBuf> {
 }
 
 #[test]
+#[ignore = "needs Chromium: apt-get install chromium, then cargo test --test report_browser -- --ignored"]
 fn the_report_renders_in_headless_chromium() {
     let browser =
         chromium().expect("this test needs Chromium: `apt-get install chromium` (Debian); .ci/run installs it");
@@ -77,7 +80,8 @@ fn the_report_renders_in_headless_chromium() {
         .output()
         .unwrap();
     let dom = String::from_utf8_lossy(&dom.stdout);
-    assert_eq!(dom.matches("<svg").count(), 12, "every plot is in the rendered page");
+    assert_eq!(dom.matches("<svg").count(), 13, "every plot is in the rendered page");
+    assert!(dom.contains("Calibration against experiments"));
     assert!(dom.contains("Speed against error"));
     assert!(dom.contains("from penfit's own SPH"));
 }

@@ -4,16 +4,15 @@ use std::path::PathBuf;
 
 use super::svg::{Chart, Series};
 use super::{comparison, speed, Report, Section, Table};
-use crate::b0::{B0Law, Constant, LawLibrary, NamedLaw};
+use crate::b0::{LawLibrary, NamedLaw};
 use crate::cavity::A0Law;
 use crate::data::{load, Dataset, LoadOptions};
 use crate::fit::artifact::Artifact;
-use crate::fit::{fit_shot, refit, LawForm, ShotFitOptions, DEFAULT_FORMS};
+use crate::fit::{refit, LawForm, ShotFitOptions, DEFAULT_FORMS};
 use crate::mc::{propagate, Dist, LawDraw, McInputs, McOptions};
 use crate::nose::{Flat, Nose};
 use crate::projectile::Projectile;
 use crate::scene::{PreparedScene, Scene};
-use crate::solver::ClosedFormMotion;
 
 /// What the report is made from.
 #[derive(Debug, Clone)]
@@ -36,12 +35,12 @@ impl Default for ReportOptions {
     }
 }
 
-/// How data/sph/copper-ofhc_* were made (README, SPH section).
-const COPPER_HOW: &str = "The 3.6 g, 6.4 mm flat-nosed projectile of Shaw's Table 3 into OFHC copper (data/targets.csv; Mie-Gruneisen constants in data/sph_eos.csv) at 0.5 to 2.5 km/s, 0.4 mm spacing in a 20 x 40 mm target with absorbing walls: `penfit sph sweep --targets copper-ofhc --speeds 0.5:2.5:0.5km/s --mass 3.6g --diameter 6.4mm --spacing 0.4mm --target-radius 20mm --target-depth 40mm --out cu`, then `penfit sph merge cu --name copper-ofhc` (62 s on 2 cores while a build shared them, with the defaults: velocity Verlet at CFL 0.4, a 1.5 GPa tension cutoff, artificial stress 0.15 and the hoop terms whole up to the axis; the midpoint rule at CFL 0.3, the default before session 23, gives depths within 0.8% of these). The 2.5 km/s shot stops 7 mm above the target's bottom. The loader warns that the histories' initial slopes are 17-23% below the impact speed from 1 to 2.5 km/s: the flat face's impact shock slows the projectile within the first microsecond, which the rigid model does not describe.";
+/// How data/sph/copper-ofhc_* were made (docs/sph.md).
+const COPPER_HOW: &str = "The 3.6 g, 6.4 mm flat-nosed projectile of Shaw's Table 3 into OFHC copper (data/targets.csv; Mie-Gruneisen constants in data/sph_eos.csv) at 0.5 to 2.5 km/s, 0.4 mm spacing in a 20 x 40 mm target with absorbing walls: `penfit sph sweep --targets copper-ofhc --speeds 0.5:2.5:0.5km/s --mass 3.6g --diameter 6.4mm --spacing 0.4mm --target-radius 20mm --target-depth 40mm --out cu`, then `penfit sph merge cu --name copper-ofhc` with the defaults: velocity Verlet at CFL 0.4, a 1.5 GPa tension cutoff, artificial stress 0.15 and the hoop terms whole up to the axis (the midpoint rule at CFL 0.3 gives depths within 0.8% of these). The 2.5 km/s shot stops 7 mm above the target's bottom. The loader warns that the histories' initial slopes are 17-23% below the impact speed from 1 to 2.5 km/s: the flat face's impact shock slows the projectile within the first microsecond, which the rigid model does not describe.";
 
 const COLORS: [&str; 6] = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#7f7f7f"];
 
-fn grid(from: f64, to: f64, n: usize) -> Vec<f64> {
+pub(super) fn grid(from: f64, to: f64, n: usize) -> Vec<f64> {
     (0..=n).map(|i| from + (to - from) * i as f64 / n as f64).collect()
 }
 
@@ -196,7 +195,6 @@ pub fn build(options: &ReportOptions) -> Result<(Report, Vec<crate::data::FileIn
     let opts = ShotFitOptions::default();
     let speeds_fine = grid(500.0, 2500.0, 40);
     let mut bounded_laws: Vec<(String, NamedLaw)> = Vec::new();
-    let mut al1_artifact: Option<Artifact> = None;
     let mut mc_notes = Vec::new();
 
     for target_name in ["aluminium-1", "aluminium-2"] {
@@ -307,9 +305,6 @@ pub fn build(options: &ReportOptions) -> Result<(Report, Vec<crate::data::FileIn
             "bishop",
             &sph.files,
         );
-        if target_name == "aluminium-1" {
-            al1_artifact = Some(artifact.clone());
-        }
         let target = r.target.clone();
         let mut inputs = McInputs::nominal(
             &target,
@@ -403,9 +398,9 @@ pub fn build(options: &ReportOptions) -> Result<(Report, Vec<crate::data::FileIn
             ]);
         }
         report.sections.push(Section {
-            heading: format!("Confidence bands on the final depth, {target_name}"),
+            heading: format!("Confidence bands (the mean law) on the final depth, {target_name}"),
             text: vec![format!(
-                "Monte Carlo, {} samples per speed, seed {}: the chosen law's coefficients drawn jointly from their covariance; v0 ~ N(grid, 10 m/s); m ~ N(3.6 g, 0.01 g); Y0 lognormal, median {} GPa, sigma 3%. Each band edge is given +- its Monte Carlo standard error. Dashed: the constant (1.041), Shaw's quartic and the Masri-Durban models at nominal inputs.",
+                "Confidence bands for the mean law, not for the next shot: Monte Carlo, {} samples per speed, seed {}: the chosen law's coefficients drawn jointly from their covariance; v0 ~ N(grid, 10 m/s); m ~ N(3.6 g, 0.01 g); Y0 lognormal, median {} GPa, sigma 3%. Each band edge is given +- its Monte Carlo standard error. Dashed: the constant (1.041), Shaw's quartic and the Masri-Durban models at nominal inputs.",
                 mc.samples, mc.seed, target.yield_stress() / 1e9
             )],
             plots: vec![(format!("lf-{target_name}"), lf_chart.render())],
@@ -413,235 +408,16 @@ pub fn build(options: &ReportOptions) -> Result<(Report, Vec<crate::data::FileIn
         });
     }
 
-    // --- Lf against v0 for the experiments (Forrestal 1988), one plot per nose ---
-    if let Some(artifact) = &al1_artifact {
-        let mut sections_text = Vec::new();
-        let mut plots = Vec::new();
-        for (key, label) in [
-            ("spherical", "hemisphere"),
-            ("conical", "cone 18.35 deg"),
-            ("ogival", "ogive CRH 3"),
-        ] {
-            let shots: Vec<_> = exp.shots.iter().filter(|s| s.id.contains(key)).collect();
-            let Some(first) = shots.first() else { continue };
-            let mean_mass = shots.iter().map(|s| s.projectile.mass()).sum::<f64>() / shots.len() as f64;
-            let mu = first.projectile.friction();
-            let speeds = grid(400.0, 1500.0, 22);
-            let mut inputs = McInputs::nominal(
-                &first.target,
-                &first.projectile,
-                speeds.clone(),
-                A0Law::Bishop,
-                LawDraw::Artifact(Box::new(artifact.clone())),
-            );
-            inputs.v0_scatter = Dist::Normal { mean: 0.0, sd: 10.0 };
-            inputs.mass = Dist::Normal {
-                mean: mean_mass,
-                sd: 0.2e-3,
-            };
-            inputs.yield_stress = Dist::LogNormal {
-                median: first.target.yield_stress(),
-                sigma: 0.03,
-            };
-            let mc = propagate(
-                &inputs,
-                &McOptions {
-                    samples: options.samples,
-                    seed: options.seed,
-                    ..Default::default()
-                },
-                &|_, _| {},
-            )?;
-            let quartic = laws
-                .resolve("quartic", Some("aluminium-1"))
-                .map_err(|e| e.to_string())?;
-            let nominal = Projectile::new(
-                mean_mass,
-                first.projectile.diameter(),
-                first.projectile.nose().clone(),
-                mu,
-            )
-            .map_err(|e| e.to_string())?;
-            let qs = PreparedScene::new(Scene::new(
-                first.target.clone(),
-                nominal,
-                vec![],
-                quartic,
-                A0Law::Bishop,
-            ))
-            .map_err(|e| e.to_string())?;
-            let chart = Chart {
-                title: format!(
-                    "Final depth, {label}, {:.1} g, D0 7.1 mm, mu {mu}: experiments",
-                    mean_mass * 1e3
-                ),
-                x_label: "impact speed v0 (km/s)".into(),
-                y_label: "final depth Lf (mm)".into(),
-                log_x: false,
-                log_y: false,
-                series: [
-                    mc_series(&mc),
-                    vec![
-                        Series::Line {
-                            name: "Shaw quartic".into(),
-                            color: COLORS[4],
-                            points: speeds
-                                .iter()
-                                .filter_map(|&v| qs.depth(v).ok().flatten().map(|d| (v / 1e3, d * 1e3)))
-                                .collect(),
-                            dashed: true,
-                        },
-                        Series::Points {
-                            name: "experiments".into(),
-                            color: "#000000",
-                            points: shots
-                                .iter()
-                                .filter_map(|s| s.final_depth.map(|o| (s.impact_velocity / 1e3, o.value * 1e3)))
-                                .collect(),
-                            errors: Some(
-                                shots
-                                    .iter()
-                                    .filter_map(|s| s.final_depth.map(|o| (o.value * 1e3 - 0.5, o.value * 1e3 + 0.5)))
-                                    .collect(),
-                            ),
-                        },
-                    ],
-                ]
-                .concat(),
-            };
-            // The band edges interpolated linearly to each shot's speed.
-            let edge_at = |v: f64, i: usize| {
-                let k = speeds.iter().position(|&g| g >= v).unwrap_or(speeds.len() - 1).max(1);
-                let (v0, v1) = (speeds[k - 1], speeds[k]);
-                let (e0, e1) = (mc.bands[k - 1].depth[i].value, mc.bands[k].depth[i].value);
-                e0 + (e1 - e0) * (v - v0) / (v1 - v0)
-            };
-            let inside = shots
-                .iter()
-                .filter(|s| {
-                    s.final_depth.is_some_and(|o| {
-                        o.value >= edge_at(s.impact_velocity, 0) && o.value <= edge_at(s.impact_velocity, 2)
-                    })
-                })
-                .count();
-            sections_text.push(format!(
-                "{label}: {inside} of {} experiments fall inside the 95% band at their impact speed.",
-                shots.len()
-            ));
-            plots.push((format!("lf-experiments-{key}"), chart.render()));
-        }
-        sections_text.insert(0, "The aluminium-1 b0 law fitted above from flat-nose SPH data (b0 is nose independent in the model), pushed through Monte Carlo for each nose of Forrestal, Okajima & Luk (1988) at the mean mass of its shots: v0 ~ N(grid, 10 m/s), m ~ N(mean, 0.2 g), Y0 lognormal 3%, coefficients drawn from their covariance. Below 0.5 km/s the law is extrapolated beyond its fitted range. The bands show the model's uncertainty, not the shot-to-shot scatter of the experiments.".into());
-        report.sections.push(Section {
-            heading: "Confidence bands against the experiments".into(),
-            text: sections_text,
-            plots,
-            tables: vec![],
-        });
-    }
+    // --- The experiments: calibrated law, both bands, held-out coverage ---
+    report
+        .sections
+        .push(super::experiments::section(&exp, options.samples, options.seed)?);
+    report.sections.push(super::calibration::section(&exp)?);
 
-    // --- Depth-time fits with residuals (synthetic data with a known truth) ---
-    let mut fit_series = Vec::new();
-    let mut resid_series = Vec::new();
-    let mut fit_rows = Table {
-        header: ["shot", "fitted b0", "se", "truth b0", "residual RMS (mm)"]
-            .map(String::from)
-            .to_vec(),
-        rows: vec![],
-    };
-    let truth = std::fs::read_to_string(d.join("synthetic/truth.toml"))
-        .ok()
-        .and_then(|t| t.parse::<toml::Table>().ok());
-    let true_b0 = |id: &str| -> Option<f64> {
-        truth
-            .as_ref()?
-            .get("target")?
-            .as_array()?
-            .iter()
-            .flat_map(|t| t.get("shots").and_then(|s| s.as_array()).into_iter().flatten())
-            .find(|s| s.get("id").and_then(|i| i.as_str()) == Some(id))?
-            .get("b0")?
-            .as_float()
-    };
-    for (i, id) in [
-        "syn-aluminium-1-v0500",
-        "syn-aluminium-1-v1500",
-        "syn-aluminium-1-v2500",
-    ]
-    .iter()
-    .enumerate()
-    {
-        let shot = syn.get(id).ok_or_else(|| format!("synthetic shot {id} missing"))?;
-        let f = fit_shot(shot, &opts).map_err(|e| e.to_string())?;
-        let h = shot.history.as_ref().ok_or("synthetic shot without history")?;
-        let scene = PreparedScene::new(Scene::new(
-            shot.target.clone(),
-            shot.projectile.clone(),
-            vec![],
-            NamedLaw {
-                name: "fitted".into(),
-                source: String::new(),
-                target: None,
-                law: B0Law::Constant(Constant::new(f.b0.value).map_err(|e| e.to_string())?),
-            },
-            A0Law::Bishop,
-        ))
-        .map_err(|e| e.to_string())?;
-        let motion = ClosedFormMotion::new(
-            shot.projectile.mass(),
-            shot.impact_velocity,
-            scene.strength_force(),
-            scene.inertia_per_b0() * f.b0.value,
-        );
-        let color = COLORS[i];
-        fit_series.push(Series::Points {
-            name: format!("{:.1} km/s data", shot.impact_velocity / 1e3),
-            color,
-            points: h
-                .time
-                .iter()
-                .zip(&h.depth)
-                .step_by(5)
-                .map(|(t, d)| (t * 1e6, d * 1e3))
-                .collect(),
-            errors: None,
-        });
-        fit_series.push(Series::Line {
-            name: format!("fit, b0 = {:.4}", f.b0.value),
-            color,
-            points: h.time.iter().map(|&t| (t * 1e6, motion.state(t).0 * 1e3)).collect(),
-            dashed: false,
-        });
-        resid_series.push(Series::Points {
-            name: format!("{:.1} km/s", shot.impact_velocity / 1e3),
-            color,
-            points: h
-                .time
-                .iter()
-                .zip(&h.depth)
-                .map(|(&t, &dd)| (t * 1e6, (dd - motion.state(t).0) * 1e3))
-                .collect(),
-            errors: None,
-        });
-        fit_rows.rows.push(vec![
-            id.to_string(),
-            format!("{:.5}", f.b0.value),
-            format!("{:.5}", f.b0.se),
-            true_b0(id).map_or("-".into(), |b| format!("{b:.5}")),
-            format!("{:.4}", f.residual_rms * 1e3),
-        ]);
-    }
     let (copper, copper_files) = super::new_target::section(d, "copper-ofhc", "copper-ofhc", COPPER_HOW)?;
     files.extend(copper_files);
     report.sections.push(copper);
-    report.sections.push(Section {
-        heading: "Depth-time fits and their residuals".into(),
-        text: vec!["Three synthetic aluminium-1 histories (data/synthetic, depth noise sd 0.05 mm, every 5th sample drawn) with the fitted closed-form L(t); below, all residuals. They scatter evenly about zero with the stated noise, and the fitted b0 recovers the truth (data/synthetic/truth.toml).".into()],
-        plots: vec![
-            ("depth-time-fits".into(), Chart { title: "Depth-time histories and fits".into(), x_label: "time t (us)".into(), y_label: "depth L (mm)".into(), log_x: false, log_y: false, series: fit_series }.render()),
-            ("depth-time-residuals".into(), Chart { title: "Residuals of the fits".into(), x_label: "time t (us)".into(), y_label: "data - fit (mm)".into(), log_x: false, log_y: false, series: resid_series }.render()),
-        ],
-        tables: vec![fit_rows],
-    });
+    report.sections.push(super::depth_time::section(d, &syn, &opts)?);
 
     // --- Model comparison on the shipped data ---
     let by_nose = |data: &Dataset, key: &str| {
@@ -698,7 +474,7 @@ pub fn build(options: &ReportOptions) -> Result<(Report, Vec<crate::data::FileIn
     ];
     report.sections.push(Section {
         heading: "Constant against velocity-dependent models".into(),
-        text: vec!["Model minus data for the final depth, per data set, in the style of Shaw (2012) Tables 3 and 6-9. The linear and quartic laws are Shaw's for each target; the bounded law is the one fitted above from the SPH data; the experiments are on aluminium-1 only. Cones use kB with the sin^2 correction (PHYSICS.md section 2).".into()],
+        text: vec!["Model minus data for the final depth, per data set, in the style of Shaw (2012) Tables 3 and 6-9. The linear and quartic laws are Shaw's for each target; the bounded law is the one fitted above from the SPH data; the experiments are on aluminium-1 only. Cones use kB with the sin^2 correction (docs/physics.md, nose factors).".into()],
         plots: vec![],
         tables: vec![comparison::table(&sets, &models)],
     });

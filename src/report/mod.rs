@@ -6,7 +6,10 @@
 //! Markdown with the same content.
 
 mod build;
+mod calibration;
 mod comparison;
+mod depth_time;
+mod experiments;
 mod new_target;
 mod speed;
 pub mod svg;

@@ -6,8 +6,9 @@ use std::path::Path;
 
 use super::svg::{Chart, Series};
 use super::{Section, Table};
+use crate::cavity::A0Law;
 use crate::data::{load, FileInfo, LoadOptions, Shot};
-use crate::fit::{refit, ShotFitOptions, DEFAULT_FORMS};
+use crate::fit::{calibrate, observations, refit, DepthLawOptions, SelectionRule, ShotFitOptions, DEFAULT_FORMS};
 use crate::sph::snapshot::{crater_chart, FinalState};
 
 /// The section for `target` from `<data>/sph/<stem>_shots.csv` and
@@ -36,6 +37,9 @@ pub fn section(data: &Path, stem: &str, target: &str, how: &str) -> Result<(Sect
         .best()
         .ok_or_else(|| format!("{target}: no law could be fitted to the SPH shots"))?
         .clone();
+    let of_target: Vec<_> = set.shots.iter().filter(|s| s.target.name() == target).collect();
+    let (obs, _) = observations(&of_target, &r.shots, A0Law::Bishop);
+    let cal = calibrate(&obs, &DEFAULT_FORMS, &DepthLawOptions::default(), SelectionRule::Loo);
     let lo = r.points.iter().map(|p| p.v0).fold(f64::INFINITY, f64::min);
     let hi = r.points.iter().map(|p| p.v0).fold(0.0, f64::max);
     let speeds: Vec<f64> = (0..=40).map(|i| lo + (hi - lo) * f64::from(i) / 40.0).collect();
@@ -56,6 +60,18 @@ pub fn section(data: &Path, stem: &str, target: &str, how: &str) -> Result<(Sect
             super::build::per_shot_points(&r, "per-shot b0 (SPH histories)"),
         ],
     };
+    let mut chart = chart;
+    if let Some(f) = cal.best() {
+        chart.series.insert(
+            1,
+            Series::Line {
+                name: format!("calibrated {} (chosen by LOO)", f.law.form.label()),
+                color: "#d62728",
+                points: speeds.iter().map(|&v| (v / 1e3, f.law.eval(v))).collect(),
+                dashed: false,
+            },
+        );
+    }
     let mut shots = Table {
         header: [
             "shot",
@@ -116,15 +132,18 @@ pub fn section(data: &Path, stem: &str, target: &str, how: &str) -> Result<(Sect
     }
     let mut text = vec![
             format!("{how} Each shot's whole depth-velocity history is fitted for b0 (A0 from Bishop's cavity expansion), then the law forms are compared across speeds, exactly as `penfit refit` does."),
-            format!("Recommended law: {}.", r.comparison.reason),
-            "Caveat: penfit's SPH is not converged in resolution: its flat face pushes on a disc about 1.2 spacings wider than the nose, so at 0.4 mm these depths are short of the converged model's (README, SPH: the convergence study), and its at-rest interface stress carries about 3% of numerical scatter. These b0 values show the loop working end to end; they are not yet a validated copper law.".into(),
+            format!(
+                "Law calibrated on the shots' final depths with its model error, chosen by leave-one-out (the rule the selection study supports, docs/validation.md): {}. The weights below say how sure the choice is.",
+                cal.reason
+            ),
+            "Caveat: penfit's SPH is not converged in resolution: its flat face pushes on a disc about 1.2 spacings wider than the nose, so at 0.4 mm these depths are short of the converged model's (docs/sph.md: the convergence study), and its at-rest interface stress carries about 3% of numerical scatter. These b0 values show the loop working end to end; they are not yet a validated copper law.".into(),
         ];
     text.extend(crater_text);
     let section = Section {
         heading: format!("A target not in the paper: {target}, from penfit's own SPH"),
         text,
         plots,
-        tables: vec![shots, super::build::comparison_table(&r.comparison, &best)],
+        tables: vec![shots, super::calibration::forms_table(&cal)],
     };
     Ok((section, set.files))
 }
