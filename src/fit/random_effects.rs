@@ -437,12 +437,12 @@ fn polish(profile: Profile<'_>, (mut t, mut cost): (f64, f64), tau_max: f64) -> 
         let h = 1e-3 * t;
         let (down, up) = (profile.at(t - h), profile.at(t + h));
         let curv = (up - 2.0 * cost + down) / (h * h);
-        if !(curv > 0.0) {
+        if curv.is_nan() || curv <= 0.0 {
             return brent(profile, 0.8 * t, (1.25 * t).min(tau_max)).unwrap_or((t, cost));
         }
         let next = (t - (up - down) / (2.0 * h) / curv).clamp(0.5 * t, (2.0 * t).min(tau_max));
         let at_next = profile.at(next);
-        if !(at_next < cost) {
+        if at_next.is_nan() || at_next >= cost {
             return (t, cost);
         }
         let done = (next - t).abs() <= 1e-6 * t;
