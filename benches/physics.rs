@@ -1,5 +1,5 @@
 //! Speed of the physics core (issue 2). Run: `cargo bench --bench physics`.
-//! The numbers go in the README's "Speed" table.
+//! The numbers go in docs/benchmarks.md.
 
 use std::hint::black_box;
 

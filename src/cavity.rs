@@ -113,7 +113,7 @@ mod tests {
 
     #[test]
     fn bishop_reproduces_physics_md() {
-        // PHYSICS.md section 1: A0 = 3.6339 (0.4 GPa), 3.1718 (0.8 GPa).
+        // docs/physics.md, resistive force: A0 = 3.6339 (0.4 GPa), 3.1718 (0.8 GPa).
         assert!((A0Law::Bishop.a0(&al(0.4e9)).unwrap().unwrap() - 3.6339).abs() < 5e-5);
         assert!((A0Law::Bishop.a0(&al(0.8e9)).unwrap().unwrap() - 3.1718).abs() < 5e-5);
     }

@@ -15,7 +15,7 @@
 //! let projectile = Projectile::new(3.6e-3, 6.4e-3, Nose::Flat(Flat), 0.0).unwrap();
 //! let scene = PreparedScene::new(Scene::new(target, projectile, vec![1000.0], law, A0Law::Bishop)).unwrap();
 //! let p = scene.predict(1000.0).unwrap();
-//! // Shaw (2012) Table 3, aluminium-1 at 1.0 km/s: 20.9 mm (PHYSICS.md section 4).
+//! // Shaw (2012) Table 3, aluminium-1 at 1.0 km/s: 20.9 mm (docs/physics.md, what the model reproduces).
 //! assert!((p.result.stop.depth().unwrap() * 1e3 - 20.9).abs() < 0.15);
 //! ```
 

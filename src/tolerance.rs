@@ -22,20 +22,20 @@ pub const ODE_DEFAULT_REL: f64 = 1e-11;
 /// Relative tolerance of the nose-factor quadrature over a profile.
 pub const NOSE_QUADRATURE_REL: f64 = 1e-13;
 
-/// v0/c above which the rigid-projectile assumption is doubtful (PHYSICS.md section 3).
+/// v0/c above which the rigid-projectile assumption is doubtful (docs/physics.md, motion).
 pub const RIGID_LIMIT_V_OVER_C: f64 = 0.4;
 
 /// Acceptance limits used by the test suite, with their sources.
 pub mod accept {
     /// Table 2: A0*Y0 against the paper's cavity-expansion column, relative.
     pub const TABLE2_STRESS_REL: f64 = 0.01;
-    /// Tables 3-4, 6, 8 against PHYSICS.md section 4 (rounded to 0.1 there): mm.
+    /// Tables 3-4, 6, 8 against docs/physics.md, what the model reproduces (rounded to 0.1 there): mm.
     pub const REPRODUCED_DEPTH_MM: f64 = 0.15;
-    /// Table 4 against PHYSICS.md section 4: us.
+    /// Table 4 against docs/physics.md, what the model reproduces: us.
     pub const REPRODUCED_TIME_US: f64 = 0.15;
-    /// Table 7 (cone, with the sin^2 correction) against PHYSICS.md: mm.
+    /// Table 7 (cone, with the sin^2 correction) against docs/physics.md: mm.
     pub const CONE_DEPTH_MM: f64 = 0.5;
-    /// Masri-Durban Lf against PHYSICS.md: mm.
+    /// Masri-Durban Lf against docs/physics.md: mm.
     pub const MASRI_DURBAN_DEPTH_MM: f64 = 0.2;
     /// Table 3 against the paper's printed model column: 3% or 1.2 mm.
     pub const PRINTED_DEPTH_REL: f64 = 0.03;

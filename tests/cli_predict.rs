@@ -30,7 +30,7 @@ fn predict_prints_lf_tf_and_the_solver() {
     args.extend(["--speed", "1km/s", "--b0", "quartic"]);
     let (code, out, err) = run(&args);
     assert_eq!(code, 0, "{err}");
-    // Shaw (2012) Table 3/4, aluminium-1 at 1 km/s: 20.9 mm, 51.6 us (PHYSICS.md section 4).
+    // Shaw (2012) Table 3/4, aluminium-1 at 1 km/s: 20.9 mm, 51.6 us (docs/physics.md, what the model reproduces).
     let row = out.lines().find(|l| l.trim_start().starts_with("1.0000")).unwrap();
     assert!(
         row.contains("20.90") && row.contains("51.61") && row.contains("closed-form"),
@@ -103,7 +103,7 @@ fn masri_durban_runs_quadrature_and_ode_history() {
     assert_eq!(lines.len(), 1 + 2 * 50);
     assert!(lines[1].starts_with("v500,"));
     assert!(err.contains("ode solver"), "{err}");
-    // The last sample of the 1 km/s shot is at rest at Lf (PHYSICS.md: 20.3 mm).
+    // The last sample of the 1 km/s shot is at rest at Lf (docs/physics.md: 20.3 mm).
     let last: Vec<&str> = lines[100].split(',').collect();
     assert!(
         (last[2].parse::<f64>().unwrap() - 20.3).abs() < 0.2 && last[3].parse::<f64>().unwrap() == 0.0,
@@ -124,7 +124,7 @@ fn nose_forms_and_profiles() {
     let (code, out, err) = run(&["predict", "--scene", scene.to_str().unwrap(), "--json"]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
-    // PHYSICS.md section 2: kA = 1.18006, kB = 0.117717.
+    // docs/physics.md, nose factors: kA = 1.18006, kB = 0.117717.
     assert!((v["projectile"]["ka"].as_f64().unwrap() - 1.18006).abs() < 1e-5);
     let profile = repo("data/scenes/blunted-cone-profile.toml");
     let (code, out, err) = run(&["predict", "--scene", profile.to_str().unwrap()]);

@@ -44,7 +44,7 @@ fn refit_from_the_papers_rounded_tables() {
             );
             assert_eq!(f.data, "final observations");
         }
-        // PHYSICS.md section 4: rounding to 1 mm makes b0 at 0.5 km/s uncertain by
+        // docs/physics.md, what the model reproduces: rounding to 1 mm makes b0 at 0.5 km/s uncertain by
         // about +-10% (aluminium-1, Lf = 7 mm); aluminium-2 stops at 4 mm there, so
         // the same rounding leaves b0 far less certain.
         let slow = &r.shots[0];

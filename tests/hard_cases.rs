@@ -73,7 +73,7 @@ fn speeds_from_a_micrometre_per_second_to_the_wave_speed() {
 
 #[test]
 fn masses_from_a_milligram_to_a_tonne() {
-    // Lf and tf are exactly proportional to m at fixed D0 (PHYSICS.md section 3).
+    // Lf and tf are exactly proportional to m at fixed D0 (docs/physics.md, motion).
     let light = prepared(al1(), 1e-6, Nose::Flat(Flat), constant(1.041), A0Law::Bishop);
     let heavy = prepared(al1(), 1e3, Nose::Flat(Flat), constant(1.041), A0Law::Bishop);
     for v0 in [1.0, 1000.0] {

@@ -1,5 +1,5 @@
 //! Each nose's closed form against the adaptive quadrature of the same shape's
-//! parametric profile (PHYSICS.md section 2: "verified against that quadrature
+//! parametric profile (docs/physics.md, nose factors: "verified against that quadrature
 //! to 1e-12"), and the limits of each shape.
 
 use penfit::nose::{integrate_curve, Cone, Flat, Hemisphere, Interpolation, Nose, NoseCurve, Ogive, Profile};
@@ -70,7 +70,7 @@ fn ogive_at_crh_one_half_is_the_hemisphere() {
 
 #[test]
 fn physics_md_ogive_values() {
-    // PHYSICS.md section 2: psi = 3, mu = 0.04 gives kA = 1.18006, kB = 0.117717.
+    // docs/physics.md, nose factors: psi = 3, mu = 0.04 gives kA = 1.18006, kB = 0.117717.
     let f = Ogive::new(3.0).unwrap().factors(0.04);
     assert!((f.ka - 1.18006).abs() < 5e-6, "{}", f.ka);
     assert!((f.kb - 0.117717).abs() < 5e-7, "{}", f.kb);

@@ -1,4 +1,4 @@
-//! Property tests of the model (PHYSICS.md section 3).
+//! Property tests of the model (docs/physics.md, motion).
 
 mod common;
 

@@ -1,6 +1,6 @@
 //! Reproduces the tables of Shaw (2012), Mechanics of Materials 50:22-35, from the
 //! data in data/reference/ (transcribed from the paper) and the re-derived values
-//! of PHYSICS.md section 4. Each tolerance comes from `penfit::tolerance::accept`.
+//! of docs/physics.md, what the model reproduces. Each tolerance comes from `penfit::tolerance::accept`.
 
 mod common;
 
@@ -19,7 +19,7 @@ fn flat(target: &str, law: &str) -> penfit::PreparedScene {
 #[test]
 fn table2_interface_stress_a0y0() {
     // Shaw (2012) Table 2, cavity-expansion column: 1.466 and 2.562 GPa.
-    // PHYSICS.md section 1: Bishop gives 1.4535 and 2.537 GPa.
+    // docs/physics.md, resistive force: Bishop gives 1.4535 and 2.537 GPa.
     let lib = TargetLibrary::shipped();
     for (name, paper, bishop) in [("aluminium-1", 1.466, 1.4535), ("aluminium-2", 2.562, 2.537)] {
         let s = A0Law::Bishop.strength(lib.get(name).unwrap()).unwrap() / 1e9;
@@ -27,7 +27,7 @@ fn table2_interface_stress_a0y0() {
             ((s - paper) / paper).abs() < TABLE2_STRESS_REL,
             "{name}: {s} GPa vs Table 2 {paper}"
         );
-        assert!((s - bishop).abs() < 5e-4, "{name}: {s} GPa vs PHYSICS.md {bishop}");
+        assert!((s - bishop).abs() < 5e-4, "{name}: {s} GPa vs docs/physics.md {bishop}");
     }
     // And the table's rows, against the SPH stress at rest (1.45-1.48 and 2.51-2.56 GPa).
     for row in csv_rows("data/reference/interface_stress.csv") {
@@ -39,7 +39,7 @@ fn table2_interface_stress_a0y0() {
 
 #[test]
 fn table3_and_4_flat_nose_quartic() {
-    // PHYSICS.md section 4, re-derived from the paper's equations (Tables 3 and 4).
+    // docs/physics.md, what the model reproduces, re-derived from the paper's equations (Tables 3 and 4).
     let expected = [
         (
             "aluminium-1",
@@ -77,7 +77,7 @@ fn table3_and_4_flat_nose_quartic() {
 fn table3_and_4_against_the_printed_model_columns() {
     // Shaw (2012) Table 3 `depth_shaw_model_mm` and Table 4 `stop_time_shaw_model_us`.
     // The printed tf of aluminium-1 strays from the paper's own equations by up to
-    // 4.9% (PHYSICS.md section 4), hence the 5% limit on time.
+    // 4.9% (docs/physics.md, what the model reproduces), hence the 5% limit on time.
     for row in csv_rows("data/reference/flat_sph_depth.csv") {
         let s = flat(&row["target"], "quartic");
         let v: f64 = row["impact_velocity_km_s"].parse().unwrap();
@@ -118,7 +118,7 @@ fn check_nose_table(nose_name: &str, nose: Nose, expected: &[f64], tol_mm: f64, 
         let lf = forrestal_depth(row, nose.clone());
         assert!(
             (lf - want).abs() < tol_mm,
-            "{nose_name} {row:?}: Lf {lf} vs PHYSICS.md {want}"
+            "{nose_name} {row:?}: Lf {lf} vs docs/physics.md {want}"
         );
         if printed_check {
             let printed: f64 = row["depth_shaw_model_mm"].parse().unwrap();
@@ -132,7 +132,7 @@ fn check_nose_table(nose_name: &str, nose: Nose, expected: &[f64], tol_mm: f64, 
 #[test]
 fn table6_hemisphere() {
     // Forrestal et al. (1988) shots as quoted in Shaw (2012) Table 6, mu = 0.125.
-    // PHYSICS.md section 4: 30.5 76.2 111.6 142.4 150.4 34.9 80.2 121.1 mm.
+    // docs/physics.md, what the model reproduces: 30.5 76.2 111.6 142.4 150.4 34.9 80.2 121.1 mm.
     let want = [30.5, 76.2, 111.6, 142.4, 150.4, 34.9, 80.2, 121.1];
     check_nose_table(
         "spherical",
@@ -146,7 +146,7 @@ fn table6_hemisphere() {
 #[test]
 fn table8_ogive() {
     // Shaw (2012) Table 8, ogive s = 21.3 mm on D0 = 7.1 mm (CRH 3), mu = 0.04.
-    // PHYSICS.md section 4: 34.6 92.0 106.1 165.4 253.7 333.2 mm.
+    // docs/physics.md, what the model reproduces: 34.6 92.0 106.1 165.4 253.7 333.2 mm.
     let want = [34.6, 92.0, 106.1, 165.4, 253.7, 333.2];
     let ogive = Nose::Ogive(Ogive::from_radius(21.3e-3, 7.1e-3).unwrap());
     check_nose_table("ogival", ogive, &want, REPRODUCED_DEPTH_MM, true);
@@ -155,7 +155,7 @@ fn table8_ogive() {
 #[test]
 fn table7_cone_with_the_sin_squared_correction() {
     // Shaw (2012) Table 7, cone half-angle 18.352 deg, mu = 0.1. With the sin^2(phi)
-    // that the printed eq. 29 drops (PHYSICS.md section 2 and 4):
+    // that the printed eq. 29 drops (docs/physics.md, nose factors and what the model reproduces):
     // 40.0 65.5 127.7 144.0 163.2 189.8 257.4 mm (paper prints 41 68 132 149 169 197 270).
     let want = [40.0, 65.5, 127.7, 144.0, 163.2, 189.8, 257.4];
     let cone = Nose::Cone(Cone::new(18.352f64.to_radians()).unwrap());
@@ -164,7 +164,7 @@ fn table7_cone_with_the_sin_squared_correction() {
 
 #[test]
 fn table3_masri_durban_column() {
-    // PHYSICS.md section 4, Masri-Durban flat nose 3.6 g, Lf by quadrature.
+    // docs/physics.md, what the model reproduces, Masri-Durban flat nose 3.6 g, Lf by quadrature.
     let expected = [
         ("aluminium-1", [7.6, 14.0, 20.3, 26.3, 31.7, 36.8, 41.5, 45.9, 50.1]),
         ("aluminium-2", [4.8, 9.4, 14.5, 19.6, 24.5, 29.2, 33.7, 38.0, 42.1]),

@@ -85,7 +85,7 @@ fn both_integrators_carry_the_wave_at_second_order_and_verlet_evaluates_once_a_s
     // once (and once to start), the midpoint twice; both keep the wave within
     // 2% of c_L and kinetic plus internal energy within 1e-3 of the pulse's
     // (measured at dt: +4.8e-4 midpoint, +6.8e-4 Verlet, falling as dt^2.3;
-    // README, SPH: the integrator). Both end at exactly 6 us: whole steps of
+    // docs/sph.md: the integrator). Both end at exactly 6 us: whole steps of
     // a common dt, or the end time's offset would masquerade as error.
     let c = elastic().wave_speed(RHO, 0.0);
     for integrator in [Integrator::Midpoint, Integrator::Verlet] {
@@ -358,7 +358,7 @@ fn the_progress_bar_estimates_the_stop_from_the_rigid_law_and_ends_at_the_stop()
     );
     // Measured 0.196: the estimate runs long mid-run, as b0 rises while the
     // projectile slows (0.26 in the 2.5 km/s `paper` shot, 0.11 in the copper
-    // shots; README, SPH).
+    // shots; docs/sph.md).
     assert!(
         worst < 0.3,
         "the estimated stop missed by {worst:.3} after a quarter of the run"
@@ -367,7 +367,7 @@ fn the_progress_bar_estimates_the_stop_from_the_rigid_law_and_ends_at_the_stop()
 
 #[test]
 fn the_ring_symmetric_axial_form_stops_the_projectile_conserving_energy_in_fewer_steps() {
-    // 1 km/s flat into aluminium-1 at 0.8 mm (README, SPH: the axial form).
+    // 1 km/s flat into aluminium-1 at 0.8 mm (docs/sph.md: the axial form).
     // Measured: the default 15.89 mm in 1,415 steps, the ring-symmetric form
     // 13.98 mm (-12%) in 1,211 (-14%), both balances -0.12%. At this spacing
     // the most negative internal energies (-24 and -40 MJ/kg) sit at the
@@ -400,7 +400,7 @@ fn curved_noses_penetrate_deeper_than_a_flat_one_and_nothing_passes_them() {
     // coarse SPH (measured 6.50, 10.99 and 11.85 mm) must keep flat <
     // hemisphere and flat < ogive, stop, close its energy within 2% (measured
     // -0.1%, -0.4% and -0.8%; a curved nose's was -22.5% while its images
-    // pushed tangentially too and the wall work was split in pairs, README),
+    // pushed tangentially too and the wall work was split in pairs, docs/sph.md),
     // and leave no particle inside the projectile by more than half a spacing.
     use penfit::nose::{Flat, Hemisphere, Nose, Ogive};
     use penfit::sph::nose_surface::NoseSurface;
@@ -457,7 +457,7 @@ fn curved_noses_penetrate_deeper_than_a_flat_one_and_nothing_passes_them() {
     // CRH 3 36.67 against 36.69, cone 30 degrees 30.86 against 30.87. Without
     // the cutoff (above) this coarse hemisphere is a documented limit of
     // Verlet: -4.5% and 11.45 mm, where the midpoint rule keeps -0.8% and
-    // 9.80 mm (README, SPH: the integrator).
+    // 9.80 mm (docs/sph.md: the integrator).
     let cutoff = penfit::sph::penetration::DEFAULT_TENSION_CUTOFF;
     let midpoint = shot(Nose::Hemisphere(Hemisphere), Integrator::Midpoint, cutoff);
     let verlet = shot(Nose::Hemisphere(Hemisphere), Integrator::Verlet, cutoff);
@@ -502,7 +502,7 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
     // across the nose) in a 20 x 40 mm absorbing-walled target penfit's
     // defaults (Verlet at CFL 0.4, the 1.5 GPa tension cutoff) get 14.62 mm in
     // 740 steps, and 15.80 mm without the cutoff (the paper spacing, 0.25 mm,
-    // gives 19.74 mm with it; README, SPH): within 30% here, the coarse
+    // gives 19.74 mm with it; docs/sph.md): within 30% here, the coarse
     // spacing's shortfall.
     let dir = tempfile::tempdir().unwrap();
     let run = |out: &std::path::Path, extra: &[&str]| {
@@ -542,7 +542,7 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
     );
     // The default tension cutoff (1.5 GPa) can be turned off: 15.80 mm then,
     // 8.1% deeper (with the midpoint rule at CFL 0.3, 15.89 against 14.69 mm;
-    // README, SPH).
+    // docs/sph.md).
     let plain = tempfile::tempdir().unwrap();
     let none = run(plain.path(), &["--tension-cutoff", "none"]);
     assert!(none.status.success(), "{}", String::from_utf8_lossy(&none.stderr));
@@ -554,7 +554,7 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
     // The default is the one-evaluation integrator at CFL 0.4: 14.62 mm in
     // 740 steps and 741 evaluations; the two-evaluation midpoint rule at CFL
     // 0.3 (the default before session 23) gets 14.69 mm in 1,015 steps and
-    // 2,030 evaluations (README, SPH: the integrator); each run says which
+    // 2,030 evaluations (docs/sph.md: the integrator); each run says which
     // ran.
     assert!(text.contains("(verlet integrator, "), "{text}");
     let midpoint_dir = tempfile::tempdir().unwrap();
@@ -618,7 +618,7 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
     assert!(fit.status.success(), "{}", String::from_utf8_lossy(&fit.stderr));
     // The at-rest interface stress A0 Y0 from the same history, with A0 fitted
     // beside b0. Table 2 of the paper has 1.45-1.48 GPa; penfit's SPH overshoots
-    // (README, SPH section), so this asserts only that the fit runs and gives a
+    // (docs/sph.md), so this asserts only that the fit runs and gives a
     // stress of the right order, 1-3 GPa.
     let fit_a0 = on_shot(&["fit", "shots", "--fit-a0"]);
     assert!(fit_a0.status.success(), "{}", String::from_utf8_lossy(&fit_a0.stderr));
@@ -825,7 +825,7 @@ fn a_driven_punch_follows_its_programme_and_is_held_at_rest() {
     // 40 x 80 mm target it creeps down through A0 Y0 (1.396 GPa over 100-200
     // us of the hold, 1.28 GPa at 225-300 us) with Gray et al.'s artificial
     // stress of 0.3, and stays within 5% (1.435 GPa over 150-300 us) at the
-    // shots' 0.15; 1.21-1.32 GPa in a 20 x 40 mm one (README, SPH section).
+    // shots' 0.15; 1.21-1.32 GPa in a 20 x 40 mm one (docs/sph.md).
     use penfit::nose::{Flat, Nose};
     use penfit::sph::indentation::Drive;
     use penfit::sph::penetration::{aluminium, Penetration};
@@ -969,7 +969,7 @@ fn a_held_punch_books_its_work_and_the_hold_damping_takes_only_kinetic_energy() 
         );
         // (The plastic and viscous works are booked in the pair form, which
         // also carries energy between rings, so they are not bounded by the
-        // internal energy: README, SPH.)
+        // internal energy: docs/sph.md.)
         assert!(s.plastic > 0.0 && s.viscous > 0.0, "{what}: {}", show(&s));
     }
     assert_eq!(free.damped, 0.0);

@@ -6,7 +6,7 @@
 //!
 //! Unlike a polynomial it cannot run away outside its data: b0 stays between
 //! b_inf and b_inf + d for every v0 >= 0, and tends to b_inf as v0 grows
-//! (PHYSICS.md section 1: b0 -> 0.5 as v0 approaches the elastic wave speed).
+//! (docs/physics.md, resistive force: b0 -> 0.5 as v0 approaches the elastic wave speed).
 
 use crate::error::{non_negative, positive, ParamError};
 

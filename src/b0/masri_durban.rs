@@ -7,7 +7,7 @@
 //! Pc2 = -(2/9) sqrt((1 - 2nu) ((1 + nu)/(1 - nu))^5)
 //! ```
 //! Shaw's (2012) print of Pc1 and Pc2 is garbled; these forms were reconstructed
-//! and reproduce his Table 3 Masri-Durban column within about 5% (PHYSICS.md
+//! and reproduce his Table 3 Masri-Durban column within about 5% (docs/physics.md
 //! section 1). Aluminium-1: Pc1 = 1.2833, Pc2 = -0.7194, c = 5042 m/s.
 //!
 //! Pc0 is the Bishop A0*Y0/E; the strength term is taken from the A0 law of the

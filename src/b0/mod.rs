@@ -1,6 +1,6 @@
 //! Laws for the hydrodynamic coefficient b0 of sigma_n = A0*Y0 + b0*rho_t*(v.n)^2.
 //!
-//! Two kinds (PHYSICS.md section 1):
+//! Two kinds (docs/physics.md, resistive force):
 //! - b0 set by the impact velocity v0 and constant during a shot (constant,
 //!   polynomial, linear, bounded). The motion then has a closed form.
 //! - b0 set by the instantaneous velocity v (Masri-Durban). The motion needs

@@ -4,7 +4,7 @@
 //! kA = 1 + mu cot(phi),   kB = sin(phi)^2 (1 + mu cot(phi))
 //! ```
 //! Shaw's eq. 29 as printed drops sin(phi)^2; without it the predicted depths of
-//! his Table 7 come out about half as deep at 1.4 km/s (PHYSICS.md section 2).
+//! his Table 7 come out about half as deep at 1.4 km/s (docs/physics.md, nose factors).
 //!
 //! Limits: phi -> 90 deg is the flat face (kA, kB -> 1). phi -> 0 is a needle of
 //! infinite length: friction over its flank makes kA = 1 + mu cot(phi) grow without

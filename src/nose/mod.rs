@@ -2,7 +2,7 @@
 //!
 //! Integrated over the nose, the local stress sigma_n = A0*Y0 + b0*rho_t*(v.n)^2
 //! with Coulomb friction mu along the surface gives F = (pi D0^2/4)(kA A0 Y0 +
-//! kB b0 rho_t v^2) with (Shaw 2012 section 4; PHYSICS.md section 2)
+//! kB b0 rho_t v^2) with (Shaw 2012 section 4; docs/physics.md, nose factors)
 //!
 //! ```text
 //! kA = (1/(pi a^2)) Integral (1 + mu tan(theta)) 2 pi r dr

@@ -1,6 +1,6 @@
 //! Tangent-ogive nose of calibre-radius-head psi = s / D0 (s the ogive radius).
 //!
-//! With theta0 = asin((2 psi - 1) / (2 psi)) (PHYSICS.md section 2):
+//! With theta0 = asin((2 psi - 1) / (2 psi)) (docs/physics.md, nose factors):
 //! ```text
 //! kA = 1 + 4 mu psi^2 (pi/2 - theta0) - mu (2 psi - 1) sqrt(4 psi - 1)
 //! kB = [ (8 psi - 1) + 24 mu psi^4 (pi/2 - theta0)
@@ -70,7 +70,7 @@ impl Ogive {
     /// documentation).
     ///
     /// # Example
-    /// PHYSICS.md section 2: s = 21.3 mm on D0 = 7.1 mm is psi = 3; mu = 0.04.
+    /// docs/physics.md, nose factors: s = 21.3 mm on D0 = 7.1 mm is psi = 3; mu = 0.04.
     /// ```
     /// let f = penfit::nose::Ogive::new(3.0).unwrap().factors(0.04);
     /// assert!((f.ka - 1.18006).abs() < 5e-6 && (f.kb - 0.117717).abs() < 5e-7);

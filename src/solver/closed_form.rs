@@ -1,4 +1,4 @@
-//! The closed-form motion for constant F0 and k (PHYSICS.md section 3), in forms
+//! The closed-form motion for constant F0 and k (docs/physics.md, motion), in forms
 //! that stay accurate in the limits k -> 0 (no inertial term), F0 -> 0 (no
 //! strength) and v0 >> alpha = sqrt(F0/k).
 //!

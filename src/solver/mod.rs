@@ -1,6 +1,6 @@
 //! The motion of a rigid projectile under F(v) = F0 + k(v) v^2, and the solvers.
 //!
-//! `m dv/dt = -F(v)`, `dL/dt = v`, v(0) = v0, L(0) = 0 (PHYSICS.md section 3).
+//! `m dv/dt = -F(v)`, `dL/dt = v`, v(0) = v0, L(0) = 0 (docs/physics.md, motion).
 //! The cheapest solver that is exact for the scene runs:
 //! - [`Solver::ClosedForm`] when k is constant during the shot (b0 set by v0);
 //! - [`Solver::Quadrature`] of Lf and tf when k depends on the instantaneous v;

@@ -1,4 +1,4 @@
-//! Lf and tf by quadrature over velocity (PHYSICS.md section 3):
+//! Lf and tf by quadrature over velocity (docs/physics.md, motion):
 //! ```text
 //! Lf = Integral_0^v0 m v dv / F(v),   tf = Integral_0^v0 m dv / F(v)
 //! ```

@@ -29,7 +29,7 @@ pub struct Drive {
     /// relaxation, the explicit codes' way to a static state: the force is
     /// zero at rest, so the static solution is unchanged, but the target's
     /// elastic ringing, which the artificial viscosity hardly damps, dies out.
-    /// Measured (README, SPH: at rest): at 1e5/s it took only a third of the
+    /// Measured (docs/sph.md: at rest): at 1e5/s it took only a third of the
     /// held target's kinetic energy (0.004-0.011 J left against 0.007-0.015
     /// J) and left the held stress's creep as it was: that energy is
     /// particle-scale motion, made again faster than the damping takes it.
@@ -136,7 +136,7 @@ impl Penetration {
     /// `max_time` are not used): the interface stress every ten steps and at
     /// the end.
     ///
-    /// Measured (README, SPH section): while the punch moves, the stress
+    /// Measured (docs/sph.md): while the punch moves, the stress
     /// grows with the speed (the artificial viscosity's share); held at rest
     /// on a rigid support it creeps down, in a 40 x 80 mm target through
     /// A0 Y0 (1.396 GPa over 100-200 us of the hold, 1.28 GPa at 225-300

@@ -22,7 +22,7 @@ use crate::{Projectile, Target};
 /// branch is unbounded, so without a floor a torn particle's tension can run
 /// away: aluminium-1 at 2.5 km/s at `paper` resolution lost a finite state at
 /// 26 us. In the nine Table 3 shots that also run without it, the cutoff moves
-/// the depth by 0.1-1.5% and cuts the step count by up to 62% (README, SPH).
+/// the depth by 0.1-1.5% and cuts the step count by up to 62% (docs/sph.md).
 pub const DEFAULT_TENSION_CUTOFF: f64 = 1.5e9;
 
 /// The artificial stress's coefficient of a penetration scene unless one is
@@ -40,21 +40,21 @@ pub const DEFAULT_TENSION_CUTOFF: f64 = 1.5e9;
 /// falling), while without any the tensile
 /// instability lets it fall to 0.6 GPa. Before that fix it crept at both
 /// (1.435 and 1.325 GPa). The ten Table 3 shots at `paper` move by at most
-/// 0.2% from 0.3 to 0.15 (README, SPH).
+/// 0.2% from 0.3 to 0.15 (docs/sph.md).
 pub const DEFAULT_ARTIFICIAL_STRESS: f64 = 0.15;
 
 /// A shot's default time integrator: velocity Verlet, one rate evaluation per
 /// step ([`Integrator::Verlet`]). With [`DEFAULT_CFL`] it ran all ten Table 3
 /// shots at the `paper` resolution in 39-460 s each on 2 cores, within 0.34%
 /// of the midpoint rule's depths at CFL 0.3 (which took up to about 23 minutes)
-/// and -8.0% to +3.3% of the paper's SPH column (README, SPH: the integrator).
+/// and -8.0% to +3.3% of the paper's SPH column (docs/sph.md: the integrator).
 /// Its documented limit is a coarse curved-nose shot with no tension cutoff;
 /// [`Integrator::Midpoint`] remains the alternative.
 pub const DEFAULT_INTEGRATOR: Integrator = Integrator::Verlet;
 
 /// A shot's default Courant number. At 0.4 mm, 2.5 km/s, both integrators
 /// give depths within 0.5% of one another at CFL 0.3, 0.4 and 0.5; 0.4 takes
-/// 24% fewer steps than 0.3 (README, SPH: the integrator).
+/// 24% fewer steps than 0.3 (docs/sph.md: the integrator).
 pub const DEFAULT_CFL: f64 = 0.4;
 
 /// One penetration scene (SI).
@@ -89,7 +89,7 @@ pub struct Penetration {
     /// The artificial stress's coefficient, the tensile instability's control
     /// ([`Settings::artificial_stress`]); [`DEFAULT_ARTIFICIAL_STRESS`] (0.15)
     /// by default. The
-    /// held flat punch's stress depends on it strongly (README, SPH: at rest).
+    /// held flat punch's stress depends on it strongly (docs/sph.md: at rest).
     pub artificial_stress: f64,
     /// Density diffusion's delta, in [0, 1] ([`Settings::density_diffusion`]);
     /// 0 (none) by default.

@@ -125,7 +125,7 @@ pub struct Settings {
     /// bulk sound speed sqrt(K/rho0); 0.1 is the usual delta.
     ///
     /// An experiment's switch, not a validated setting: in a held flat punch
-    /// (README, SPH) delta = 0.1 cut the density's noise under the face
+    /// (docs/sph.md) delta = 0.1 cut the density's noise under the face
     /// tenfold but left the held stress's creep as it was, and with the
     /// artificial stress at 0.15 the driven punch lost a finite state.
     pub density_diffusion: f64,
@@ -212,7 +212,7 @@ pub enum Geometry {
 /// How the axisymmetric momentum equation's axial row is discretised: the
 /// choice decides whether a pair's axial forces balance, and so whether the
 /// energy equation's pair work is the same in every frame moving along the
-/// axis (README, SPH: the axial form).
+/// axis (docs/sph.md: the axial form).
 ///
 /// The radial row is the same in both: planar pair forces with the planar
 /// masses m_j = M_j/(2 pi r_j) and the hoop source (sigma_rr - sigma_tt)/(rho r).
@@ -227,7 +227,7 @@ pub enum AxialForm {
     /// work weighted by r_j/r_i) is not invariant under an axial boost: next
     /// to the axis, under a flat face at 2.5 km/s, it drained the particle
     /// riding the face's centre to -57 MJ/kg, and that particle's state then
-    /// set the step (README, SPH: the axial form).
+    /// set the step (docs/sph.md: the axial form).
     #[default]
     HoopSource,
     /// The ring-mass symmetric form: the axial force on i from j is
@@ -248,7 +248,7 @@ pub enum AxialForm {
 /// How a step advances the state. Both are second order with a CFL-limited
 /// step and find the neighbours once per step; they differ in how many times
 /// a step evaluates the rates (the pair sums, about two thirds of a step's
-/// time in a `paper` shot: `perf`, README, SPH).
+/// time in a `paper` shot: `perf`, docs/sph.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Integrator {
     /// The midpoint predictor-corrector, [`Settings`]' default (a
@@ -271,7 +271,7 @@ pub enum Integrator {
     /// on the Table 3 shots at CFL 0.4 (within 0.34% of the midpoint rule);
     /// a limit: a coarse curved-nose shot without a tension cutoff, torn and
     /// ringing, lost 4.5% of its energy where the midpoint rule lost 0.8%
-    /// (README, SPH: the integrator).
+    /// (docs/sph.md: the integrator).
     Verlet,
 }
 
@@ -960,7 +960,7 @@ fn pair_particle<const AXI: bool, const RING: bool, const DIFFUSE: bool, const W
         // curved mirror does not cancel, would do friction's work on
         // the sliding particles. So i takes the whole work relative
         // to the projectile, as at a flat face, and it is the normal
-        // approach speed times the normal push (README, SPH).
+        // approach speed times the normal push (docs/sph.md).
         // The viscous push's weights per row: the planar masses in the
         // default form (applied with mj below), the ring weights in the
         // ring-symmetric axial row.
@@ -1021,7 +1021,7 @@ fn pair_particle<const AXI: bool, const RING: bool, const DIFFUSE: bool, const W
             // tangential push too, this rule heated the fast-sliding
             // particles and made cone and ogive runs unstable at 0.4
             // mm, and half the pair's work, as between two particles,
-            // left their balances 11-18% short (README, SPH section).
+            // left their balances 11-18% short (docs/sph.md).
             // Selects, not branches, so the common pair pays nothing.
             let (ex, ey) = if wall { (vxi, vyi - wall_v) } else { (wx, wy) };
             let share = if wall { 1.0 } else { 0.5 };
@@ -1586,7 +1586,7 @@ impl Simulation {
                 // substitutes have no partner in the work, and the blended axial
                 // force kept remaking the particle-scale motion of a held punch's
                 // target (30 J of viscous work per 75 us at 0.566 mm, 3-7 J
-                // without), so the held stress crept (README, SPH).
+                // without), so the held stress crept (docs/sph.md).
                 let hoop = p.vx[i] / rr;
                 r.d_out = hoop;
                 r.drho -= rho * hoop;
@@ -1741,7 +1741,7 @@ impl Simulation {
     /// `v_for_x` (x and y columns). Returns the plastic work done (J/m). In place, because the
     /// state's copies (this one and `with_ghosts`'s) were 5% of a step's
     /// instructions in memcpy (cachegrind, the bench's 10 steps: 42.1M of
-    /// 823.5M before, 15.2M after; README, SPH).
+    /// 823.5M before, 15.2M after; docs/sph.md).
     ///
     /// The particles are updated in `ADVANCE_PIECES` fixed contiguous pieces
     /// shared among the threads (a serial update was 3-5% of a step's samples,
@@ -2371,7 +2371,7 @@ mod tests {
         //   0.2 mm   0.993  0.899       1.011        0.984
         // (with their whole push, before: 1.240, 1.328, 1.382; 0.815, 1.175,
         // 1.144; 0.905, 1.040, 0.979), so curved-nose runs need 0.2 mm (R/16)
-        // for a contact force within 10% (README, SPH section). The flat face's follows the lattice; it
+        // for a contact force within 10% (docs/sph.md). The flat face's follows the lattice; it
         // read 0.886, 0.934 and 0.961 before its shank had side ghosts, which
         // fill the shank above the face's images, so each place in the
         // projectile is filled once.
@@ -2536,7 +2536,7 @@ mod tests {
 
     #[test]
     fn the_ring_symmetric_axial_row_conserves_axial_momentum_in_any_frame() {
-        // The session-19 diagnosis (README, SPH: the axial form): the default
+        // The session-19 diagnosis (docs/sph.md: the axial form): the default
         // row's pair forces M_i m_j and M_j m_i differ, so a disordered state's
         // pair sums move axial momentum, and its energy partner (weighted by
         // r_j/r_i) changes with an axial boost. The ring-symmetric row does

@@ -5,7 +5,7 @@
 //! the time against the limit would stall at a few percent. The bar's
 //! fraction is instead the time reached over an estimated stop time. The
 //! estimate is the rigid projectile's own law of motion with b0 held at its
-//! current value (PHYSICS.md section 3): dv/dt = -(alpha + beta v^2). alpha is
+//! current value (docs/physics.md, motion): dv/dt = -(alpha + beta v^2). alpha is
 //! the quasi-static deceleration kA A0 Y0 pi R^2 / m, fixed by the target and
 //! the nose; beta is read off the SPH deceleration as the run goes,
 //! beta = (a - alpha)/v^2, smoothed over the last few samples. From speed v the

@@ -110,7 +110,7 @@ pub struct SceneArgs {
     #[arg(long)]
     diameter: String,
     /// Nose: flat, hemisphere, cone:<half-angle>deg, ogive:<CRH> or
-    /// ogive-radius:<s>mm. Curved noses need a fine spacing (README, SPH).
+    /// ogive-radius:<s>mm. Curved noses need a fine spacing (docs/sph.md).
     #[arg(long, default_value = "flat")]
     nose: String,
     /// `coarse` (0.8 mm spacing, for tests) or `paper` (0.25 mm: about 70,000
@@ -165,21 +165,21 @@ pub struct SceneArgs {
     artificial_stress: f64,
     /// Density diffusion's delta (delta-SPH, Molteni and Colagrossi 2009), in
     /// [0, 1]: smooths the density toward the neighbours' (0: none; 0.1 is
-    /// usual). Experimental: not validated on the shots (README, SPH).
+    /// usual). Experimental: not validated on the shots (docs/sph.md).
     #[arg(long, default_value_t = 0.0)]
     density_diffusion: f64,
     /// The axisymmetric momentum equation's axial row: `hoop-source`
     /// (Petschek and Libersky's planar pair forces plus sigma_rz/(rho r), the
     /// validated default) or `ring-symmetric` (pair forces weighted by the ring
-    /// masses, which conserve axial momentum exactly; experimental, README,
-    /// SPH: the axial form).
+    /// masses, which conserve axial momentum exactly; experimental, docs/sph.md:
+    /// the axial form).
     #[arg(long, value_enum, default_value_t = AxialArg::HoopSource)]
     axial_form: AxialArg,
     /// The time integrator: `verlet` (velocity Verlet with a trapezoidal
     /// corrector, one rate evaluation per step; the default, the library's
     /// `penetration::DEFAULT_INTEGRATOR`, validated on the Table 3 shots at
     /// CFL 0.4) or `midpoint` (the predictor-corrector, two evaluations per
-    /// step; README, SPH: the integrator).
+    /// step; docs/sph.md: the integrator).
     #[arg(long, value_enum, default_value_t = IntegratorArg::Verlet)]
     integrator: IntegratorArg,
     /// The most tension the equation of state may give (a spall or hydro
