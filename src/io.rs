@@ -3,6 +3,30 @@
 use std::io::Write;
 use std::path::Path;
 
+/// Checks that `name` can be the stem of a file inside the folder it is
+/// written to: 1 to 100 letters, digits, '.', '_', '+' or '-', not starting
+/// with '.' or '-'. So a name never reaches another folder (`../x`, `/x`),
+/// never makes a hidden file, and is never empty.
+///
+/// # Errors
+/// A message with the name and what a name may hold; `what` says where it came
+/// from (a flag, a column).
+pub fn check_file_stem(what: &str, name: &str) -> Result<(), String> {
+    let ok = !name.is_empty()
+        && name.len() <= 100
+        && !name.starts_with(['.', '-'])
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '+' | '-'));
+    if ok {
+        Ok(())
+    } else {
+        Err(format!(
+            "{what} '{name}' cannot name a file inside the output folder: use 1 to 100 letters, digits, '.', '_', '+' or '-', not starting with '.' or '-'"
+        ))
+    }
+}
+
 /// Writes `bytes` to `path` atomically: to a temporary file in the same folder,
 /// flushed, then renamed over the target. Refuses to replace an existing file
 /// unless `overwrite` is set.
@@ -33,4 +57,36 @@ pub fn atomic_write(path: &Path, bytes: &[u8], overwrite: bool) -> Result<(), St
         let _ = std::fs::remove_file(&tmp);
         format!("cannot write {}: {e}", path.display())
     })
+}
+
+#[cfg(test)]
+mod stem_tests {
+    use super::check_file_stem;
+
+    #[test]
+    fn a_name_stays_inside_its_folder() {
+        for good in ["forrestal", "al1-1000", "cu_v2.5", "fit+a0", "A"] {
+            assert!(check_file_stem("--name", good).is_ok(), "{good}");
+        }
+        let long = "x".repeat(101);
+        for bad in [
+            "",
+            "../evil",
+            "/x/evil",
+            "a/b",
+            "a\\b",
+            ".hidden",
+            "-f",
+            "..",
+            "sp ace",
+            "é",
+            long.as_str(),
+        ] {
+            let e = check_file_stem("--name", bad).unwrap_err();
+            assert!(
+                e.starts_with(&format!("--name '{bad}' cannot name a file")),
+                "{bad}: {e}"
+            );
+        }
+    }
 }

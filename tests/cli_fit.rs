@@ -284,3 +284,52 @@ fn validate_prints_json_with_its_scores() {
         assert!(err.contains(message), "{flag}: {err}");
     }
 }
+
+/// A name that would leave the output folder, or name a hidden or empty file,
+/// is refused before any work, and nothing is written anywhere.
+#[test]
+fn a_name_that_leaves_the_output_folder_is_refused_and_nothing_is_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let fits = dir.path().join("out").join("fits");
+    let outside = dir.path().join("out").join("evil.toml");
+    for name in ["../evil", "", ".hidden"] {
+        let out = common::penfit()
+            .args(["fit", "law"])
+            .arg(common::repo("data/forrestal1988/shots.csv"))
+            .args(["--target", "aluminium-1", "--name", name, "--fits"])
+            .arg(&fits)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{name}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains(&format!("--name '{name}' cannot name a file inside the output folder")),
+            "{err}"
+        );
+    }
+    let absolute = dir.path().join("abs-evil");
+    let out = common::penfit()
+        .args([
+            "sph",
+            "run",
+            "--target",
+            "aluminium-1",
+            "--mass",
+            "3.6g",
+            "--diameter",
+            "6.4mm",
+        ])
+        .args(["--speed", "1km/s", "--resolution", "coarse", "--out"])
+        .arg(dir.path().join("out"))
+        .arg("--name")
+        .arg(&absolute)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot name a file inside the output folder"));
+    assert!(!fits.exists() && !outside.exists());
+    assert!(
+        std::fs::read_dir(dir.path()).unwrap().next().is_none(),
+        "nothing written"
+    );
+}

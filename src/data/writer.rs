@@ -32,7 +32,8 @@ fn nose_text(nose: &Nose) -> String {
 ///
 /// # Errors
 /// A message naming the file that could not be written (nothing is left half
-/// written), or a shot with a profile nose (profiles live in their own files).
+/// written), a shot with a profile nose (profiles live in their own files), or
+/// a `stem` that cannot name a file inside `dir` ([`crate::io::check_file_stem`]).
 pub fn write_dataset(
     data: &Dataset,
     dir: &Path,
@@ -40,6 +41,7 @@ pub fn write_dataset(
     format: Format,
     overwrite: bool,
 ) -> Result<Vec<PathBuf>, String> {
+    crate::io::check_file_stem("the data set's name", stem)?;
     let ext = match format {
         Format::Csv => "csv",
         Format::Parquet => "parquet",

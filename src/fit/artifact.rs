@@ -359,8 +359,10 @@ impl Artifact {
     /// existing file unless `overwrite`.
     ///
     /// # Errors
-    /// A message naming the file.
+    /// A message naming the file, or the name when it cannot name a file
+    /// inside `dir` ([`crate::io::check_file_stem`]).
     pub fn save(&self, dir: &Path, overwrite: bool) -> Result<PathBuf, String> {
+        crate::io::check_file_stem("the fit's name", &self.name)?;
         std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
         let path = dir.join(format!("{}.toml", self.name));
         let text = toml::to_string(self).map_err(|e| e.to_string())?;

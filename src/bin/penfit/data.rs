@@ -228,6 +228,7 @@ pub fn run(command: Command) -> Result<u8> {
             let v0 = parse_quantity(&a.speed, Quantity::Velocity).map_err(|e| anyhow!("--speed: {e}"))?;
             let source = penfit::data::Source::parse(&a.source)
                 .ok_or_else(|| anyhow!("--source '{}' is not sph, experiment or synthetic", a.source))?;
+            penfit::io::check_file_stem("--shot-id", &a.shot_id).map_err(anyhow::Error::msg)?;
             let shot = penfit::data::Shot {
                 id: a.shot_id.clone(),
                 source,

@@ -349,6 +349,9 @@ fn calibrated_artifact(
 
 /// Runs the chain, prints it, saves the artifact; returns the report text.
 fn law(args: &LawArgs, data: &Dataset) -> Result<(Refit, String, Option<PathBuf>)> {
+    if let Some(name) = &args.name {
+        penfit::io::check_file_stem("--name", name).map_err(anyhow::Error::msg)?;
+    }
     let opts = options(&args.common)?;
     let forms = forms(args)?;
     let r = refit(data, args.target.as_deref(), &opts, &forms).map_err(anyhow::Error::msg)?;

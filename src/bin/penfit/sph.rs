@@ -246,6 +246,9 @@ fn outputs(out: &std::path::Path, name: &str) -> [PathBuf; 4] {
 
 /// One shot: simulate, print the bookkeeping, write the shot files.
 fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()> {
+    // The shot's files are named after it: refuse a name that leaves the
+    // output folder before any work is done.
+    penfit::io::check_file_stem("--name", name).map_err(anyhow::Error::msg)?;
     let mut targets = TargetLibrary::shipped();
     if let Some(p) = &a.targets_file {
         targets.extend(TargetLibrary::from_file(p)?);
@@ -391,6 +394,7 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
 /// Loads every shot file in the directory (the loader refuses duplicate ids)
 /// and writes them as one data set.
 fn merge(a: &MergeArgs) -> Result<()> {
+    penfit::io::check_file_stem("--name", &a.name).map_err(anyhow::Error::msg)?;
     let mine = [format!("{}_shots.csv", a.name), format!("{}_histories.csv", a.name)];
     let mut files: Vec<PathBuf> = std::fs::read_dir(&a.dir)
         .map_err(|e| anyhow::anyhow!("{}: {e}", a.dir.display()))?
