@@ -32,9 +32,20 @@ pub fn check_file_stem(what: &str, name: &str) -> Result<(), String> {
 /// unless `overwrite` is set.
 ///
 /// # Errors
-/// A message naming the path when it exists (and `overwrite` is false) or the
+/// A message naming the path when it exists (and `overwrite` is false), when
+/// it exists and is not a regular file (whatever `overwrite` says), or when the
 /// write fails; the target is then untouched.
 pub fn atomic_write(path: &Path, bytes: &[u8], overwrite: bool) -> Result<(), String> {
+    if let Ok(meta) = std::fs::metadata(path) {
+        // Renaming over a folder, a device or a pipe would replace it with a
+        // file: only regular files are ever replaced.
+        if !meta.is_file() {
+            return Err(format!(
+                "{} exists and is not a regular file (a folder, device or pipe); penfit writes only regular files",
+                path.display()
+            ));
+        }
+    }
     if !overwrite && path.exists() {
         return Err(format!("{} exists; pass --force to replace it", path.display()));
     }
@@ -88,5 +99,43 @@ mod stem_tests {
                 "{bad}: {e}"
             );
         }
+    }
+}
+
+#[cfg(test)]
+mod write_tests {
+    use super::atomic_write;
+
+    #[test]
+    fn only_regular_files_are_replaced_even_when_forced() {
+        let dir = tempfile::tempdir().unwrap();
+        let folder = dir.path().join("a-folder");
+        std::fs::create_dir(&folder).unwrap();
+        let e = atomic_write(&folder, b"x", true).unwrap_err();
+        assert!(e.contains("is not a regular file"), "{e}");
+        assert!(folder.is_dir());
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::FileTypeExt;
+            let fifo = dir.path().join("a-pipe");
+            let c = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
+            // SAFETY: mkfifo reads a valid NUL-terminated path.
+            assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+            let e = atomic_write(&fifo, b"x", true).unwrap_err();
+            assert!(e.contains("is not a regular file"), "{e}");
+            assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
+        }
+        // A regular file is replaced when asked, and refused otherwise.
+        let file = dir.path().join("f.txt");
+        atomic_write(&file, b"old", false).unwrap();
+        assert!(atomic_write(&file, b"new", false).unwrap_err().contains("exists"));
+        assert_eq!(std::fs::read(&file).unwrap(), b"old");
+        atomic_write(&file, b"new", true).unwrap();
+        assert_eq!(std::fs::read(&file).unwrap(), b"new");
+        assert_eq!(
+            std::fs::read_dir(dir.path()).unwrap().count(),
+            3,
+            "no temporary file left"
+        );
     }
 }

@@ -333,3 +333,51 @@ fn a_name_that_leaves_the_output_folder_is_refused_and_nothing_is_written() {
         "nothing written"
     );
 }
+
+/// An output place that is a file where a folder belongs is refused before
+/// any fit is saved or any simulation runs.
+#[test]
+fn an_output_folder_that_is_a_file_is_refused_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("not-a-folder");
+    std::fs::write(&file, "x").unwrap();
+    let fits = dir.path().join("fits");
+    let out = common::penfit()
+        .arg("refit")
+        .arg(common::repo("data/shaw2012/flat_sph_shots.csv"))
+        .args(["--target", "aluminium-1", "--name", "al1", "--fits"])
+        .arg(&fits)
+        .arg("--reports")
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--reports") && err.contains("exists and is not a folder"),
+        "{err}"
+    );
+    assert!(!fits.exists(), "no fit saved by a failed run");
+    let out = common::penfit()
+        .args([
+            "sph",
+            "run",
+            "--target",
+            "aluminium-1",
+            "--mass",
+            "3.6g",
+            "--diameter",
+            "6.4mm",
+        ])
+        .args(["--speed", "1km/s", "--resolution", "coarse", "--name", "s", "--out"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--out") && err.contains("exists and is not a folder"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
+}

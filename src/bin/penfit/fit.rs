@@ -477,6 +477,13 @@ pub fn run(command: Command) -> Result<()> {
 }
 
 pub fn run_refit(args: RefitArgs) -> Result<()> {
+    // Every output place is checked before anything is fitted or saved.
+    if !args.law.dry_run && std::fs::metadata(&args.reports).is_ok_and(|m| !m.is_dir()) {
+        bail!(
+            "--reports {}: exists and is not a folder; give a folder for the refit report",
+            args.reports.display()
+        );
+    }
     let data = read(&args.law.common)?;
     let (r, out, saved) = law(&args.law, &data)?;
     print!("{out}");

@@ -322,8 +322,20 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     // Refuse to overwrite before spending the run's time.
+    if std::fs::metadata(&a.out).is_ok_and(|m| !m.is_dir()) {
+        bail!(
+            "--out {}: exists and is not a folder; give a folder for the shot's files",
+            a.out.display()
+        );
+    }
     let [shots_path, histories_path, snapshot_path, crater_path] = outputs(&a.out, name);
     for p in [&shots_path, &histories_path, &snapshot_path, &crater_path] {
+        if std::fs::metadata(p).is_ok_and(|m| !m.is_file()) {
+            bail!(
+                "{} exists and is not a regular file; penfit writes only regular files",
+                p.display()
+            );
+        }
         if p.exists() && !a.force {
             bail!("{} exists; pass --force to replace it", p.display());
         }
