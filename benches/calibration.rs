@@ -5,7 +5,8 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use penfit::data::{load, LoadOptions, Source};
+use penfit::data::{load, LoadOptions};
+use penfit::fit::selection_study::synthetic_observation;
 use penfit::fit::validate::{validate, GroupBy};
 use penfit::fit::{
     fit_depth_law, observations, DepthLawOptions, DepthObservation, LawForm, SelectionRule, DEFAULT_FORMS,
@@ -15,25 +16,11 @@ use penfit::A0Law;
 /// Twenty flat-nose shots into aluminium-1 on Shaw's linear law, with a 4%
 /// scatter in depth from a fixed pattern.
 fn twenty_shots() -> Vec<DepthObservation> {
-    let area = std::f64::consts::PI * 0.0064f64.powi(2) / 4.0;
     (0..20)
         .map(|i| {
             let v0 = 500.0 + 2000.0 * i as f64 / 19.0;
-            let mut o = DepthObservation {
-                shot_id: format!("s{i}"),
-                source: Source::Synthetic,
-                nose: "flat".into(),
-                target: "aluminium-1".into(),
-                v0,
-                mass: 3.6e-3,
-                strength_force: area * 1.4535e9,
-                inertia_per_b0: area * 2710.0,
-                depth: 1.0,
-                depth_sd: 0.0,
-                derived: false,
-            };
-            let (ln_l, _) = o.ln_depth_and_slope(-0.1971 * v0 / 1e3 + 1.2854, 0.0);
-            o.depth = (ln_l + 0.04 * ((i * 7919) % 13) as f64 / 6.0 - 0.04).exp();
+            let mut o = synthetic_observation(format!("s{i}"), v0, -0.1971 * v0 / 1e3 + 1.2854);
+            o.depth *= (0.04 * ((i * 7919) % 13) as f64 / 6.0 - 0.04).exp();
             o.depth_sd = 0.005 * o.depth;
             o
         })

@@ -308,23 +308,7 @@ fn a_name_that_leaves_the_output_folder_is_refused_and_nothing_is_written() {
         );
     }
     let absolute = dir.path().join("abs-evil");
-    let out = common::penfit()
-        .args([
-            "sph",
-            "run",
-            "--target",
-            "aluminium-1",
-            "--mass",
-            "3.6g",
-            "--diameter",
-            "6.4mm",
-        ])
-        .args(["--speed", "1km/s", "--resolution", "coarse", "--out"])
-        .arg(dir.path().join("out"))
-        .arg("--name")
-        .arg(&absolute)
-        .output()
-        .unwrap();
+    let out = coarse_sph_run(&dir.path().join("out"), absolute.to_str().unwrap());
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("cannot name a file inside the output folder"));
     assert!(!fits.exists() && !outside.exists());
@@ -358,7 +342,20 @@ fn an_output_folder_that_is_a_file_is_refused_before_any_work() {
         "{err}"
     );
     assert!(!fits.exists(), "no fit saved by a failed run");
-    let out = common::penfit()
+    let out = coarse_sph_run(&file, "s");
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--out") && err.contains("exists and is not a folder"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
+}
+
+/// `penfit sph run` of a coarse 1 km/s flat shot into aluminium-1, writing
+/// shot `name` into `out`.
+fn coarse_sph_run(out: &std::path::Path, name: &str) -> std::process::Output {
+    common::penfit()
         .args([
             "sph",
             "run",
@@ -369,15 +366,8 @@ fn an_output_folder_that_is_a_file_is_refused_before_any_work() {
             "--diameter",
             "6.4mm",
         ])
-        .args(["--speed", "1km/s", "--resolution", "coarse", "--name", "s", "--out"])
-        .arg(&file)
+        .args(["--speed", "1km/s", "--resolution", "coarse", "--name", name, "--out"])
+        .arg(out)
         .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains("--out") && err.contains("exists and is not a folder"),
-        "{err}"
-    );
-    assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
+        .unwrap()
 }

@@ -123,7 +123,7 @@ fn too_few_observations_are_an_error_not_a_fake_interval() {
     assert!(e.to_string().contains("are needed, got 2"), "{e}");
 }
 
-use penfit::data::Source;
+use penfit::fit::selection_study::synthetic_observation;
 use penfit::fit::{fit_depth_law, DepthLawOptions, DepthObservation, LawForm};
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, StandardNormal};
@@ -131,20 +131,10 @@ use rand_distr::{Distribution, StandardNormal};
 /// A flat 3.6 g, 6.4 mm projectile into aluminium-1 (Bishop A0 Y0 = 1.4535 GPa,
 /// Shaw 2012 Table 2), at `v0`, with depth `depth`.
 fn flat_al1(id: usize, v0: f64, depth: f64, sd_rel: f64) -> DepthObservation {
-    let area = std::f64::consts::PI * 0.0064f64.powi(2) / 4.0;
-    DepthObservation {
-        shot_id: format!("s{id}"),
-        source: Source::Synthetic,
-        nose: "flat".into(),
-        target: "aluminium-1".into(),
-        v0,
-        mass: 3.6e-3,
-        strength_force: area * 1.4535e9,
-        inertia_per_b0: area * 2710.0,
-        depth,
-        depth_sd: depth * sd_rel,
-        derived: false,
-    }
+    let mut o = synthetic_observation(format!("s{id}"), v0, 1.0);
+    o.depth = depth;
+    o.depth_sd = depth * sd_rel;
+    o
 }
 
 /// Shaw's linear law for aluminium-1 (Shaw 2012, section 4): b0 = -0.1971 v + 1.2854, v in km/s.
