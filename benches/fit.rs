@@ -1,4 +1,4 @@
-//! Speed of the fits (issue 4). Run: `cargo bench --bench fit`.
+//! Speed of the fits. Run: `cargo bench --bench fit`.
 
 use std::hint::black_box;
 

@@ -1,4 +1,4 @@
-//! Loading a 1,000,000-row history table, CSV and Parquet (issue 3).
+//! Loading a 1,000,000-row history table, CSV and Parquet.
 //! Run: `cargo bench --bench loader`. The files are generated into a temporary
 //! folder first (about 40 MB of CSV).
 

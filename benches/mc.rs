@@ -1,4 +1,4 @@
-//! Monte Carlo throughput (issue 5): closed-form samples per second on all cores.
+//! Monte Carlo throughput: closed-form samples per second on all cores.
 //! Run: `cargo bench --bench mc`; samples/s = 1,048,576 / the time shown (the
 //! band statistics included), and (sample, speed) pairs per second on a grid.
 

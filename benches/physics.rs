@@ -1,4 +1,4 @@
-//! Speed of the physics core (issue 2). Run: `cargo bench --bench physics`.
+//! Speed of the physics core. Run: `cargo bench --bench physics`.
 //! The numbers go in docs/benchmarks.md.
 
 use std::hint::black_box;

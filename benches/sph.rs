@@ -1,4 +1,4 @@
-//! SPH throughput (issue 6): particle-steps per second on all cores for the
+//! SPH throughput: particle-steps per second on all cores for the
 //! plane-strain solid, one step = two rate evaluations (the midpoint rule,
 //! `Settings`' default) or one (`Integrator::Verlet`, a penetration shot's
 //! default) plus a neighbour search. Run: `cargo

@@ -18,18 +18,11 @@
 //! cargo run --release --example indent -- 0.4 50 24 1 2 20 40 200 rigid as=0.15
 //! cargo run --release --example indent -- 0.4 50 16 1 2 40 40 300 rigid
 //! ```
-//! The last is the README's at-rest check with the shots' settings (757 s
-//! alone on 2 cores in session 15; 1.594 GPa over the second half of the
-//! hold, +9.7% against A0 Y0, steady, and 1.588 GPa in a rerun that differs
-//! by rounding; the spacing study of session 16 replaces 0.4 by 0.8, 0.566
-//! and 0.283; with session 17's hoop terms whole up to the axis, 1.496 GPa,
-//! +2.9%, still falling, in 1,896 s sharing the cores; at 0.283 mm, 1.486 GPa,
-//! +2.2%, in 6,465 s sharing them, session 18; rerun in session 21, 1.549
-//! GPa, +6.6%, with the midpoint rule, now the `midpoint` argument; with
-//! velocity Verlet, the default since session 23, 1.511 GPa, +4.0%, in 768 s
-//! sharing the cores, session 22, and the same in 416 s alone from the
-//! default, session 23): the 40 mm radius matters, since a
-//! 20 mm one held 9% less (README, SPH). DAMPING_PER_MS damps the target's velocities during the
+//! The last is the at-rest check of docs/sph.md with the shots' settings:
+//! with velocity Verlet, the default, it reads 1.511 GPa over the second half
+//! of the hold (+4.0% against A0 Y0) in about 7 minutes alone on 2 cores;
+//! `midpoint` reads 1.549 GPa (+6.6%). The 40 mm radius matters, since a
+//! 20 mm one held 9% less (docs/sph.md). DAMPING_PER_MS damps the target's velocities during the
 //! hold ([`penfit::sph::indentation::Drive::damping`], in 1/ms); `as=` sets
 //! the artificial stress's coefficient (0.15, the shots', unless given) and
 //! `cutoff=` the tension cutoff in GPa (`inf` for none), `gamma=` Gruneisen's

@@ -1,4 +1,4 @@
-//! Recovery and coverage on synthetic data with a known truth (issue 4).
+//! Recovery and coverage on synthetic data with a known truth.
 //!
 //! The nominal 95% intervals must cover the truth in 93-97% of 1000 seeded
 //! replicates (binomial sd 0.7%, so the window is about +-3 sd), for the

@@ -1,4 +1,4 @@
-//! Monte Carlo propagation and Sobol indices against known answers (issue 5).
+//! Monte Carlo propagation and Sobol indices against known answers.
 
 mod common;
 

@@ -1,5 +1,5 @@
 //! SPH solid: an elastic wave travels at the longitudinal speed, and the
-//! energy balance closes (issue 6, first validations).
+//! energy balance closes.
 
 use penfit::sph::eos::Eos;
 use penfit::sph::solid::{AxialForm, Integrator, Material, Particles, Settings, Simulation};
@@ -553,7 +553,7 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
     );
     // The default is the one-evaluation integrator at CFL 0.4: 14.62 mm in
     // 740 steps and 741 evaluations; the two-evaluation midpoint rule at CFL
-    // 0.3 (the default before session 23) gets 14.69 mm in 1,015 steps and
+    // 0.3 gets 14.69 mm in 1,015 steps and
     // 2,030 evaluations (docs/sph.md: the integrator); each run says which
     // ran.
     assert!(text.contains("(verlet integrator, "), "{text}");

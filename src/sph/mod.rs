@@ -1,4 +1,4 @@
-//! Smoothed particle hydrodynamics for the target (issue 6), in tested pieces:
+//! Smoothed particle hydrodynamics for the target, in tested pieces:
 //!
 //! - [`kernel`]: the cubic-spline kernel;
 //! - [`neighbours`]: the cell-list neighbour search, parallel over particles;

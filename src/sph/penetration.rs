@@ -28,19 +28,13 @@ pub const DEFAULT_TENSION_CUTOFF: f64 = 1.5e9;
 /// The artificial stress's coefficient of a penetration scene unless one is
 /// given: half Gray, Monaghan and Swift's (2001) 0.3. A flat punch held at
 /// rest in aluminium-1 for 300 us in a 40 x 80 mm target, with the hoop
-/// terms whole up to the axis (session 17), reads 1.496 GPa over the second
-/// half at 0.15 and 0.4 mm (+2.9% against A0 Y0), still falling slowly, and
-/// 1.486 GPa (+2.2%) at 0.283 mm (session 18); held 500 us at 0.4 mm it
-/// levels off at 1.434 GPa (-1.3%). With
-/// the axis's blend and its d S_rz/dr two-sided (session 15) it held steady
-/// at 0.4 mm (1.588-
-/// 1.594 GPa over the second half in two runs that differ by rounding,
-/// +9.3-9.7% against A0 Y0: outside the at-rest check's 5%; 1.536 GPa, +5.7%
-/// and still falling slowly, at 0.283 mm) and creeps at 0.3 (1.342 GPa,
-/// falling), while without any the tensile
-/// instability lets it fall to 0.6 GPa. Before that fix it crept at both
-/// (1.435 and 1.325 GPa). The ten Table 3 shots at `paper` move by at most
-/// 0.2% from 0.3 to 0.15 (docs/sph.md).
+/// terms whole up to the axis, reads 1.496 GPa over the second half at 0.15
+/// and 0.4 mm (+2.9% against A0 Y0), still falling slowly, and 1.486 GPa
+/// (+2.2%) at 0.283 mm; held 500 us at 0.4 mm it levels off at 1.434 GPa
+/// (-1.3%). At 0.3 the held stress creeps down (1.342 GPa, falling), and
+/// without artificial stress the tensile instability lets it fall to
+/// 0.6 GPa. The ten Table 3 shots at `paper` move by at most 0.2% from 0.3
+/// to 0.15 (docs/sph.md).
 pub const DEFAULT_ARTIFICIAL_STRESS: f64 = 0.15;
 
 /// A shot's default time integrator: velocity Verlet, one rate evaluation per

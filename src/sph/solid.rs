@@ -1580,13 +1580,13 @@ impl Simulation {
                 // sigma_rz/r are that rate's and the shear's partners in the
                 // work (with the pair term's r_j/r_i, what the r-weighted
                 // divergence needs), so the elastic system's work balances.
-                // Until session 17 both were blended by w = r/h within h of the
-                // axis, the rate into dv_r/dr and the axial force into a
-                // neighbour sum for d sigma_rz/dr, its limit on the axis; those
-                // substitutes have no partner in the work, and the blended axial
-                // force kept remaking the particle-scale motion of a held punch's
-                // target (30 J of viscous work per 75 us at 0.566 mm, 3-7 J
-                // without), so the held stress crept (docs/sph.md).
+                // Blending either by w = r/h within h of the axis (the rate
+                // into dv_r/dr, the axial force into a neighbour sum for
+                // d sigma_rz/dr, its limit on the axis) would leave a term with
+                // no partner in the work: such a blended axial force remakes the
+                // particle-scale motion of a held punch's target (30 J of
+                // viscous work per 75 us at 0.566 mm, against 3-7 J without),
+                // and the held stress creeps (docs/sph.md).
                 let hoop = p.vx[i] / rr;
                 r.d_out = hoop;
                 r.drho -= rho * hoop;
@@ -2423,8 +2423,8 @@ mod tests {
         }
         // v_r = k r^3: the hoop rate is each ring's own v_r/r = k r^2, the
         // innermost ring's too, where dv_r/dr = 3 k r^2 is three times it
-        // (a blend into dv_r/dr within h of the axis, as before session 17,
-        // gave ring 0 2.2 times its rate).
+        // (a blend into dv_r/dr within h of the axis would give ring 0 2.2
+        // times its rate).
         let k = 1e9;
         let (sim, r) = rates_of(&|p, i| p.vx[i] = k * p.x[i].powi(3));
         for ring in 0..15 {
@@ -2536,7 +2536,7 @@ mod tests {
 
     #[test]
     fn the_ring_symmetric_axial_row_conserves_axial_momentum_in_any_frame() {
-        // The session-19 diagnosis (docs/sph.md: the axial form): the default
+        // docs/sph.md, the axial form: the default
         // row's pair forces M_i m_j and M_j m_i differ, so a disordered state's
         // pair sums move axial momentum, and its energy partner (weighted by
         // r_j/r_i) changes with an axial boost. The ring-symmetric row does
