@@ -48,6 +48,11 @@ fn every_bad_file_reports_its_exact_problem() {
             ": row 1: the header is separated by semicolons; expected commas",
         ),
         (
+            &["tests/data/bad/truncated_last_row.csv"],
+            "truncated_last_row.csv",
+            ": row 3: the row has 8 cell(s) and the header 10; expected 10 comma-separated cells (is the file cut off in this row",
+        ),
+        (
             &["tests/data/bad/unknown_column.csv"],
             "unknown_column.csv",
             ": row 1, column 'colour': unknown column for a shots table",

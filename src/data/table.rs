@@ -127,6 +127,52 @@ fn header_problems(file: &str, header: &[String], kind: TableKind, out: &mut Col
 }
 
 /// Checks the first line of a CSV file: empty, headerless or wrongly delimited.
+/// Whether every row has as many cells as the header. A short row (a file cut
+/// off in its last row, a lost comma) would otherwise be read with empty
+/// cells, and a long one with a cell dropped; each is an error naming its
+/// line (the first 20 are listed).
+fn rows_as_wide_as_header(file: &str, bytes: &[u8], width: usize, out: &mut Collector) -> bool {
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .flexible(true)
+        .from_reader(bytes);
+    let mut bad = 0usize;
+    let mut record = csv::ByteRecord::new();
+    // A record the csv reader cannot parse is reported by the table reader.
+    while let Ok(true) = reader.read_byte_record(&mut record) {
+        if record.len() == width {
+            continue;
+        }
+        bad += 1;
+        if bad <= 20 {
+            out.push(
+                "ragged",
+                Problem::error(
+                    file,
+                    record.position().map(|p| p.line() as usize),
+                    None,
+                    format!(
+                        "the row has {} cell(s) and the header {width}; expected {width} comma-separated cells (is the file cut off in this row, or a comma lost or added?)",
+                        record.len()
+                    ),
+                ),
+            );
+        }
+    }
+    if bad > 20 {
+        out.push(
+            "ragged",
+            Problem::error(
+                file,
+                None,
+                None,
+                format!("{} more rows have the wrong number of cells", bad - 20),
+            ),
+        );
+    }
+    bad == 0
+}
+
 fn csv_header(file: &str, bytes: &[u8], out: &mut Collector) -> Option<Vec<String>> {
     let text = String::from_utf8_lossy(&bytes[..bytes.len().min(65536)]);
     let first = text.lines().next().unwrap_or("").trim_end_matches('\r');
@@ -207,6 +253,9 @@ pub(crate) fn read_table(path: &Path, out: &mut Collector) -> Option<(RawTable, 
     let (header, df) = match format {
         Format::Csv => {
             let header = csv_header(&file, &bytes, out)?;
+            if !rows_as_wide_as_header(&file, &bytes, header.len(), out) {
+                return None;
+            }
             (header, None)
         }
         Format::Parquet => {
