@@ -355,17 +355,7 @@ fn an_output_folder_that_is_a_file_is_refused_before_any_work() {
 /// `penfit sph run` of a coarse 1 km/s flat shot into aluminium-1, writing
 /// shot `name` into `out`.
 fn coarse_sph_run(out: &std::path::Path, name: &str) -> std::process::Output {
-    common::penfit()
-        .args([
-            "sph",
-            "run",
-            "--target",
-            "aluminium-1",
-            "--mass",
-            "3.6g",
-            "--diameter",
-            "6.4mm",
-        ])
+    common::sph_run_al1()
         .args(["--speed", "1km/s", "--resolution", "coarse", "--name", name, "--out"])
         .arg(out)
         .output()

@@ -470,7 +470,7 @@ fn curved_noses_penetrate_deeper_than_a_flat_one_and_nothing_passes_them() {
 /// `sph run` into aluminium-1 with these arguments, named x and written to
 /// `out`, which must fail: its standard error.
 fn sph_run_al1_refused(args: &[&str], out: &std::path::Path) -> String {
-    let bad = sph_run_al1()
+    let bad = common::sph_run_al1()
         .args(args)
         .args(["--name", "x", "--out"])
         .arg(out)
@@ -478,21 +478,6 @@ fn sph_run_al1_refused(args: &[&str], out: &std::path::Path) -> String {
         .unwrap();
     assert!(!bad.status.success(), "{args:?} is refused");
     String::from_utf8_lossy(&bad.stderr).into_owned()
-}
-
-fn sph_run_al1() -> std::process::Command {
-    let mut c = common::penfit();
-    c.args([
-        "sph",
-        "run",
-        "--target",
-        "aluminium-1",
-        "--mass",
-        "3.6g",
-        "--diameter",
-        "6.4mm",
-    ]);
-    c
 }
 
 #[test]
@@ -506,7 +491,7 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
     // spacing's shortfall.
     let dir = tempfile::tempdir().unwrap();
     let run = |out: &std::path::Path, extra: &[&str]| {
-        sph_run_al1()
+        common::sph_run_al1()
             .args(["--speed", "1km/s"])
             .args([
                 "--target-radius",

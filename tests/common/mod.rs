@@ -38,3 +38,20 @@ pub fn scene(target: &str, law: &str, mass: f64, diameter: f64, nose: Nose, mu: 
 pub fn penfit() -> std::process::Command {
     std::process::Command::new(env!("CARGO_BIN_EXE_penfit"))
 }
+
+/// `penfit sph run` of Shaw's 3.6 g, 6.4 mm flat nose into aluminium-1; the
+/// caller adds the speed, resolution and outputs.
+pub fn sph_run_al1() -> std::process::Command {
+    let mut c = penfit();
+    c.args([
+        "sph",
+        "run",
+        "--target",
+        "aluminium-1",
+        "--mass",
+        "3.6g",
+        "--diameter",
+        "6.4mm",
+    ]);
+    c
+}
