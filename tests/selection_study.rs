@@ -30,6 +30,10 @@ fn the_study_is_the_same_on_one_thread_and_two() {
     let b = run_study(&config(vec![TrueLaw::Linear], vec![6], 6, 2));
     assert_eq!(a, b);
     assert_eq!(a.len(), 5, "four rules and the true form");
+    // The table and the JSON name each law the same way.
+    for t in TrueLaw::ALL {
+        assert_eq!(serde_json::to_value(t).unwrap(), t.label());
+    }
 }
 
 #[test]

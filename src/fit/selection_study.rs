@@ -42,6 +42,16 @@ impl TrueLaw {
     /// Every law, in the order the study prints them.
     pub const ALL: [TrueLaw; 4] = [TrueLaw::Constant, TrueLaw::Linear, TrueLaw::Bounded, TrueLaw::Quadratic];
 
+    /// Name as printed (the same as in the JSON).
+    pub fn label(self) -> &'static str {
+        match self {
+            TrueLaw::Constant => "constant",
+            TrueLaw::Linear => "linear",
+            TrueLaw::Bounded => "bounded",
+            TrueLaw::Quadratic => "quadratic",
+        }
+    }
+
     /// b0 at `v0` (m/s).
     pub fn b0(self, v0: f64) -> f64 {
         let v = v0 / 1e3;

@@ -36,15 +36,6 @@ pub struct SelectionArgs {
     json: bool,
 }
 
-fn label(t: TrueLaw) -> &'static str {
-    match t {
-        TrueLaw::Constant => "constant",
-        TrueLaw::Linear => "linear",
-        TrueLaw::Bounded => "bounded",
-        TrueLaw::Quadratic => "quadratic",
-    }
-}
-
 fn table(rows: &[StudyRow], config: &StudyConfig) -> String {
     let mut out = String::new();
     let _ = writeln!(
@@ -74,7 +65,7 @@ fn table(rows: &[StudyRow], config: &StudyConfig) -> String {
         let _ = writeln!(
             out,
             "{:<10} {:>3} {:<13} {:>10} {:>10.2} {:>9} {:>10.3} {:>7}  {}",
-            label(r.truth),
+            r.truth.label(),
             r.n,
             r.rule,
             pct(r.true_form_rate),
