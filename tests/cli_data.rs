@@ -93,6 +93,11 @@ fn every_bad_file_reports_its_exact_problem() {
             ": row 2, column 'impact_velocity_m_s': inf is not a finite number",
         ),
         (
+            &["tests/data/bad/overflow_in_si.csv"],
+            "overflow_in_si.csv",
+            ": row 2, column 'impact_velocity_km_s': 1e308 overflows when converted to SI units; expected a finite value",
+        ),
+        (
             &["tests/data/bad/negative_mass.csv"],
             "negative_mass.csv",
             ": row 3, column 'mass_g': the mass must be > 0, got -3.6",

@@ -173,6 +173,22 @@ fn rows_as_wide_as_header(file: &str, bytes: &[u8], width: usize, out: &mut Coll
     bad == 0
 }
 
+/// The CSV text as penfit reads it: without the UTF-8 byte-order mark that
+/// spreadsheet programs write at the start, and without blank lines at the
+/// end (which would otherwise read as an empty shot). Neither changes a row
+/// number, so every message still names the line of the original file.
+fn csv_body(mut bytes: Vec<u8>) -> Vec<u8> {
+    if bytes.starts_with(b"\xEF\xBB\xBF") {
+        bytes.drain(..3);
+    }
+    let end = bytes.iter().rposition(|b| !b.is_ascii_whitespace()).map_or(0, |i| i + 1);
+    if end < bytes.len() {
+        bytes.truncate(end);
+        bytes.push(b'\n');
+    }
+    bytes
+}
+
 fn csv_header(file: &str, bytes: &[u8], out: &mut Collector) -> Option<Vec<String>> {
     let text = String::from_utf8_lossy(&bytes[..bytes.len().min(65536)]);
     let first = text.lines().next().unwrap_or("").trim_end_matches('\r');
@@ -250,6 +266,10 @@ pub(crate) fn read_table(path: &Path, out: &mut Collector) -> Option<(RawTable, 
         }
     };
     let format = Format::from_path(path);
+    let bytes = match format {
+        Format::Csv => csv_body(bytes),
+        Format::Parquet => bytes,
+    };
     let (header, df) = match format {
         Format::Csv => {
             let header = csv_header(&file, &bytes, out)?;
@@ -425,7 +445,23 @@ fn number_values(
     };
     let check = |i: usize, v: f64, out: &mut Collector| -> Option<f64> {
         if v.is_finite() {
-            Some(v * factor)
+            let si = v * factor;
+            if si.is_finite() {
+                return Some(si);
+            }
+            out.push(
+                "non-finite",
+                Problem::error(
+                    file,
+                    Some(row(i)),
+                    Some(name),
+                    format!(
+                        "{} overflows when converted to SI units; expected a finite value of physical size",
+                        compact(v)
+                    ),
+                ),
+            );
+            None
         } else {
             out.push(
                 "non-finite",
@@ -453,6 +489,21 @@ fn number_values(
             })
             .collect()
     } else {
+        if !is_numeric(col.dtype()) {
+            out.push(
+                "dtype",
+                Problem::error(
+                    file,
+                    None,
+                    Some(name),
+                    format!(
+                        "the column holds {} values; expected numbers (floating-point, integer or decimal)",
+                        col.dtype()
+                    ),
+                ),
+            );
+            return vec![None; col.len()];
+        }
         let Ok(c) = col.cast(&DataType::Float64) else {
             out.push(
                 "dtype",
@@ -471,5 +522,20 @@ fn number_values(
             .enumerate()
             .map(|(i, v)| v.and_then(|v| check(i, v, out)))
             .collect()
+    }
+}
+
+/// Whether a Parquet column's type holds numbers. A boolean or a date casts to
+/// a number too, but reading `true` as 1 g is not what the file says.
+fn is_numeric(dtype: &DataType) -> bool {
+    dtype.is_float() || dtype.is_integer() || matches!(dtype, DataType::Decimal(..))
+}
+
+/// A number as a person would write it: `1e308`, not 309 digits.
+fn compact(v: f64) -> String {
+    if v != 0.0 && !(1e-4..1e6).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
     }
 }
