@@ -44,6 +44,47 @@ pub fn non_negative(name: &'static str, value: f64) -> Result<f64, ParamError> {
     }
 }
 
+/// The most memory one run may plan to allocate for its samples (bytes): a
+/// third of the 24 GB machine penfit is built and tested on.
+pub const MEMORY_LIMIT_BYTES: f64 = 8.0 * 1024.0 * 1024.0 * 1024.0;
+
+/// A run would need more memory than [`MEMORY_LIMIT_BYTES`]. It is refused
+/// before anything is allocated, instead of aborting part-way.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error(
+    "{what} would need about {} of memory, above penfit's limit of {}; use fewer samples or speeds",
+    gigabytes(*.bytes),
+    gigabytes(MEMORY_LIMIT_BYTES)
+)]
+pub struct MemoryError {
+    /// What would be allocated, e.g. "20000 samples at each of 1000000 speeds".
+    pub what: String,
+    /// The estimate (bytes).
+    pub bytes: f64,
+}
+
+fn gigabytes(bytes: f64) -> String {
+    let g = bytes / (1024.0 * 1024.0 * 1024.0);
+    if g >= 10.0 {
+        format!("{g:.0} GB")
+    } else {
+        format!("{g:.1} GB")
+    }
+}
+
+/// Checks that a planned allocation of `bytes` stays within
+/// [`MEMORY_LIMIT_BYTES`].
+///
+/// # Errors
+/// [`MemoryError`] naming `what` with the estimate and the limit.
+pub fn check_memory(what: impl FnOnce() -> String, bytes: f64) -> Result<(), MemoryError> {
+    if bytes.is_finite() && bytes <= MEMORY_LIMIT_BYTES {
+        Ok(())
+    } else {
+        Err(MemoryError { what: what(), bytes })
+    }
+}
+
 /// Failure to compute a penetration.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
@@ -69,4 +110,7 @@ pub enum PhysicsError {
     /// ODE integration failed.
     #[error("ODE integration failed: {0}")]
     Ode(#[from] Dopri5Error),
+    /// The run would need more memory than penfit allows.
+    #[error(transparent)]
+    Memory(#[from] MemoryError),
 }

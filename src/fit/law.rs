@@ -49,7 +49,8 @@ impl LawForm {
         }
     }
 
-    /// Parses constant, linear, quadratic, cubic, quartic, polyN, bounded.
+    /// Parses constant, linear, quadratic, cubic, quartic, polyN (N at most
+    /// [`MAX_DEGREE`]), bounded.
     ///
     /// # Errors
     /// A message listing the forms.
@@ -64,7 +65,12 @@ impl LawForm {
             "bounded" => LawForm::Bounded,
             _ => match t.strip_prefix("poly").and_then(|d| d.parse::<usize>().ok()) {
                 Some(0) => LawForm::Constant,
-                Some(d) => LawForm::Polynomial(d),
+                Some(d) if d <= MAX_DEGREE => LawForm::Polynomial(d),
+                Some(d) => {
+                    return Err(format!(
+                        "law form '{text}' has degree {d}; expected a polynomial degree of at most {MAX_DEGREE}"
+                    ))
+                }
                 None => {
                     return Err(format!(
                         "law form '{text}' is not constant, linear, quadratic, cubic, quartic, polyN or bounded"
@@ -74,6 +80,11 @@ impl LawForm {
         })
     }
 }
+
+/// The highest polynomial degree a law may have. A b0 law over one target's
+/// speeds has at most a few shots per coefficient past the quartic; beyond ten
+/// the fit is interpolation, not a law.
+pub const MAX_DEGREE: usize = 10;
 
 /// One shot's b0, with its standard error.
 #[derive(Debug, Clone, PartialEq)]

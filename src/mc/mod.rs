@@ -23,7 +23,7 @@ mod sobol;
 
 pub use band::{BandKind, ModelErrorDraw};
 pub use distribution::Dist;
-pub use propagate::{propagate, sobol_depth, Band, BandEdge, LawDraw, McInputs, McOptions, McResult};
+pub use propagate::{propagate, sobol_depth, sobol_memory, Band, BandEdge, LawDraw, McInputs, McOptions, McResult};
 pub use sobol::{sobol, SobolIndex};
 
 use rand::SeedableRng;

@@ -763,9 +763,22 @@ pub fn propagate(
     for (name, d) in inputs.dists() {
         d.validate().map_err(|e| format!("{name}: {e}"))?;
     }
-    let prep = prepare(inputs)?;
+    if let Some(p) = options.precision {
+        if !(p.is_finite() && p > 0.0) {
+            return Err(format!("the precision must be a positive length (m), got {p}"));
+        }
+    }
     let g = inputs.speeds.len();
+    // Lf and tf columns at every speed, and the copies the statistics sort.
+    let memory = |n: usize| {
+        crate::error::check_memory(
+            || format!("{n} samples at each of {g} speeds"),
+            (2.0 * g as f64 + 2.0) * n as f64 * 8.0,
+        )
+    };
     let mut samples = options.samples.max(CHUNK);
+    memory(samples.div_ceil(CHUNK) * CHUNK).map_err(|e| e.to_string())?;
+    let prep = prepare(inputs)?;
     let mut notes = Vec::new();
     // The output columns, one per grid speed, chunk after chunk (NaN where a
     // draw fell outside the domain). A chunk's draws depend only on the seed and
@@ -894,12 +907,12 @@ pub fn propagate(
             .flat_map(|b| b.depth.iter().map(|e| e.mc_se))
             .fold(0.0, f64::max);
         match options.precision {
-            Some(p) if worst > p && samples * 2 <= options.max_samples => {
+            Some(p) if worst > p && samples * 2 <= options.max_samples && memory(samples * 2).is_ok() => {
                 samples *= 2;
                 continue;
             }
             Some(p) if worst > p => notes.push(format!(
-                "the requested precision {:.4} mm was not reached within {} samples (worst band-edge MC error {:.4} mm)",
+                "the requested precision {:.4} mm was not reached within {} samples, the most the sample and memory limits allow (worst band-edge MC error {:.4} mm)",
                 p * 1e3,
                 samples,
                 worst * 1e3
@@ -940,6 +953,18 @@ pub fn propagate(
     }
 }
 
+/// Whether Sobol indices from `n` base samples fit in memory: two base
+/// matrices of eight inputs (as boxed rows) and ten output columns.
+///
+/// # Errors
+/// [`MemoryError`](crate::error::MemoryError) with the estimate.
+pub fn sobol_memory(n: usize) -> Result<(), crate::error::MemoryError> {
+    crate::error::check_memory(
+        || format!("Sobol indices from {n} base samples"),
+        n as f64 * (2.0 * (8.0 * 8.0 + 24.0) + 8.0 * 10.0),
+    )
+}
+
 /// Sobol indices of Lf at grid speed `v` for each of the eight inputs (the law's
 /// coefficients held at their fitted values), from `n` base samples.
 ///
@@ -952,6 +977,7 @@ pub fn sobol_depth(
     n: usize,
     seed: u64,
 ) -> Result<Vec<(&'static str, super::SobolIndex)>, String> {
+    sobol_memory(n).map_err(|e| e.to_string())?;
     let prep = prepare(inputs)?;
     let dists = inputs.dists();
     let bad = std::sync::atomic::AtomicBool::new(false);

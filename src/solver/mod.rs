@@ -215,12 +215,21 @@ impl Motion {
         if let Some(t) = t_end {
             crate::error::positive("history end time (s)", t)?;
         }
+        // Four columns of f64 and the text a caller writes of each state.
+        crate::error::check_memory(
+            || format!("a history of {samples} samples"),
+            samples as f64 * HISTORY_BYTES_PER_SAMPLE,
+        )?;
         match self.history_solver(choice)? {
             Solver::ClosedForm => closed_form::history(self, samples, t_end),
             _ => ode::history(self, samples, t_end, rel_tol),
         }
     }
 }
+
+/// Memory one history sample takes: four f64 columns and about 100 bytes of
+/// CSV text.
+const HISTORY_BYTES_PER_SAMPLE: f64 = 4.0 * 8.0 + 100.0;
 
 fn unsuitable_closed_form() -> PhysicsError {
     PhysicsError::SolverUnsuitable {

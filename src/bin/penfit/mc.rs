@@ -153,7 +153,14 @@ pub fn build(args: &Args) -> Result<(McInputs, McOptions)> {
         options.threads = t;
     }
     if let Some(p) = &args.precision {
-        options.precision = Some(parse_quantity(p, Quantity::Length).map_err(|e| anyhow!("--precision: {e}"))?);
+        let v = parse_quantity(p, Quantity::Length).map_err(|e| anyhow!("--precision: {e}"))?;
+        if !(v.is_finite() && v > 0.0) {
+            bail!("--precision '{p}' must be a positive length, e.g. 0.01mm");
+        }
+        options.precision = Some(v);
+    }
+    if let Some(n) = args.sobol {
+        penfit::mc::sobol_memory(n).map_err(|e| anyhow!("--sobol: {e}"))?;
     }
     Ok((inputs, options))
 }

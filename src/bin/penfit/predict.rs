@@ -1,5 +1,6 @@
 //! `penfit predict`: a scene from flags and/or a scene file, printed as a table or JSON.
 
+use std::io::Write;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
@@ -227,6 +228,8 @@ pub fn run(args: Args) -> Result<()> {
             "{:>10} {:>10} {:>10} {:>10}  {:<12} {:>10}{band_head}",
             "v0 (km/s)", "b0", "Lf (mm)", "tf (us)", "solver", "rel. error"
         );
+        // One write per row would be a system call per speed on a large grid.
+        let mut out = std::io::BufWriter::new(std::io::stdout().lock());
         for (i, p) in predictions.iter().enumerate() {
             let (lf, tf) = match p.result.stop {
                 Stop::At { depth, time } => (format!("{:.2}", depth * 1e3), format!("{:.2}", time * 1e6)),
@@ -240,7 +243,8 @@ pub fn run(args: Args) -> Result<()> {
                 let cell = |(lo, hi): (f64, f64)| format!("{:>20}", format!("[{:.2}, {:.2}]", lo * 1e3, hi * 1e3));
                 format!("  {} {}", cell(b.edges[i][0]), cell(b.edges[i][1]))
             });
-            println!(
+            writeln!(
+                out,
                 "{:>10.4} {:>10} {:>10} {:>10}  {:<12} {:>10.1e}{cells}",
                 p.v0 / 1e3,
                 b0,
@@ -248,8 +252,10 @@ pub fn run(args: Args) -> Result<()> {
                 tf,
                 p.result.solver.label(),
                 p.result.rel_error
-            );
+            )?;
         }
+        out.flush()?;
+        drop(out);
         if let Some(b) = &bands {
             println!("{}", b.note);
         }
@@ -260,10 +266,9 @@ pub fn run(args: Args) -> Result<()> {
             println!("* b0 at impact; it changes with the instantaneous velocity during the shot");
         }
     }
-    for p in &predictions {
-        for w in &p.warnings {
-            eprintln!("warning: {w}");
-        }
+    let warnings = penfit::warning::summarise(predictions.iter().flat_map(|p| &p.warnings), predictions.len());
+    for line in warnings {
+        eprintln!("warning: {line}");
     }
     if let (Some(path), Some(csv)) = (&args.history, history_csv) {
         penfit::io::atomic_write(path, csv.as_bytes(), args.force).map_err(anyhow::Error::msg)?;
