@@ -147,6 +147,19 @@ impl SceneSpec {
         for (section, value) in &doc {
             let origin = format!("{file} [{section}]");
             let table = value.as_table().ok_or_else(|| err(&origin, "expected a table"))?;
+            // Two keys for one quantity (mass_g and mass_kg) would leave one of
+            // them silently unused.
+            let mut bases: Vec<(&str, &str)> = Vec::new();
+            for key in table.keys() {
+                let base = split_column(key).0;
+                if let Some((_, first)) = bases.iter().find(|(b, _)| *b == base) {
+                    return Err(err(
+                        format!("{origin} key '{key}'"),
+                        format!("sets the same quantity as key '{first}'; give each quantity once"),
+                    ));
+                }
+                bases.push((base, key));
+            }
             for (key, value) in table {
                 spec.read_key(section, key, value)
                     .map_err(|m| err(format!("{origin} key '{key}'"), m))?;
@@ -165,7 +178,29 @@ impl SceneSpec {
         let (base, unit) = split_column(key);
         let si = |q: Quantity| -> Result<f64, String> {
             match unit {
-                Some(u) if u.quantity == q => Ok(u.to_si(number(value)?)),
+                Some(u) if u.quantity == q => {
+                    let x = number(value)?;
+                    // Checked here, in the file's own unit: "got -3.6 g", not
+                    // the SI value of a later constructor.
+                    let zero_ok = matches!(base, "yield_stress" | "velocity" | "velocities" | "range");
+                    let si = u.to_si(x);
+                    if !si.is_finite() {
+                        return Err(format!(
+                            "{} {} is not a finite value in SI units",
+                            crate::units::compact(x),
+                            u.symbol
+                        ));
+                    }
+                    if x < 0.0 || (x == 0.0 && !zero_ok) {
+                        let want = if zero_ok { "zero or positive" } else { "positive" };
+                        return Err(format!(
+                            "expected a {want} {base}, got {} {}",
+                            crate::units::compact(x),
+                            u.symbol
+                        ));
+                    }
+                    Ok(si)
+                }
                 _ => Err(format!(
                     "expected '{base}_<unit>' with a unit of {q} ({})",
                     q.accepted_suffixes().join(", ")
@@ -318,15 +353,29 @@ impl SceneSpec {
             )
         })?;
         // `fit:NAME` or a path ending in .toml is a saved fit (fits/NAME.toml).
-        let b0 = match crate::fit::artifact::artifact_path(&law_name, Path::new("fits")) {
-            Some(path) => crate::fit::artifact::Artifact::load(&path)
-                .and_then(|a| a.named_law())
-                .map_err(|e| err("b0 fit artifact", e))?,
-            None => laws
-                .resolve(&law_name, Some(target.name()))
-                .map_err(|e| err("b0", e.to_string()))?,
+        // A saved fit brings the A0 law it was fitted with, unless one is given.
+        let (b0, fit_a0) = match crate::fit::artifact::artifact_path(&law_name, Path::new("fits")) {
+            Some(path) => {
+                let a = crate::fit::artifact::Artifact::load(&path).map_err(|e| err("b0 fit artifact", e))?;
+                let law = a
+                    .named_law()
+                    .map_err(|e| err(format!("b0 fit artifact {}", path.display()), e))?;
+                let a0 = a
+                    .a0()
+                    .map_err(|e| err(format!("b0 fit artifact {}", path.display()), e))?;
+                (law, Some(a0))
+            }
+            None => (
+                laws.resolve(&law_name, Some(target.name()))
+                    .map_err(|e| err("b0", e.to_string()))?,
+                None,
+            ),
         };
-        let a0 = A0Law::parse(self.a0.as_deref().unwrap_or("bishop")).map_err(|e| err("a0", e))?;
+        let a0 = match (&self.a0, fit_a0) {
+            (Some(text), _) => A0Law::parse(text).map_err(|e| err("a0", e))?,
+            (None, Some(a0)) => a0,
+            (None, None) => A0Law::Bishop,
+        };
         let solver: SolverChoice = self
             .solver
             .as_deref()

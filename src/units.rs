@@ -218,6 +218,16 @@ fn symbols(quantity: Quantity) -> String {
         .join(", ")
 }
 
+/// A number as a person would write it in a message: `1e308`, not 309
+/// digits, and `3.6` as it is.
+pub fn compact(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e6).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -460,7 +460,7 @@ fn number_values(
                     Some(name),
                     format!(
                         "{} overflows when converted to SI units; expected a finite value of physical size",
-                        compact(v)
+                        crate::units::compact(v)
                     ),
                 ),
             );
@@ -532,13 +532,4 @@ fn number_values(
 /// a number too, but reading `true` as 1 g is not what the file says.
 fn is_numeric(dtype: &DataType) -> bool {
     dtype.is_float() || dtype.is_integer() || matches!(dtype, DataType::Decimal(..))
-}
-
-/// A number as a person would write it: `1e308`, not 309 digits.
-fn compact(v: f64) -> String {
-    if v != 0.0 && !(1e-4..1e6).contains(&v.abs()) {
-        format!("{v:e}")
-    } else {
-        format!("{v}")
-    }
 }

@@ -381,16 +381,117 @@ impl Artifact {
     pub fn load(path: &Path) -> Result<Artifact, String> {
         let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
         let a: Artifact = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-        let p = a.parameters.len();
-        if a.kind != "b0-law" || a.covariance.len() != p || a.covariance.iter().any(|r| r.len() != p) {
+        a.check().map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok(a)
+    }
+
+    /// Checks a read artifact as strictly as a data file: every field holds
+    /// what its name says, the sizes agree with the form, and the law gives a
+    /// finite b0 >= 0 over its valid range.
+    ///
+    /// # Errors
+    /// A message naming the key and what was expected.
+    pub fn check(&self) -> Result<(), String> {
+        if self.kind != "b0-law" {
+            return Err(format!("kind = '{}'; expected 'b0-law'", self.kind));
+        }
+        if self.velocity_unit != "m/s" {
             return Err(format!(
-                "{}: not a b0-law artifact with a {p}x{p} covariance",
-                path.display()
+                "velocity_unit = '{}'; penfit writes every velocity of a fit in m/s and reads only 'm/s'",
+                self.velocity_unit
             ));
         }
-        a.law().map_err(|e| format!("{}: {e}", path.display()))?;
-        a.model_error_draw().map_err(|e| format!("{}: {e}", path.display()))?;
-        Ok(a)
+        let form = self.law_form().map_err(|e| format!("form: {e}"))?;
+        let p = form.parameters();
+        let sized = |key: &str, len: usize| {
+            if len == p {
+                Ok(())
+            } else {
+                Err(format!(
+                    "{key} has {len} entries; the form '{}' has {p} parameters",
+                    self.form
+                ))
+            }
+        };
+        sized("parameters", self.parameters.len())?;
+        sized("parameter_names", self.parameter_names.len())?;
+        sized("intervals", self.intervals.len())?;
+        sized("covariance", self.covariance.len())?;
+        for (i, row) in self.covariance.iter().enumerate() {
+            if row.len() != p {
+                return Err(format!(
+                    "covariance row {} has {} entries; expected {p}",
+                    i + 1,
+                    row.len()
+                ));
+            }
+        }
+        let finite_all = |key: &str, values: Vec<f64>| match values.into_iter().find(|v| !v.is_finite()) {
+            Some(v) => Err(format!("{key} holds {v}; expected finite numbers")),
+            None => Ok(()),
+        };
+        finite_all("parameters", self.parameters.clone())?;
+        finite_all("covariance", self.covariance.iter().flatten().copied().collect())?;
+        finite_all("intervals", self.intervals.iter().flatten().copied().collect())?;
+        for i in 0..p {
+            if self.covariance[i][i] < 0.0 {
+                return Err(format!(
+                    "covariance[{i}][{i}] = {} is a negative variance",
+                    self.covariance[i][i]
+                ));
+            }
+            for j in 0..i {
+                let (a, b) = (self.covariance[i][j], self.covariance[j][i]);
+                if (a - b).abs() > 1e-9 * a.abs().max(b.abs()).max(f64::MIN_POSITIVE) {
+                    return Err(format!(
+                        "covariance is not symmetric: [{i}][{j}] = {a}, [{j}][{i}] = {b}"
+                    ));
+                }
+            }
+        }
+        if !(self.level > 0.0 && self.level < 1.0) {
+            return Err(format!("level = {}; expected a confidence level in (0, 1)", self.level));
+        }
+        if !(self.center_m_s.is_finite() && self.scale_m_s.is_finite() && self.scale_m_s > 0.0) {
+            return Err(format!(
+                "center_m_s = {}, scale_m_s = {}; expected finite numbers, the scale > 0",
+                self.center_m_s, self.scale_m_s
+            ));
+        }
+        let [lo, hi] = self.valid_range_m_s;
+        if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo <= hi) {
+            return Err(format!(
+                "valid_range_m_s = [{lo}, {hi}]; expected two finite speeds >= 0, low to high"
+            ));
+        }
+        crate::cavity::A0Law::parse(&self.a0_law).map_err(|e| format!("a0_law: {e}"))?;
+        let law = self.law()?;
+        // The law must be usable where it claims to be valid: a tampered or
+        // negative coefficient would otherwise make every band NaN.
+        for k in 0..=100 {
+            let v = lo + (hi - lo) * k as f64 / 100.0;
+            let b0 = match &law {
+                B0Law::Constant(c) => c.value(),
+                B0Law::Polynomial(q) => q.eval(v),
+                B0Law::Bounded(b) => b.eval(v),
+                B0Law::MasriDurban(_) => break,
+            };
+            if !(b0.is_finite() && b0 >= 0.0) {
+                return Err(format!(
+                    "the law gives b0 = {b0} at {v:.0} m/s, inside its valid range {lo:.0}-{hi:.0} m/s; b0 must be finite and >= 0"
+                ));
+            }
+        }
+        self.model_error_draw().map(|_| ())
+    }
+
+    /// The A0 law the fit was made with; predictions with the fit use it
+    /// unless told otherwise.
+    ///
+    /// # Errors
+    /// A message if `a0_law` is not 'bishop', 'tate' or a number.
+    pub fn a0(&self) -> Result<crate::cavity::A0Law, String> {
+        crate::cavity::A0Law::parse(&self.a0_law).map_err(|e| format!("a0_law: {e}"))
     }
 
     /// The form.

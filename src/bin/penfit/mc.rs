@@ -60,9 +60,9 @@ pub struct Args {
     /// coefficients are drawn from its covariance.
     #[arg(long)]
     b0: String,
-    /// A0 law.
-    #[arg(long, default_value = "bishop")]
-    a0: String,
+    /// A0 law: bishop, tate or a number (default: the saved fit's, else bishop).
+    #[arg(long)]
+    a0: Option<String>,
     /// Samples per grid speed.
     #[arg(long, default_value_t = 20_000)]
     samples: usize,
@@ -133,7 +133,11 @@ pub fn build(args: &Args) -> Result<(McInputs, McOptions)> {
         )?,
         friction: dist("friction", &args.friction, Quantity::Dimensionless)?,
         nose: Nose::parse(&args.nose, diameter.mean()).map_err(|e| anyhow!("--nose: {e}"))?,
-        a0: A0Law::parse(&args.a0).map_err(|e| anyhow!("--a0: {e}"))?,
+        a0: match (&args.a0, &law) {
+            (Some(text), _) => A0Law::parse(text).map_err(|e| anyhow!("--a0: {e}"))?,
+            (None, LawDraw::Artifact(a)) => a.a0().map_err(anyhow::Error::msg)?,
+            (None, _) => A0Law::Bishop,
+        },
         law,
         model_error: ModelErrorDraw::None,
     };
