@@ -85,7 +85,7 @@ fn both_integrators_carry_the_wave_at_second_order_and_verlet_evaluates_once_a_s
     // once (and once to start), the midpoint twice; both keep the wave within
     // 2% of c_L and kinetic plus internal energy within 1e-3 of the pulse's
     // (measured at dt: +4.8e-4 midpoint, +6.8e-4 Verlet, falling as dt^2.3;
-    // docs/sph.md: the integrator). Both end at exactly 6 us: whole steps of
+    // docs/sph.md, The model). Both end at exactly 6 us: whole steps of
     // a common dt, or the end time's offset would masquerade as error.
     let c = elastic().wave_speed(RHO, 0.0);
     for integrator in [Integrator::Midpoint, Integrator::Verlet] {
@@ -367,7 +367,7 @@ fn the_progress_bar_estimates_the_stop_from_the_rigid_law_and_ends_at_the_stop()
 
 #[test]
 fn the_ring_symmetric_axial_form_stops_the_projectile_conserving_energy_in_fewer_steps() {
-    // 1 km/s flat into aluminium-1 at 0.8 mm (docs/sph.md: the axial form).
+    // 1 km/s flat into aluminium-1 at 0.8 mm (docs/sph.md, Options that are not the default).
     // Measured: the default 15.89 mm in 1,415 steps, the ring-symmetric form
     // 13.98 mm (-12%) in 1,211 (-14%), both balances -0.12%. At this spacing
     // the most negative internal energies (-24 and -40 MJ/kg) sit at the
@@ -457,7 +457,7 @@ fn curved_noses_penetrate_deeper_than_a_flat_one_and_nothing_passes_them() {
     // CRH 3 36.67 against 36.69, cone 30 degrees 30.86 against 30.87. Without
     // the cutoff (above) this coarse hemisphere is a documented limit of
     // Verlet: -4.5% and 11.45 mm, where the midpoint rule keeps -0.8% and
-    // 9.80 mm (docs/sph.md: the integrator).
+    // 9.80 mm (docs/sph.md, The model).
     let cutoff = penfit::sph::penetration::DEFAULT_TENSION_CUTOFF;
     let midpoint = shot(Nose::Hemisphere(Hemisphere), Integrator::Midpoint, cutoff);
     let verlet = shot(Nose::Hemisphere(Hemisphere), Integrator::Verlet, cutoff);
@@ -539,7 +539,7 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
     // The default is the one-evaluation integrator at CFL 0.4: 14.62 mm in
     // 740 steps and 741 evaluations; the two-evaluation midpoint rule at CFL
     // 0.3 gets 14.69 mm in 1,015 steps and
-    // 2,030 evaluations (docs/sph.md: the integrator); each run says which
+    // 2,030 evaluations (docs/sph.md, The model); each run says which
     // ran.
     assert!(text.contains("(verlet integrator, "), "{text}");
     let midpoint_dir = tempfile::tempdir().unwrap();

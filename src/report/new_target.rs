@@ -136,7 +136,7 @@ pub fn section(data: &Path, stem: &str, target: &str, how: &str) -> Result<(Sect
                 "Law calibrated on the shots' final depths with its model error, chosen by leave-one-out (the rule the selection study supports, docs/validation.md): {}. The weights below say how sure the choice is.",
                 cal.reason
             ),
-            "Caveat: penfit's SPH is not converged in resolution: its flat face pushes on a disc about 1.2 spacings wider than the nose, so at 0.4 mm these depths are short of the converged model's (docs/sph.md: the convergence study), and its at-rest interface stress carries about 3% of numerical scatter. These b0 values show the loop working end to end; they are not yet a validated copper law.".into(),
+            "Caveat: penfit's SPH is not converged in resolution: its flat face pushes on a disc about 1.2 spacings wider than the nose, so at 0.4 mm these depths are short of the converged model's (docs/sph.md, Convergence), and its at-rest interface stress carries about 3% of numerical scatter. These b0 values show the loop working end to end; they are not yet a validated copper law.".into(),
         ];
     text.extend(crater_text);
     let section = Section {

@@ -29,7 +29,7 @@ pub struct Drive {
     /// relaxation, the explicit codes' way to a static state: the force is
     /// zero at rest, so the static solution is unchanged, but the target's
     /// elastic ringing, which the artificial viscosity hardly damps, dies out.
-    /// Measured (docs/sph.md: at rest): at 1e5/s it took only a third of the
+    /// Measured (docs/sph.md, A punch held at rest): at 1e5/s it took only a third of the
     /// held target's kinetic energy (0.004-0.011 J left against 0.007-0.015
     /// J) and left the held stress's creep as it was: that energy is
     /// particle-scale motion, made again faster than the damping takes it.

@@ -20,35 +20,25 @@ use crate::{Projectile, Target};
 /// pressure is floored at -1.5 GPa, a typical spall strength of aluminium
 /// alloys and of the order of copper's and steel's. Mie-Gruneisen's expansion
 /// branch is unbounded, so without a floor a torn particle's tension can run
-/// away: aluminium-1 at 2.5 km/s at `paper` resolution lost a finite state at
-/// 26 us. In the nine Table 3 shots that also run without it, the cutoff moves
-/// the depth by 0.1-1.5% and cuts the step count by up to 62% (docs/sph.md).
+/// away (docs/sph.md, Options that are not the default).
 pub const DEFAULT_TENSION_CUTOFF: f64 = 1.5e9;
 
 /// The artificial stress's coefficient of a penetration scene unless one is
-/// given: half Gray, Monaghan and Swift's (2001) 0.3. A flat punch held at
-/// rest in aluminium-1 for 300 us in a 40 x 80 mm target, with the hoop
-/// terms whole up to the axis, reads 1.496 GPa over the second half at 0.15
-/// and 0.4 mm (+2.9% against A0 Y0), still falling slowly, and 1.486 GPa
-/// (+2.2%) at 0.283 mm; held 500 us at 0.4 mm it levels off at 1.434 GPa
-/// (-1.3%). At 0.3 the held stress creeps down (1.342 GPa, falling), and
-/// without artificial stress the tensile instability lets it fall to
-/// 0.6 GPa. The ten Table 3 shots at `paper` move by at most 0.2% from 0.3
-/// to 0.15 (docs/sph.md).
+/// given: half Gray, Monaghan and Swift's (2001) 0.3. It holds a flat punch
+/// at rest within a few percent of `A0 Y0`; without it the tensile
+/// instability lets the held stress fall by half (docs/sph.md, A punch held
+/// at rest).
 pub const DEFAULT_ARTIFICIAL_STRESS: f64 = 0.15;
 
 /// A shot's default time integrator: velocity Verlet, one rate evaluation per
-/// step ([`Integrator::Verlet`]). With [`DEFAULT_CFL`] it ran all ten Table 3
-/// shots at the `paper` resolution in 39-460 s each on 2 cores, within 0.34%
-/// of the midpoint rule's depths at CFL 0.3 (which took up to about 23 minutes)
-/// and -8.0% to +3.3% of the paper's SPH column (docs/sph.md: the integrator).
-/// Its documented limit is a coarse curved-nose shot with no tension cutoff;
-/// [`Integrator::Midpoint`] remains the alternative.
+/// step ([`Integrator::Verlet`]). [`Integrator::Midpoint`] is the
+/// alternative; the two agree on the Table 3 depths within 0.34%
+/// (docs/sph.md, Validation against the paper).
 pub const DEFAULT_INTEGRATOR: Integrator = Integrator::Verlet;
 
-/// A shot's default Courant number. At 0.4 mm, 2.5 km/s, both integrators
-/// give depths within 0.5% of one another at CFL 0.3, 0.4 and 0.5; 0.4 takes
-/// 24% fewer steps than 0.3 (docs/sph.md: the integrator).
+/// A shot's default Courant number. Depths at 0.3, 0.4 and 0.5 agree within
+/// 0.5% in the hardest Table 3 shot, and 0.4 takes a quarter fewer steps than
+/// 0.3 (docs/sph.md, The model).
 pub const DEFAULT_CFL: f64 = 0.4;
 
 /// One penetration scene (SI).
@@ -83,7 +73,7 @@ pub struct Penetration {
     /// The artificial stress's coefficient, the tensile instability's control
     /// ([`Settings::artificial_stress`]); [`DEFAULT_ARTIFICIAL_STRESS`] (0.15)
     /// by default. The
-    /// held flat punch's stress depends on it strongly (docs/sph.md: at rest).
+    /// held flat punch's stress depends on it strongly (docs/sph.md, A punch held at rest).
     pub artificial_stress: f64,
     /// Density diffusion's delta, in [0, 1] ([`Settings::density_diffusion`]);
     /// 0 (none) by default.

@@ -212,7 +212,7 @@ pub enum Geometry {
 /// How the axisymmetric momentum equation's axial row is discretised: the
 /// choice decides whether a pair's axial forces balance, and so whether the
 /// energy equation's pair work is the same in every frame moving along the
-/// axis (docs/sph.md: the axial form).
+/// axis (docs/sph.md, Options that are not the default).
 ///
 /// The radial row is the same in both: planar pair forces with the planar
 /// masses m_j = M_j/(2 pi r_j) and the hoop source (sigma_rr - sigma_tt)/(rho r).
@@ -227,7 +227,7 @@ pub enum AxialForm {
     /// work weighted by r_j/r_i) is not invariant under an axial boost: next
     /// to the axis, under a flat face at 2.5 km/s, it drained the particle
     /// riding the face's centre to -57 MJ/kg, and that particle's state then
-    /// set the step (docs/sph.md: the axial form).
+    /// set the step (docs/sph.md, Options that are not the default).
     #[default]
     HoopSource,
     /// The ring-mass symmetric form: the axial force on i from j is
@@ -271,7 +271,7 @@ pub enum Integrator {
     /// on the Table 3 shots at CFL 0.4 (within 0.34% of the midpoint rule);
     /// a limit: a coarse curved-nose shot without a tension cutoff, torn and
     /// ringing, lost 4.5% of its energy where the midpoint rule lost 0.8%
-    /// (docs/sph.md: the integrator).
+    /// (docs/sph.md, The model).
     Verlet,
 }
 
@@ -2536,7 +2536,7 @@ mod tests {
 
     #[test]
     fn the_ring_symmetric_axial_row_conserves_axial_momentum_in_any_frame() {
-        // docs/sph.md, the axial form: the default
+        // docs/sph.md, Options that are not the default: the default
         // row's pair forces M_i m_j and M_j m_i differ, so a disordered state's
         // pair sums move axial momentum, and its energy partner (weighted by
         // r_j/r_i) changes with an axial boost. The ring-symmetric row does

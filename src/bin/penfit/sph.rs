@@ -179,7 +179,7 @@ pub struct SceneArgs {
     /// corrector, one rate evaluation per step; the default, the library's
     /// `penetration::DEFAULT_INTEGRATOR`, validated on the Table 3 shots at
     /// CFL 0.4) or `midpoint` (the predictor-corrector, two evaluations per
-    /// step; docs/sph.md: the integrator).
+    /// step; docs/sph.md, The model).
     #[arg(long, value_enum, default_value_t = IntegratorArg::Verlet)]
     integrator: IntegratorArg,
     /// The most tension the equation of state may give (a spall or hydro
