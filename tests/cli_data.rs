@@ -365,3 +365,38 @@ fn two_column_hydrocode_export_imports() {
     );
     assert!(!out2.exists());
 }
+
+#[test]
+fn physically_inconsistent_data_are_flagged() {
+    // (files, the file named, the expected warning after "warning: FILE")
+    let cases: &[(&[&str], &str, &str)] = &[
+        (
+            &[SHOTS, "tests/data/bad/clock_offset.csv"],
+            "clock_offset.csv",
+            ": row 2, column 't_us': shot 's1': the history's depth extrapolates to zero at t = 5.000 us, not at t = 0",
+        ),
+        (
+            &[SHOTS, "tests/data/bad/velocity_sign.csv"],
+            "velocity_sign.csv",
+            ": row 2, column 'velocity_m_s': shot 's1': 11 of 11 velocities are negative while the depth grows",
+        ),
+        (
+            &["tests/data/bad/m_s_under_km_s.csv"],
+            "m_s_under_km_s.csv",
+            ", column 'impact_velocity': shot 's1': impact velocity 1000.000 km/s is 198.3 times the target's elastic wave speed 5.042 km/s",
+        ),
+    ];
+    for (files, culprit, expected) in cases {
+        let (code, out, _) = check(files);
+        let path = repo(&format!("tests/data/bad/{culprit}")).display().to_string();
+        let line = format!("warning: {path}{expected}");
+        assert_eq!(code, 0, "{files:?}: warnings do not fail the check\n{out}");
+        assert!(
+            out.lines().any(|l| l.starts_with(&line)),
+            "{files:?}: expected a line starting\n  {line}\ngot\n{out}"
+        );
+    }
+    // The good files raise none of them.
+    let (_, out, _) = check(&[SHOTS]);
+    assert!(out.starts_with("0 error(s), 0 warning(s)"), "{out}");
+}

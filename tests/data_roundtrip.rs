@@ -30,7 +30,8 @@ fn round_trip_csv_and_parquet() {
     // are written and read back.
     for shot in &mut data.shots {
         let h = shot.history.as_mut().unwrap();
-        h.velocity = Some(h.time.iter().map(|t| 1000.0 - 2.5e7 * t).collect());
+        let t_end = *h.time.last().unwrap();
+        h.velocity = Some(h.time.iter().map(|t| 1000.0 * (1.0 - t / t_end) + 1.0).collect());
         h.deceleration = Some(h.time.iter().map(|t| 2.5e7 + 1e12 * t).collect());
     }
     for format in [Format::Csv, Format::Parquet] {

@@ -105,6 +105,7 @@ pub fn check<P: AsRef<Path>>(paths: &[P], options: &LoadOptions) -> CheckReport 
         read_histories(t, &mut shots, have_shots_table, &mut out);
     }
     for shot in &shots {
+        check_speed(shot, &mut out);
         check_history(shot, options, &mut out);
     }
     let problems = out.finish();
@@ -407,6 +408,10 @@ fn read_histories(t: &RawTable, shots: &mut [Shot], have_shots_table: bool, out:
     grouped.sort_by_key(|(_, (_, rows))| rows.first().copied());
     for (k, (h, rows)) in grouped {
         check_depths(&shots[k], &h, &rows, file, d_col, out);
+        check_clock(&shots[k], &h, &rows, file, t_col, out);
+        if let Some((v_col, _)) = velocity {
+            check_velocity_sign(&shots[k], &h, &rows, file, v_col, out);
+        }
         for (name, series) in [("velocity", &h.velocity), ("deceleration", &h.deceleration)] {
             if series.as_ref().is_some_and(|v| v.iter().any(|x| x.is_nan())) {
                 out.push(
@@ -479,6 +484,89 @@ fn check_depths(shot: &Shot, h: &ShotHistory, rows: &[usize], file: &str, column
         if d > peak.0 {
             peak = (d, i);
         }
+    }
+}
+
+/// A history should start at the impact: the fits take t = 0 as the moment
+/// the nose meets the target. Extrapolated back along the initial slope,
+/// the depth reaches zero at `t0 - d0 / slope`; a warning when that is off
+/// zero by more than 2% of the history's duration (a clock started before
+/// or after the impact, or a depth measured from another datum).
+fn check_clock(shot: &Shot, h: &ShotHistory, rows: &[usize], file: &str, column: &str, out: &mut Collector) {
+    let (Some(&t0), Some(&t1), Some(&d0)) = (h.time.first(), h.time.last(), h.depth.first()) else {
+        return;
+    };
+    let span = t1 - t0;
+    let Some((slope, _)) = initial_slope(h, shot.depth_noise) else {
+        return;
+    };
+    if !(span > 0.0 && slope > 0.0) {
+        return;
+    }
+    let t_contact = t0 - d0 / slope;
+    if t_contact.abs() > 0.02 * (t1 - t_contact.min(t0)) {
+        out.push(
+            "clock offset",
+            Problem::warning(
+                file,
+                rows.first().copied(),
+                Some(column),
+                format!(
+                    "shot '{}': the history's depth extrapolates to zero at t = {:.3} us, not at t = 0; the fits take t = 0 as the impact, so shift the clock (or the depth datum) to start there",
+                    shot.id,
+                    t_contact * 1e6
+                ),
+            ),
+        );
+    }
+}
+
+/// Velocities are positive into the target. A history whose velocities are
+/// mostly negative while its depth grows has the sign convention reversed.
+fn check_velocity_sign(shot: &Shot, h: &ShotHistory, rows: &[usize], file: &str, column: &str, out: &mut Collector) {
+    let Some(v) = &h.velocity else { return };
+    let negative = v.iter().filter(|x| **x < 0.0).count();
+    let grows = h.depth.last().zip(h.depth.first()).is_some_and(|(b, a)| b > a);
+    if grows && 2 * negative > v.len() {
+        let first = v.iter().position(|x| *x < 0.0).unwrap_or(0);
+        out.push(
+            "velocity sign",
+            Problem::warning(
+                file,
+                rows.get(first).copied(),
+                Some(column),
+                format!(
+                    "shot '{}': {negative} of {} velocities are negative while the depth grows; penfit expects the velocity positive into the target (m/s), the slope of the depth",
+                    shot.id,
+                    v.len()
+                ),
+            ),
+        );
+    }
+}
+
+/// An impact speed above the target's elastic wave speed is outside the
+/// rigid-projectile model, and far above it is most often a column in m/s
+/// under a `_km_s` header.
+fn check_speed(shot: &Shot, out: &mut Collector) {
+    let c = shot.target.wave_speed();
+    let v0 = shot.impact_velocity;
+    if v0 > c {
+        out.push(
+            "above wave speed",
+            Problem::warning(
+                &shot.file,
+                None,
+                Some("impact_velocity"),
+                format!(
+                    "shot '{}': impact velocity {:.3} km/s is {:.1} times the target's elastic wave speed {:.3} km/s, far outside the rigid-projectile model; is the column's unit right (m/s values under a _km_s header)?",
+                    shot.id,
+                    v0 / 1e3,
+                    v0 / c,
+                    c / 1e3
+                ),
+            ),
+        );
     }
 }
 
