@@ -361,3 +361,57 @@ fn coarse_sph_run(out: &std::path::Path, name: &str) -> std::process::Output {
         .output()
         .unwrap()
 }
+
+/// Runs penfit in a fresh folder: (exit code, stdout, stderr).
+fn run_in_tmp(args: &[&str]) -> (Option<i32>, String, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = penfit().current_dir(dir.path()).args(args).output().unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
+
+#[test]
+fn a_fit_that_cannot_be_made_says_why_not_that_an_optimiser_failed() {
+    let shots = repo("tests/data/good/shots.csv").display().to_string();
+    let dir = tempfile::tempdir().unwrap();
+    // One sample at the impact: it is the same for every b0.
+    let at_impact = dir.path().join("at_impact.csv");
+    std::fs::write(&at_impact, "shot_id,t_us,depth_mm\ns1,0,0\n").unwrap();
+    // One sample so early that the depth is v0 t whatever b0 is.
+    let early = dir.path().join("early.csv");
+    std::fs::write(&early, "shot_id,t_us,depth_mm\ns1,0,0\ns1,1,1\n").unwrap();
+    let (code, out, err) = run_in_tmp(&["fit", "shots", &shots, at_impact.to_str().unwrap()]);
+    assert_eq!(code, Some(2), "{out}{err}");
+    let out = out + &err;
+    assert!(
+        out.contains("not fitted: s1: shot 's1': history samples after the impact (t > 0) for 1 parameter(s): 1 are needed, got 0"),
+        "{out}"
+    );
+    let (_, out, err) = run_in_tmp(&["fit", "shots", &shots, early.to_str().unwrap()]);
+    let out = out + &err;
+    assert!(
+        out.contains(
+            "not fitted: s1: the data do not constrain b0: over these samples the model's depth hardly changes with it"
+        ),
+        "{out}"
+    );
+    assert!(!out.contains("optimiser") && !out.contains("Non-invertible"), "{out}");
+    // A law from shots of which none can enter it names each shot's reason.
+    for cmd in [&["fit", "law"][..], &["validate"][..]] {
+        let mut a = cmd.to_vec();
+        a.extend([shots.as_str(), "--target", "aluminium-1"]);
+        if cmd[0] == "fit" {
+            a.push("--dry-run");
+        }
+        let (code, _, err) = run_in_tmp(&a);
+        assert_eq!(code, Some(2), "{cmd:?}: {err}");
+        assert!(
+            err.contains("no shot can enter the law: s1: shot 's1': the final depth has no stated uncertainty; give its _sd_<unit> or _resolution_<unit> column; s2: shot 's2'"),
+            "{cmd:?}: {err}"
+        );
+        assert_eq!(err.matches("s1:").count(), 1, "{err}");
+    }
+}

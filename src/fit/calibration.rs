@@ -216,10 +216,7 @@ fn choose(scored: &[FormCalibration], weights: &[f64], rule: SelectionRule) -> (
         .filter(|&i| scored[i].score(rule).is_finite())
         .min_by(|&a, &b| scored[a].score(rule).total_cmp(&scored[b].score(rule)));
     let Some(mut pick) = best else {
-        return (
-            None,
-            format!("no form could be fitted with a finite {} score", rule.label()),
-        );
+        return (None, no_form_reason(scored, rule));
     };
     if rule == SelectionRule::AiccSimpler {
         let p = |i: usize| scored[i].form.parameters();
@@ -254,4 +251,35 @@ fn choose(scored: &[FormCalibration], weights: &[f64], rule: SelectionRule) -> (
         ),
     };
     (Some(pick), reason)
+}
+
+/// Why no form could be chosen, with the forms' own reasons: the same reason
+/// for every form is said once.
+fn no_form_reason(scored: &[FormCalibration], rule: SelectionRule) -> String {
+    let mut reasons: Vec<(String, Vec<String>)> = Vec::new();
+    for f in scored {
+        let why = match &f.fit {
+            Err(e) => e.clone(),
+            Ok(_) => format!(
+                "its {} score is not finite (leave-one-out needs every source to keep a shot, and every refit to succeed)",
+                rule.label()
+            ),
+        };
+        match reasons.iter_mut().find(|(r, _)| *r == why) {
+            Some((_, forms)) => forms.push(f.form.label()),
+            None => reasons.push((why, vec![f.form.label()])),
+        }
+    }
+    match reasons.as_slice() {
+        [] => "no law form was tried".into(),
+        [(why, _)] if scored.len() > 1 => format!("no form could be fitted: every form: {why}"),
+        _ => format!(
+            "no form could be fitted: {}",
+            reasons
+                .iter()
+                .map(|(why, forms)| format!("{}: {why}", forms.join(", ")))
+                .collect::<Vec<_>>()
+                .join("; ")
+        ),
+    }
 }

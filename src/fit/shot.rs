@@ -412,7 +412,19 @@ fn gauss_newton(
         let result = Executor::new(problem, solver.clone())
             .configure(|s| s.param(from.clone()).max_iters(max_iters))
             .run()
-            .map_err(|e| FitError::Optimiser(e.to_string()))?;
+            .map_err(|e| {
+                // A singular normal matrix: the residuals do not change with the
+                // parameters over these samples.
+                let e = e.to_string();
+                if e.contains("Non-invertible") {
+                    FitError::Degenerate(format!(
+                        "the data do not constrain b0{}: over these samples the model's depth hardly changes with it (too few or too early samples)",
+                        if fit_a0 { " and A0" } else { "" }
+                    ))
+                } else {
+                    FitError::Optimiser(e)
+                }
+            })?;
         let problem = result
             .problem
             .problem
@@ -581,10 +593,23 @@ fn build_model(shot: &Shot, options: &ShotFitOptions) -> Result<(Model, &'static
         "final observations"
     };
     let p = if options.fit_a0 { 2 } else { 1 };
-    let n: usize = blocks.iter().map(|b| b.y.len()).sum();
+    // A sample at the impact (t = 0, depth 0) is the same for every b0, so it
+    // tells the fit nothing.
+    let n: usize = blocks
+        .iter()
+        .map(|b| match b.kind {
+            Kind::Depth | Kind::Velocity => b.t.iter().filter(|t| **t > 0.0).count(),
+            _ => b.y.len(),
+        })
+        .sum();
+    let what = if use_history {
+        "history samples after the impact (t > 0)"
+    } else {
+        "observations"
+    };
     if n < p {
         return Err(FitError::TooLittleData {
-            what: format!("shot '{}': observations for {p} parameter(s)", shot.id),
+            what: format!("shot '{}': {what} for {p} parameter(s)", shot.id),
             needed: p,
             got: n,
         });
@@ -593,7 +618,7 @@ fn build_model(shot: &Shot, options: &ShotFitOptions) -> Result<(Model, &'static
     if unknown && n <= p {
         return Err(FitError::TooLittleData {
             what: format!(
-                "shot '{}': observations to estimate the noise as well as {p} parameter(s)",
+                "shot '{}': {what} to estimate the noise as well as {p} parameter(s)",
                 shot.id
             ),
             needed: p + 1,

@@ -85,6 +85,26 @@ pub fn depth_observations(data: &Dataset, target: Option<&str>, a0: A0Law) -> Re
     Ok(observations(&shots, &fits, a0))
 }
 
+/// An error with each shot's reason when no shot can enter a law on final
+/// depths (each shot once).
+pub fn require_observations<'a>(
+    obs: &[DepthObservation],
+    reasons: impl IntoIterator<Item = &'a (String, String)>,
+) -> Result<()> {
+    if !obs.is_empty() {
+        return Ok(());
+    }
+    let mut seen: Vec<&str> = Vec::new();
+    let mut why = Vec::new();
+    for (id, reason) in reasons {
+        if !seen.contains(&id.as_str()) {
+            seen.push(id);
+            why.push(format!("{id}: {reason}"));
+        }
+    }
+    bail!("no shot can enter the law: {}", why.join("; "))
+}
+
 #[derive(clap::Args, Clone)]
 pub struct Common {
     /// Shots and history tables (CSV or Parquet).
@@ -362,6 +382,7 @@ fn law(args: &LawArgs, data: &Dataset) -> Result<(Refit, String, Option<PathBuf>
         .filter(|s| s.target.name().eq_ignore_ascii_case(r.target.name()))
         .collect();
     let (obs, skipped) = observations(&shots, &r.shots, opts.a0);
+    require_observations(&obs, r.failures.iter().chain(&skipped))?;
     let cal = calibrate(&obs, &forms, &depth_opts, rule);
     let mut out = String::new();
     let _ = writeln!(

@@ -104,6 +104,7 @@ pub fn run(args: Args) -> Result<()> {
     let data = read_files(&args.files, args.targets.as_deref())?;
     let a0 = penfit::A0Law::parse(&args.a0).map_err(|e| anyhow!("--a0: {e}"))?;
     let (obs, skipped) = depth_observations(&data, args.target.as_deref(), a0)?;
+    crate::fit::require_observations(&obs, &skipped)?;
     for (id, why) in &skipped {
         eprintln!("not used: {id}: {why}");
     }
