@@ -85,12 +85,27 @@ fn every_bad_file_reports_its_exact_problem() {
         (
             &["tests/data/bad/nan_value.csv"],
             "nan_value.csv",
-            ": row 2, column 'diameter_mm': NaN is not a finite number",
+            ": row 2, column 'diameter_mm': the value is NaN; expected a finite number",
         ),
         (
             &["tests/data/bad/inf_value.csv"],
             "inf_value.csv",
-            ": row 2, column 'impact_velocity_m_s': inf is not a finite number",
+            ": row 2, column 'impact_velocity_m_s': the value is inf; expected a finite number",
+        ),
+        (
+            &["tests/data/bad/unclosed_quote.csv"],
+            "unclosed_quote.csv",
+            ": row 2: a quoted cell opens in this row and is not closed before the line ends",
+        ),
+        (
+            &["tests/data/bad/not_utf8.csv"],
+            "not_utf8.csv",
+            ": row 2, column 'target': byte 119 of the file (0xff) is not UTF-8 text; expected a UTF-8 CSV",
+        ),
+        (
+            &["tests/data/bad/long_column.csv"],
+            "long_column.csv",
+            ": row 1, column 'colourxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx...': unknown column for a shots table",
         ),
         (
             &["tests/data/bad/overflow_in_si.csv"],

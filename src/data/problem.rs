@@ -61,9 +61,23 @@ impl fmt::Display for Problem {
             write!(f, ": row {r}")?;
         }
         if let Some(c) = &self.column {
-            write!(f, ", column '{c}'")?;
+            write!(f, ", column '{}'", shorten(c, MAX_SHOWN))?;
         }
         write!(f, ": {}", self.message)
+    }
+}
+
+/// The most characters of a column name or cell a message shows.
+pub const MAX_SHOWN: usize = 40;
+
+/// `text` cut to at most `max` characters, with "..." marking the cut, so a
+/// 10,000-character cell does not fill the terminal.
+pub fn shorten(text: &str, max: usize) -> String {
+    if text.chars().count() <= max {
+        text.to_string()
+    } else {
+        let kept: String = text.chars().take(max.saturating_sub(3)).collect();
+        format!("{kept}...")
     }
 }
 

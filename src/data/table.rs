@@ -10,7 +10,7 @@ use std::path::Path;
 use polars::prelude::*;
 
 use super::columns::{match_column, Matched, TableKind};
-use super::problem::{Collector, Problem};
+use super::problem::{shorten, Collector, Problem, MAX_SHOWN};
 
 /// File format, from the extension.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -145,18 +145,17 @@ fn rows_as_wide_as_header(file: &str, bytes: &[u8], width: usize, out: &mut Coll
         }
         bad += 1;
         if bad <= 20 {
-            out.push(
-                "ragged",
-                Problem::error(
-                    file,
-                    record.position().map(|p| p.line() as usize),
-                    None,
-                    format!(
-                        "the row has {} cell(s) and the header {width}; expected {width} comma-separated cells (is the file cut off in this row, or a comma lost or added?)",
-                        record.len()
-                    ),
-                ),
-            );
+            let line = record.position().map(|p| p.line() as usize);
+            // A quoted cell that runs over a line end is a quote never closed.
+            let message = if record.iter().any(|c| c.contains(&b'\n')) {
+                "a quoted cell opens in this row and is not closed before the line ends; expected a closing \" (or no quote)".to_string()
+            } else {
+                format!(
+                    "the row has {} cell(s) and the header {width}; expected {width} comma-separated cells (is the file cut off in this row, or a comma lost or added?)",
+                    record.len()
+                )
+            };
+            out.push("ragged", Problem::error(file, line, None, message));
         }
     }
     if bad > 20 {
@@ -190,6 +189,39 @@ fn csv_body(mut bytes: Vec<u8>) -> Vec<u8> {
         bytes.push(b'\n');
     }
     bytes
+}
+
+/// Whether the CSV is UTF-8 text; if not, an error naming the row and column
+/// of the first byte that is not.
+fn utf8_text(file: &str, bytes: &[u8], out: &mut Collector) -> bool {
+    let Err(e) = std::str::from_utf8(bytes) else {
+        return true;
+    };
+    let at = e.valid_up_to();
+    let before = &bytes[..at];
+    let row = before.iter().filter(|b| **b == b'\n').count() + 1;
+    let line_start = before.iter().rposition(|b| *b == b'\n').map_or(0, |i| i + 1);
+    let cell = before[line_start..].iter().filter(|b| **b == b',').count();
+    let header: Vec<String> =
+        String::from_utf8_lossy(&bytes[..bytes.iter().position(|b| *b == b'\n').unwrap_or(bytes.len())])
+            .split(',')
+            .map(|c| c.trim().trim_matches('"').to_string())
+            .collect();
+    let column = header.get(cell).cloned();
+    out.push(
+        "encoding",
+        Problem::error(
+            file,
+            Some(row),
+            column.as_deref(),
+            format!(
+                "byte {} of the file (0x{:02x}) is not UTF-8 text; expected a UTF-8 CSV (save it as \"CSV UTF-8\")",
+                at + 1,
+                bytes[at]
+            ),
+        ),
+    );
+    false
 }
 
 fn csv_header(file: &str, bytes: &[u8], out: &mut Collector) -> Option<Vec<String>> {
@@ -246,7 +278,10 @@ fn csv_header(file: &str, bytes: &[u8], out: &mut Collector) -> Option<Vec<Strin
                 file,
                 Some(1),
                 None,
-                format!("the first row '{first}' looks like data; expected a header of column names such as shot_id,t_us,depth_mm"),
+                format!(
+                    "the first row '{}' looks like data; expected a header of column names such as shot_id,t_us,depth_mm",
+                    shorten(first, 2 * MAX_SHOWN)
+                ),
             ),
         );
         return None;
@@ -275,6 +310,9 @@ pub(crate) fn read_table(path: &Path, out: &mut Collector) -> Option<(RawTable, 
     };
     let (header, df) = match format {
         Format::Csv => {
+            if !utf8_text(&file, &bytes, out) {
+                return None;
+            }
             let header = csv_header(&file, &bytes, out)?;
             if !rows_as_wide_as_header(&file, &bytes, header.len(), out) {
                 return None;
@@ -468,7 +506,12 @@ fn number_values(
         } else {
             out.push(
                 "non-finite",
-                Problem::error(file, Some(row(i)), Some(name), format!("{v} is not a finite number")),
+                Problem::error(
+                    file,
+                    Some(row(i)),
+                    Some(name),
+                    format!("the value is {v}; expected a finite number (the cell is inf or nan, or beyond 1.8e308)"),
+                ),
             );
             None
         }
@@ -484,7 +527,12 @@ fn number_values(
                     Err(_) => {
                         out.push(
                             "non-numeric",
-                            Problem::error(file, Some(row(i)), Some(name), format!("'{cell}' is not a number")),
+                            Problem::error(
+                                file,
+                                Some(row(i)),
+                                Some(name),
+                                format!("'{}' is not a number", shorten(cell, MAX_SHOWN)),
+                            ),
                         );
                         None
                     }
