@@ -193,3 +193,48 @@ fn table3_masri_durban_column() {
         assert!(ok, "{row:?}: {lf}");
     }
 }
+
+#[test]
+fn the_shipped_b0_laws_are_the_papers_coefficients() {
+    // Shaw (2012) eq. 19 (quartics) and the linear fits beside it, v0 in km/s,
+    // valid 0.5-2.5 km/s; Forrestal, Okajima & Luk (1988) b0 = 1.041. Pinned
+    // exactly: a change in the fourth significant digit moves no depth of the
+    // reference tables past their 0.15 mm tolerance, so only this sees it.
+    use penfit::b0::{B0Law, LawLibrary};
+    let lib = LawLibrary::shipped();
+    let polynomial = |name: &str| match lib.resolve(name, None).unwrap().law {
+        B0Law::Polynomial(p) => {
+            // Coefficients of v in m/s: c_k (km/s) = coefficient * scale^k.
+            let scale = p.scale();
+            assert_eq!(p.center(), 0.0, "{name}");
+            let km: Vec<f64> = p
+                .coefficients()
+                .iter()
+                .enumerate()
+                .map(|(k, c)| c * (scale / 1e3).powi(k as i32))
+                .collect();
+            (km, p.range())
+        }
+        other => panic!("{name}: {other:?}"),
+    };
+    for (name, paper) in [
+        ("quartic-0.4gpa", vec![1.8603, -1.0059, 0.2860, -0.0373, 0.0019]),
+        ("quartic-0.8gpa", vec![2.8697, -2.1346, 0.7877, -0.1369, 0.0092]),
+        ("linear-0.4gpa", vec![1.2854, -0.1971]),
+        ("linear-0.8gpa", vec![1.5650, -0.2582]),
+    ] {
+        let (km, range) = polynomial(name);
+        assert_eq!(km.len(), paper.len(), "{name}");
+        for (k, (a, b)) in km.iter().zip(&paper).enumerate() {
+            assert!(
+                (a - b).abs() <= 1e-12 * b.abs(),
+                "{name} c{k}: {a} against the paper's {b}"
+            );
+        }
+        assert_eq!(range, Some((500.0, 2500.0)), "{name}");
+    }
+    match lib.resolve("forrestal1988", None).unwrap().law {
+        B0Law::Constant(c) => assert_eq!(c.value(), 1.041),
+        other => panic!("{other:?}"),
+    }
+}

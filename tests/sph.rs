@@ -356,11 +356,11 @@ fn the_progress_bar_estimates_the_stop_from_the_rigid_law_and_ends_at_the_stop()
         "stop {stop:.3e} s, {} calls, worst estimate after a quarter {worst:.3}",
         calls.len()
     );
-    // Measured 0.196: the estimate runs long mid-run, as b0 rises while the
-    // projectile slows (0.26 in the 2.5 km/s `paper` shot, 0.11 in the copper
-    // shots; docs/sph.md).
+    // The claim (docs/sph.md) is 20% in this shot, where the worst miss is
+    // 0.196 (the run is deterministic): the estimate runs long mid-run, as b0
+    // rises while the projectile slows.
     assert!(
-        worst < 0.3,
+        worst < 0.20,
         "the estimated stop missed by {worst:.3} after a quarter of the run"
     );
 }
