@@ -199,9 +199,10 @@ mod tests {
         assert!(match_column(TableKind::Shots, "mass")
             .unwrap_err()
             .contains("has no unit"));
-        assert!(match_column(TableKind::Shots, "mass_lb")
+        assert!(match_column(TableKind::Shots, "mass_stone")
             .unwrap_err()
-            .contains("unknown unit 'lb'"));
+            .contains("unknown unit 'stone'"));
+        assert!((match_column(TableKind::Shots, "mass_gr").unwrap().1 - 6.479_891e-5).abs() < 1e-19);
         assert!(match_column(TableKind::Shots, "mass_mm")
             .unwrap_err()
             .contains("is a unit of length"));
