@@ -154,7 +154,7 @@ fn a_law_calibrated_on_experiments_carries_its_model_error_into_mc() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
-        text.contains("model error in ln-depth") && text.contains("chosen: linear"),
+        text.contains("model error in ln-depth") && text.contains("chosen: bounded"),
         "{text}"
     );
     let saved = std::fs::read_to_string(fits.join("forrestal.toml")).unwrap();
@@ -226,7 +226,7 @@ fn a_law_calibrated_on_experiments_carries_its_model_error_into_mc() {
     assert!(
         table.contains("95% confidence (mm)")
             && table.contains("95% prediction (mm)")
-            && table.contains("model error (0.0353 in ln Lf)"),
+            && table.contains("model error (0.0359 in ln Lf)"),
         "{table}"
     );
     let bad = mc("fit:forrestal", &["--band", "wide"]);
@@ -260,12 +260,16 @@ fn validate_prints_json_with_its_scores() {
         assert!((0.0..=1.0).contains(&c), "{level}: {c}");
     }
     assert!((v["coverage"]["0.95"].as_f64().unwrap() * 21.0).round() >= 19.0);
+    // By nose, the law is chosen by leave-one-nose-out unless told otherwise,
+    // and its RMSE is at or below the paper's model's 5.96 mm.
+    assert_eq!(v["rule"], "loo-nose");
+    assert!((v["rmse_mm"].as_f64().unwrap() - 5.79).abs() < 0.01, "{}", v["rmse_mm"]);
     for key in ["median_relative_half_width", "interval_score", "bias_mm", "rmse_mm"] {
         assert!(v[key].as_f64().unwrap().is_finite(), "{key}");
     }
     for (flag, value, message) in [
         ("--by", "barrel", "--by 'barrel' is not shot, nose, source or target"),
-        ("--rule", "eyeball", "--rule 'eyeball' is not loo"),
+        ("--rule", "eyeball", "--rule 'eyeball' is not loo-nose, loo"),
         (
             "--model-error",
             "ln-speed",

@@ -25,11 +25,47 @@ fn forrestal() -> Vec<penfit::fit::DepthObservation> {
     obs
 }
 
-/// docs/validation.md, "Calibration against experiments": 19 of 21 inside the
-/// 95% prediction band (at least 19 asked), a median relative half-width of
-/// 8.3% (at most 15% asked), RMSE 7.43 mm (the paper's model: 5.9 mm).
+/// docs/validation.md, "Calibration against experiments", with the adopted
+/// rule for a held-out nose (leave-one-nose-out selection inside each fold):
+/// 19 of 21 inside the 95% prediction band (at least 19 asked), a median
+/// relative half-width of 10.6% (at most 15% asked), and an RMSE of 5.79 mm,
+/// at or below the paper's model on the same shots (5.96 mm).
 #[test]
-fn leave_one_nose_out_holds_its_coverage_and_sharpness() {
+fn leave_one_nose_out_holds_its_coverage_sharpness_and_the_papers_rmse() {
+    let v = validate(
+        &forrestal(),
+        GroupBy::Nose,
+        &DEFAULT_FORMS,
+        &DepthLawOptions::default(),
+        GroupBy::Nose.matching_rule(),
+    )
+    .unwrap();
+    assert_eq!(v.rule, "loo-nose");
+    assert_eq!(v.n, 21);
+    let inside95 = (v.coverage["0.95"] * 21.0).round() as usize;
+    assert!(inside95 >= 19, "{inside95} of 21");
+    assert!(v.median_relative_half_width <= 0.15, "{}", v.median_relative_half_width);
+    assert!(
+        (v.median_relative_half_width - 0.106).abs() < 0.001,
+        "{}",
+        v.median_relative_half_width
+    );
+    assert!(v.rmse_mm <= 5.9, "rmse {}", v.rmse_mm);
+    assert!((v.rmse_mm - 5.79).abs() < 0.01, "rmse {}", v.rmse_mm);
+    assert!((v.interval_score - 35.12).abs() < 0.01, "{}", v.interval_score);
+    let forms: Vec<&str> = v.folds.iter().map(|f| f.form.as_str()).collect();
+    assert_eq!(forms, ["bounded", "bounded", "constant"]);
+    // The unreachable ogive (44 mm where b0 = 0 gives 35.5 mm) is still scored.
+    let ogive1 = v.shots.iter().find(|s| s.shot_id == "forrestal-ogival-1").unwrap();
+    assert!(ogive1.pit > 0.99);
+    assert_eq!(v.pit_histogram.iter().sum::<usize>(), 21);
+}
+
+/// Leave-one-out selection inside each fold extrapolates the ogives' fold
+/// with a linear law: 7.43 mm, which is why a held-out nose is chosen for by
+/// leave-one-nose-out.
+#[test]
+fn leave_one_shot_out_selection_misses_the_papers_rmse_on_a_new_nose() {
     let v = validate(
         &forrestal(),
         GroupBy::Nose,
@@ -38,21 +74,8 @@ fn leave_one_nose_out_holds_its_coverage_and_sharpness() {
         SelectionRule::Loo,
     )
     .unwrap();
-    assert_eq!(v.n, 21);
-    let inside95 = (v.coverage["0.95"] * 21.0).round() as usize;
-    assert!(inside95 >= 19, "{inside95} of 21");
-    assert!(v.median_relative_half_width <= 0.15, "{}", v.median_relative_half_width);
-    assert!(
-        (v.median_relative_half_width - 0.083).abs() < 0.001,
-        "{}",
-        v.median_relative_half_width
-    );
     assert!((v.rmse_mm - 7.43).abs() < 0.01, "rmse {}", v.rmse_mm);
-    assert_eq!(v.folds.len(), 3);
-    // The unreachable ogive (44 mm where b0 = 0 gives 35.5 mm) is still scored.
-    let ogive1 = v.shots.iter().find(|s| s.shot_id == "forrestal-ogival-1").unwrap();
-    assert!(ogive1.pit > 0.99);
-    assert_eq!(v.pit_histogram.iter().sum::<usize>(), 21);
+    assert_eq!(v.folds[2].form, "linear");
 }
 
 #[test]

@@ -5,9 +5,14 @@
 //! term as a parameter) and by leave-one-out cross-validation: each shot is
 //! left out in turn, the form refitted on the rest, and the held-out depth
 //! scored by the log of its predictive density (the expected log predictive
-//! density, elpd). The adopted rule is the one that predicted best in the
-//! selection study (docs/validation.md): [`SelectionRule::Loo`]. How sure the
-//! choice is comes as pseudo-BMA weights, `w_f = exp(elpd_f) / sum exp(elpd)`.
+//! density, elpd). Leave-one-out predicted best in the selection study
+//! (docs/validation.md), whose shots share one nose. When the data hold
+//! several noses the adopted rule, [`SelectionRule::LooNose`], holds out a
+//! whole nose at a time instead: cross-validation should leave out what a
+//! prediction will meet new (Roberts et al. 2017, Ecography 40:913-929), and
+//! a new nose, or speeds past one nose's, is what a leave-one-shot-out score
+//! never tests. How sure the choice is comes as pseudo-BMA weights from the
+//! leave-one-out elpd, `w_f = exp(elpd_f) / sum exp(elpd)`.
 
 use statrs::distribution::{Continuous, StudentsT};
 
@@ -26,16 +31,27 @@ pub enum SelectionRule {
     Bic,
     /// The highest leave-one-out log predictive density.
     Loo,
+    /// The highest log predictive density of each nose's shots predicted
+    /// from the other noses' (the reference source's shots grouped by nose;
+    /// other sources always stay in the training data). It asks what a
+    /// prediction for a new nose, or past the speeds of one, needs; with one
+    /// nose it is [`SelectionRule::Loo`].
+    LooNose,
 }
 
 impl SelectionRule {
     /// Every rule, in the order the study prints them.
-    pub const ALL: [SelectionRule; 4] = [
+    pub const ALL: [SelectionRule; 5] = [
         SelectionRule::Aicc,
         SelectionRule::AiccSimpler,
         SelectionRule::Bic,
         SelectionRule::Loo,
+        SelectionRule::LooNose,
     ];
+
+    /// The adopted rule: [`SelectionRule::LooNose`], which is
+    /// [`SelectionRule::Loo`] on data of one nose (docs/validation.md).
+    pub const DEFAULT: SelectionRule = SelectionRule::LooNose;
 
     /// Name as printed and parsed.
     pub fn label(self) -> &'static str {
@@ -44,6 +60,7 @@ impl SelectionRule {
             SelectionRule::AiccSimpler => "aicc-simpler",
             SelectionRule::Bic => "bic",
             SelectionRule::Loo => "loo",
+            SelectionRule::LooNose => "loo-nose",
         }
     }
 
@@ -66,6 +83,9 @@ pub struct FormCalibration {
     pub elpd_loo: f64,
     /// Leave-one-out root-mean-square error of ln Lf.
     pub rmse_loo: f64,
+    /// Leave-one-nose-out elpd, summed over the reference source's shots
+    /// (computed for [`SelectionRule::LooNose`] only; otherwise NaN).
+    pub elpd_nose: f64,
 }
 
 impl FormCalibration {
@@ -76,6 +96,7 @@ impl FormCalibration {
                 SelectionRule::Aicc | SelectionRule::AiccSimpler => f.aicc(),
                 SelectionRule::Bic => f.bic(),
                 SelectionRule::Loo => -self.elpd_loo,
+                SelectionRule::LooNose => -self.elpd_nose,
             },
         }
     }
@@ -90,7 +111,9 @@ pub struct Calibration {
     pub chosen: Option<usize>,
     /// The rule used.
     pub rule: SelectionRule,
-    /// Pseudo-BMA weight of each form from its LOO elpd (0 for a form not fitted).
+    /// Pseudo-BMA weight of each form from the rule's cross-validated elpd
+    /// (leave-one-nose-out for [`SelectionRule::LooNose`], else
+    /// leave-one-out; 0 for a form not fitted).
     pub weights: Vec<f64>,
     /// Why the form was chosen, in one sentence.
     pub reason: String,
@@ -155,6 +178,40 @@ fn leave_one_out(full: &DepthLawFit, options: &DepthLawOptions) -> (f64, f64) {
     (elpd, (ss / obs.len() as f64).sqrt())
 }
 
+/// Leave-one-nose-out elpd of `full`'s form: each nose of the reference
+/// source (the first observation's) held out in turn, refitted on the rest,
+/// its shots scored. With fewer than two such noses, the leave-one-out elpd.
+fn leave_one_nose_out(full: &DepthLawFit, options: &DepthLawOptions, loo: f64) -> f64 {
+    let obs = &full.observations;
+    let Some(reference) = obs.first().map(|o| o.source) else {
+        return f64::NEG_INFINITY;
+    };
+    let mut noses: Vec<&str> = Vec::new();
+    for o in obs.iter().filter(|o| o.source == reference) {
+        if !noses.contains(&o.nose.as_str()) {
+            noses.push(&o.nose);
+        }
+    }
+    if noses.len() < 2 {
+        return loo;
+    }
+    let mut elpd = 0.0;
+    for nose in noses {
+        let held = |o: &DepthObservation| o.source == reference && o.nose == nose;
+        let rest: Vec<DepthObservation> = obs.iter().filter(|o| !held(o)).cloned().collect();
+        let Ok(fit) = fit_core(&rest, full.law.form, options, Some(&full.fit.theta), false) else {
+            return f64::NEG_INFINITY;
+        };
+        for o in obs.iter().filter(|o| held(o)) {
+            match log_density(&fit, o) {
+                Some((l, _)) => elpd += l,
+                None => return f64::NEG_INFINITY,
+            }
+        }
+    }
+    elpd
+}
+
 /// Fits every form, scores them and chooses one by `rule`.
 pub fn calibrate(
     obs: &[DepthObservation],
@@ -167,6 +224,10 @@ pub fn calibrate(
         .map(|&form| match fit_core(obs, form, options, None, true) {
             Ok(fit) => {
                 let (elpd_loo, rmse_loo) = leave_one_out(&fit, options);
+                let elpd_nose = match rule {
+                    SelectionRule::LooNose => leave_one_nose_out(&fit, options, elpd_loo),
+                    _ => f64::NAN,
+                };
                 let mut fit = fit;
                 fit.law.loo = rmse_loo * rmse_loo;
                 FormCalibration {
@@ -174,6 +235,7 @@ pub fn calibrate(
                     fit: Ok(fit),
                     elpd_loo,
                     rmse_loo,
+                    elpd_nose,
                 }
             }
             Err(e) => FormCalibration {
@@ -181,19 +243,26 @@ pub fn calibrate(
                 fit: Err(e.to_string()),
                 elpd_loo: f64::NEG_INFINITY,
                 rmse_loo: f64::INFINITY,
+                elpd_nose: f64::NEG_INFINITY,
             },
         })
         .collect();
+    // The weights come from the cross-validation the rule uses.
+    let elpd = |f: &FormCalibration| match rule {
+        SelectionRule::LooNose => f.elpd_nose,
+        _ => f.elpd_loo,
+    };
     let top = scored
         .iter()
-        .map(|f| f.elpd_loo)
+        .map(elpd)
         .filter(|e| e.is_finite())
         .fold(f64::NEG_INFINITY, f64::max);
     let raw: Vec<f64> = scored
         .iter()
         .map(|f| {
-            if f.elpd_loo.is_finite() {
-                (f.elpd_loo - top).exp()
+            let e = elpd(f);
+            if e.is_finite() {
+                (e - top).exp()
             } else {
                 0.0
             }
@@ -236,6 +305,16 @@ fn choose(scored: &[FormCalibration], weights: &[f64], rule: SelectionRule) -> (
         SelectionRule::Loo => format!(
             "{label} predicts held-out shots best (leave-one-out elpd {:.2}); its weight among the forms is {:.0}%{}",
             scored[pick].elpd_loo,
+            100.0 * weights[pick],
+            runner.map_or(String::new(), |r| format!(
+                ", next {} at {:.0}%",
+                scored[r].form.label(),
+                100.0 * weights[r]
+            ))
+        ),
+        SelectionRule::LooNose => format!(
+            "{label} predicts each nose's shots from the other noses best (leave-one-nose-out elpd {:.2}); its weight among the forms is {:.0}%{}",
+            scored[pick].elpd_nose,
             100.0 * weights[pick],
             runner.map_or(String::new(), |r| format!(
                 ", next {} at {:.0}%",

@@ -57,6 +57,16 @@ impl GroupBy {
         }
     }
 
+    /// The selection rule whose cross-validation asks what this grouping
+    /// asks: a new nose for [`GroupBy::Nose`] ([`SelectionRule::LooNose`]),
+    /// a new shot otherwise ([`SelectionRule::Loo`]).
+    pub fn matching_rule(self) -> SelectionRule {
+        match self {
+            GroupBy::Nose => SelectionRule::LooNose,
+            _ => SelectionRule::Loo,
+        }
+    }
+
     fn key(self, o: &DepthObservation) -> String {
         match self {
             GroupBy::Shot => o.shot_id.clone(),

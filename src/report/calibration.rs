@@ -8,7 +8,7 @@ use crate::b0::LawLibrary;
 use crate::cavity::A0Law;
 use crate::data::Dataset;
 use crate::fit::validate::{validate, GroupBy, Validation, LEVELS};
-use crate::fit::{observations, DepthLawOptions, SelectionRule, DEFAULT_FORMS};
+use crate::fit::{observations, DepthLawOptions, DEFAULT_FORMS};
 use crate::scene::{PreparedScene, Scene};
 
 /// The summary row of one validation.
@@ -95,10 +95,22 @@ pub fn section(exp: &Dataset) -> Result<Section, String> {
     let shots: Vec<_> = exp.shots.iter().collect();
     let (obs, _) = observations(&shots, &[], A0Law::Bishop);
     let options = DepthLawOptions::default();
-    let by_nose =
-        validate(&obs, GroupBy::Nose, &DEFAULT_FORMS, &options, SelectionRule::Loo).map_err(|e| e.to_string())?;
-    let by_shot =
-        validate(&obs, GroupBy::Shot, &DEFAULT_FORMS, &options, SelectionRule::Loo).map_err(|e| e.to_string())?;
+    let by_nose = validate(
+        &obs,
+        GroupBy::Nose,
+        &DEFAULT_FORMS,
+        &options,
+        GroupBy::Nose.matching_rule(),
+    )
+    .map_err(|e| e.to_string())?;
+    let by_shot = validate(
+        &obs,
+        GroupBy::Shot,
+        &DEFAULT_FORMS,
+        &options,
+        GroupBy::Shot.matching_rule(),
+    )
+    .map_err(|e| e.to_string())?;
     let mut header = vec!["held out".to_string(), "shots".to_string()];
     header.extend(LEVELS.iter().map(|l| format!("inside {:.0}% band", 100.0 * l)));
     header.extend(
@@ -146,16 +158,17 @@ pub fn section(exp: &Dataset) -> Result<Section, String> {
     let inside = |v: &Validation| (v.coverage.get("0.95").copied().unwrap_or(0.0) * v.n as f64).round();
     let text = vec![
         format!(
-            "Each nose of Forrestal, Okajima & Luk (1988) is held out in turn; the law (six forms, chosen by leave-one-out) and its model error are calibrated on the other two noses' final depths, and the held-out shots are predicted with 95% prediction bands: the law's coefficients and its model error together. {} of {} held-out shots fall inside; the median half-width is {:.1}% of the depth. Reproduce with `penfit validate data/forrestal1988/shots.csv --by nose`.",
+            "Each nose of Forrestal, Okajima & Luk (1988) is held out in turn; the law (six forms, chosen by how well each predicts one of those two noses from the other) and its model error are calibrated on the other two noses' final depths, and the held-out shots are predicted with 95% prediction bands: the law's coefficients and its model error together. {} of {} held-out shots fall inside; the median half-width is {:.1}% of the depth. Reproduce with `penfit validate data/forrestal1988/shots.csv --by nose`.",
             inside(&by_nose),
             by_nose.n,
             100.0 * by_nose.median_relative_half_width
         ),
         format!(
-            "The paper's model (Shaw's quartic b0 from SPH, not fitted to these shots) has an RMSE of {:.2} mm on the same {} shots. The held-out predictions' RMSE is {:.2} mm; their largest errors are extrapolations past the training noses' speeds and forrestal-ogival-1, which no b0 >= 0 reaches (its 44 mm is deeper than the strength term alone allows).",
+            "The paper's model (Shaw's quartic b0 from SPH, not fitted to these shots) has an RMSE of {:.2} mm on the same {} shots. The held-out predictions' RMSE is {:.2} mm; their largest errors: {}. forrestal-ogival-1 lies outside the model: its 44 mm is deeper than the strength term alone allows, so no b0 >= 0 reaches it.",
             paper_rmse(exp)?,
             by_nose.n,
-            by_nose.rmse_mm
+            by_nose.rmse_mm,
+            largest_errors(&by_nose, 3)
         ),
         "The PIT histogram is flat when the bands are calibrated; a U shape means bands too narrow, a hump bands too wide.".into(),
     ];
@@ -167,8 +180,8 @@ pub fn section(exp: &Dataset) -> Result<Section, String> {
     })
 }
 
-/// The forms calibrated on final depths: model error, scores and LOO weight;
-/// the chosen one marked.
+/// The forms calibrated on final depths: model error, scores and weight (from
+/// the selection rule's cross-validation); the chosen one marked.
 pub(super) fn forms_table(cal: &crate::fit::Calibration) -> Table {
     let mut t = Table {
         header: [
@@ -177,7 +190,8 @@ pub(super) fn forms_table(cal: &crate::fit::Calibration) -> Table {
             "AICc",
             "BIC",
             "LOO elpd",
-            "LOO weight",
+            "leave-one-nose-out elpd",
+            "weight",
             "parameters",
         ]
         .map(String::from)
@@ -196,6 +210,7 @@ pub(super) fn forms_table(cal: &crate::fit::Calibration) -> Table {
                 num(fit.aicc()),
                 num(fit.bic()),
                 num(f.elpd_loo),
+                num(f.elpd_nose),
                 format!("{:.0}%", 100.0 * cal.weights[i]),
                 fit.law
                     .names
@@ -211,6 +226,7 @@ pub(super) fn forms_table(cal: &crate::fit::Calibration) -> Table {
                 "-".into(),
                 "-".into(),
                 "-".into(),
+                "-".into(),
                 "0%".into(),
                 "-".into(),
             ],
@@ -218,4 +234,20 @@ pub(super) fn forms_table(cal: &crate::fit::Calibration) -> Table {
         t.rows.push(row);
     }
     t
+}
+
+/// The `k` held-out shots with the largest errors, as "id (+x.x mm)".
+fn largest_errors(v: &crate::fit::validate::Validation, k: usize) -> String {
+    let mut shots: Vec<_> = v.shots.iter().collect();
+    shots.sort_by(|a, b| {
+        (b.predicted_mm - b.observed_mm)
+            .abs()
+            .total_cmp(&(a.predicted_mm - a.observed_mm).abs())
+    });
+    shots
+        .iter()
+        .take(k)
+        .map(|s| format!("{} ({:+.1} mm)", s.shot_id, s.predicted_mm - s.observed_mm))
+        .collect::<Vec<_>>()
+        .join(", ")
 }

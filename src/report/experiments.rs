@@ -30,7 +30,12 @@ fn band(mc: &crate::mc::McResult, name: &str, color: &'static str) -> Series {
 pub fn section(exp: &Dataset, samples: usize, seed: u64) -> Result<Section, String> {
     let shots: Vec<_> = exp.shots.iter().collect();
     let (obs, _) = observations(&shots, &[], A0Law::Bishop);
-    let cal = calibrate(&obs, &DEFAULT_FORMS, &DepthLawOptions::default(), SelectionRule::Loo);
+    let cal = calibrate(
+        &obs,
+        &DEFAULT_FORMS,
+        &DepthLawOptions::default(),
+        SelectionRule::DEFAULT,
+    );
     let fit = cal.best().ok_or_else(|| format!("the experiments: {}", cal.reason))?;
     let r = refit(exp, Some("aluminium-1"), &ShotFitOptions::default(), &DEFAULT_FORMS)?;
     let artifact = Artifact::calibrated(

@@ -39,7 +39,12 @@ pub fn section(data: &Path, stem: &str, target: &str, how: &str) -> Result<(Sect
         .clone();
     let of_target: Vec<_> = set.shots.iter().filter(|s| s.target.name() == target).collect();
     let (obs, _) = observations(&of_target, &r.shots, A0Law::Bishop);
-    let cal = calibrate(&obs, &DEFAULT_FORMS, &DepthLawOptions::default(), SelectionRule::Loo);
+    let cal = calibrate(
+        &obs,
+        &DEFAULT_FORMS,
+        &DepthLawOptions::default(),
+        SelectionRule::DEFAULT,
+    );
     let lo = r.points.iter().map(|p| p.v0).fold(f64::INFINITY, f64::min);
     let hi = r.points.iter().map(|p| p.v0).fold(0.0, f64::max);
     let speeds: Vec<f64> = (0..=40).map(|i| lo + (hi - lo) * f64::from(i) / 40.0).collect();
@@ -65,7 +70,7 @@ pub fn section(data: &Path, stem: &str, target: &str, how: &str) -> Result<(Sect
         chart.series.insert(
             1,
             Series::Line {
-                name: format!("calibrated {} (chosen by LOO)", f.law.form.label()),
+                name: format!("calibrated {} (chosen by cross-validation)", f.law.form.label()),
                 color: "#d62728",
                 points: speeds.iter().map(|&v| (v / 1e3, f.law.eval(v))).collect(),
                 dashed: false,
@@ -133,7 +138,7 @@ pub fn section(data: &Path, stem: &str, target: &str, how: &str) -> Result<(Sect
     let mut text = vec![
             format!("{how} Each shot's whole depth-velocity history is fitted for b0 (A0 from Bishop's cavity expansion), then the law forms are compared across speeds, exactly as `penfit refit` does."),
             format!(
-                "Law calibrated on the shots' final depths with its model error, chosen by leave-one-out (the rule the selection study supports, docs/validation.md): {}. The weights below say how sure the choice is.",
+                "Law calibrated on the shots' final depths with its model error, chosen by leave-one-nose-out cross-validation, which on shots of one nose is leave-one-out (the rule the selection study supports, docs/validation.md): {}. The weights below say how sure the choice is.",
                 cal.reason
             ),
             "Caveat: penfit's SPH is not converged in resolution: its flat face pushes on a disc about 1.2 spacings wider than the nose, so at 0.4 mm these depths are short of the converged model's (docs/sph.md, Convergence), and its at-rest interface stress carries about 3% of numerical scatter. These b0 values show the loop working end to end; they are not yet a validated copper law.".into(),

@@ -16,10 +16,13 @@ use penfit::{A0Law, TargetLibrary};
 /// How the law is calibrated on final depths.
 #[derive(clap::Args, Clone)]
 pub struct DepthArgs {
-    /// How the law form is chosen: loo (leave-one-out predictive density, the
-    /// default), aicc, aicc-simpler or bic.
-    #[arg(long, default_value = "loo")]
-    rule: String,
+    /// How the law form is chosen: loo-nose (each nose's shots predicted
+    /// from the other noses'; leave-one-out with one nose), loo
+    /// (leave-one-out predictive density), aicc, aicc-simpler or bic.
+    /// Default: loo-nose; for `validate`, the rule that matches --by
+    /// (loo-nose for --by nose, loo otherwise).
+    #[arg(long)]
+    rule: Option<String>,
     /// Where the model error enters: ln-depth (a share of Lf, the default) or ln-b0.
     #[arg(long, default_value = "ln-depth")]
     model_error: String,
@@ -32,11 +35,18 @@ pub struct DepthArgs {
 }
 
 /// The calibration options and the selection rule the flags ask for.
-pub fn depth_options(d: &DepthArgs, level: f64) -> Result<(DepthLawOptions, SelectionRule)> {
+pub fn depth_options(
+    d: &DepthArgs,
+    level: f64,
+    default_rule: SelectionRule,
+) -> Result<(DepthLawOptions, SelectionRule)> {
     let model_error = ModelErrorForm::parse(&d.model_error)
         .ok_or_else(|| anyhow!("--model-error '{}' is not ln-depth or ln-b0", d.model_error))?;
-    let rule = SelectionRule::parse(&d.rule)
-        .ok_or_else(|| anyhow!("--rule '{}' is not loo, aicc, aicc-simpler or bic", d.rule))?;
+    let rule = match &d.rule {
+        None => default_rule,
+        Some(r) => SelectionRule::parse(r)
+            .ok_or_else(|| anyhow!("--rule '{r}' is not loo-nose, loo, aicc, aicc-simpler or bic"))?,
+    };
     Ok((
         DepthLawOptions {
             fit_a0: d.joint_a0,
@@ -375,7 +385,7 @@ fn law(args: &LawArgs, data: &Dataset) -> Result<(Refit, String, Option<PathBuf>
     let opts = options(&args.common)?;
     let forms = forms(args)?;
     let r = refit(data, args.target.as_deref(), &opts, &forms).map_err(anyhow::Error::msg)?;
-    let (depth_opts, rule) = depth_options(&args.depth, opts.level)?;
+    let (depth_opts, rule) = depth_options(&args.depth, opts.level, SelectionRule::DEFAULT)?;
     let shots: Vec<_> = data
         .shots
         .iter()

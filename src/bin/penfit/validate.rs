@@ -99,7 +99,7 @@ pub fn run(args: Args) -> Result<()> {
             Some(Source::parse(s).ok_or_else(|| anyhow!("--held-source '{s}' is not sph, experiment or synthetic"))?)
         }
     };
-    let (options, rule) = depth_options(&args.depth, 0.95)?;
+    let (options, rule) = depth_options(&args.depth, 0.95, by.matching_rule())?;
     let forms = parse_forms(args.forms.as_deref())?;
     let data = read_files(&args.files, args.targets.as_deref())?;
     let a0 = penfit::A0Law::parse(&args.a0).map_err(|e| anyhow!("--a0: {e}"))?;
