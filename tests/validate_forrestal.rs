@@ -55,6 +55,19 @@ fn leave_one_nose_out_holds_its_coverage_sharpness_and_the_papers_rmse() {
     assert!((v.interval_score - 35.12).abs() < 0.01, "{}", v.interval_score);
     let forms: Vec<&str> = v.folds.iter().map(|f| f.form.as_str()).collect();
     assert_eq!(forms, ["bounded", "bounded", "constant"]);
+    // Per nose, against the paper's model's 5.18, 7.86 and 4.08 mm.
+    let per_nose: Vec<(usize, f64)> = v
+        .folds
+        .iter()
+        .map(|f| {
+            let g = v.for_group(&f.group);
+            (g.n, g.rmse_mm)
+        })
+        .collect();
+    assert_eq!(per_nose.iter().map(|p| p.0).collect::<Vec<_>>(), [8, 7, 6]);
+    for ((_, rmse), expected) in per_nose.iter().zip([5.41, 6.96, 4.68]) {
+        assert!((rmse - expected).abs() < 0.01, "{per_nose:?}");
+    }
     // The unreachable ogive (44 mm where b0 = 0 gives 35.5 mm) is still scored.
     let ogive1 = v.shots.iter().find(|s| s.shot_id == "forrestal-ogival-1").unwrap();
     assert!(ogive1.pit > 0.99);

@@ -138,6 +138,17 @@ pub struct Validation {
     pub folds: Vec<Fold>,
 }
 
+impl Validation {
+    /// The same scores over one group's held-out shots (a nose's, say).
+    pub fn for_group(&self, group: &str) -> Validation {
+        let by = GroupBy::parse(&self.by).unwrap_or(GroupBy::Shot);
+        let rule = SelectionRule::parse(&self.rule).unwrap_or(SelectionRule::DEFAULT);
+        let shots = self.shots.iter().filter(|s| s.group == group).cloned().collect();
+        let folds = self.folds.iter().filter(|f| f.group == group).cloned().collect();
+        scores(by, rule, shots, folds)
+    }
+}
+
 /// Why a validation could not be made.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]

@@ -124,10 +124,15 @@ pub fn section(exp: &Dataset) -> Result<Section, String> {
     );
     let summary = Table {
         header,
-        rows: vec![
-            summary_row("one nose at a time", &by_nose),
-            summary_row("one shot at a time", &by_shot),
-        ],
+        rows: std::iter::once(summary_row("one nose at a time", &by_nose))
+            .chain(
+                by_nose
+                    .folds
+                    .iter()
+                    .map(|f| summary_row(&format!("- the {} shots", f.group), &by_nose.for_group(&f.group))),
+            )
+            .chain(std::iter::once(summary_row("one shot at a time", &by_shot)))
+            .collect(),
     };
     let mut per_shot = Table {
         header: [
