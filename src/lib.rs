@@ -35,6 +35,7 @@ pub mod scene_spec;
 pub mod solver;
 pub mod sph;
 pub mod target;
+pub mod threads;
 pub mod tolerance;
 pub mod units;
 pub mod warning;

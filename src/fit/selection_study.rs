@@ -297,7 +297,7 @@ fn replicate(config: &StudyConfig, truth: TrueLaw, n: usize, cell: u64, rep: usi
 /// Runs the study: one row per (true law, size, chooser).
 pub fn run_study(config: &StudyConfig) -> Vec<StudyRow> {
     let mut rows = Vec::new();
-    let threads = config.threads.max(1);
+    let threads = crate::threads::clamp(config.threads);
     for (t, &truth) in config.truths.iter().enumerate() {
         for &n in &config.sizes {
             let cell = (t as u64) << 32 | n as u64;

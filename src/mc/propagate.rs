@@ -128,7 +128,7 @@ impl Default for McOptions {
         McOptions {
             samples: 20_000,
             seed: 20120322,
-            threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            threads: crate::threads::available(),
             percentiles: vec![2.5, 50.0, 97.5],
             precision: None,
             max_samples: 5_000_000,
@@ -820,7 +820,7 @@ pub fn propagate(
         let next = AtomicUsize::new(first);
         let done = AtomicUsize::new(first);
         std::thread::scope(|s| {
-            for _ in 0..options.threads.max(1).min(chunks - first) {
+            for _ in 0..crate::threads::clamp(options.threads).min(chunks - first) {
                 s.spawn(|| {
                     let mut scratch = Scratch::default();
                     loop {

@@ -156,7 +156,7 @@ impl Neighbours {
                 out.truncate(len + kept);
             }
         };
-        let threads = threads.clamp(1, 64);
+        let threads = crate::threads::clamp(threads);
         let per = owners.div_ceil(threads).max(1);
         let part = |t: usize| {
             let (lo, hi) = ((t * per).min(owners), ((t + 1) * per).min(owners));

@@ -41,6 +41,19 @@ pub const DEFAULT_INTEGRATOR: Integrator = Integrator::Verlet;
 /// 0.3 (docs/sph.md, The model).
 pub const DEFAULT_CFL: f64 = 0.4;
 
+/// The named resolutions of a shot: `coarse` (0.8 mm spacing, for tests) and
+/// `paper` (0.25 mm: about 70,000 target particles in the default 40 x 110 mm
+/// cylinder, like the paper's 71,000), as (name, spacing in m).
+pub const RESOLUTIONS: [(&str, f64); 2] = [("coarse", 0.8e-3), ("paper", 0.25e-3)];
+
+/// The particle spacing (m) of a named resolution.
+pub fn resolution_spacing(name: &str) -> Option<f64> {
+    RESOLUTIONS
+        .iter()
+        .find(|(n, _)| n.eq_ignore_ascii_case(name.trim()))
+        .map(|(_, dx)| *dx)
+}
+
 /// One penetration scene (SI).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Penetration {
@@ -468,5 +481,17 @@ pub fn aluminium(yield_stress: f64) -> Material {
         shear_modulus: e / (2.0 * (1.0 + nu)),
         yield_stress,
         tension_cutoff: f64::INFINITY,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_named_resolutions_are_the_documented_spacings() {
+        assert_eq!(resolution_spacing("coarse"), Some(0.8e-3));
+        assert_eq!(resolution_spacing(" Paper "), Some(0.25e-3));
+        assert_eq!(resolution_spacing("fine"), None);
     }
 }

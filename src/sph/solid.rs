@@ -293,7 +293,7 @@ impl Default for Settings {
             artificial_stress: 0.3,
             density_diffusion: 0.0,
             cfl: 0.3,
-            threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            threads: crate::threads::available(),
             periodic_y: None,
             geometry: Geometry::PlaneStrain,
             axial_form: AxialForm::HoopSource,
@@ -1285,7 +1285,7 @@ impl Simulation {
         const PIECES: usize = 16;
         let p = &self.particles;
         let per = p.len().div_ceil(PIECES).max(1);
-        let threads = self.settings.threads.clamp(1, 64);
+        let threads = crate::threads::clamp(self.settings.threads);
         let fastest = par_map(PIECES, threads.min(PIECES), |k| {
             (k * per..((k + 1) * per).min(p.len()))
                 .map(|i| self.material.wave_speed(p.rho[i], p.e[i]) + p.vx[i].hypot(p.vy[i]))
@@ -1493,7 +1493,7 @@ impl Simulation {
         let all = p.len();
         let m = &self.material;
         // Per particle: sigma/rho^2, the artificial stress, sound speed and volume.
-        let threads = self.settings.threads.clamp(1, 64);
+        let threads = crate::threads::clamp(self.settings.threads);
         let pre: Vec<Pre> = par_map(all, threads, |i| {
             let pr = m.pressure(p.rho[i], p.e[i]);
             let sigma = [p.s[i][0] - pr, p.s[i][1] - pr, p.s[i][2]];
@@ -1644,7 +1644,7 @@ impl Simulation {
         let kappa = self.settings.acceleration_correction;
         let (alpha, beta, h) = (self.settings.alpha, self.settings.beta, self.kernel.h());
         let ring = self.settings.ring_symmetric();
-        let threads = self.settings.threads.clamp(1, 64);
+        let threads = crate::threads::clamp(self.settings.threads);
         // The viscous acceleration of each particle, -sum_j m_j Pi_ij grad W,
         // ghosts included (its pairs once, as in the rates).
         let visc = block_pair_sums::<2>(
@@ -1777,7 +1777,7 @@ impl Simulation {
                 plastic_strain,
             })
             .collect();
-        let threads = self.settings.threads.clamp(1, 64);
+        let threads = crate::threads::clamp(self.settings.threads);
         let work = par_each_mut(&mut pieces, threads, |a| {
             let mut plastic = 0.0;
             for k in 0..a.x.len() {
@@ -1930,7 +1930,7 @@ impl Simulation {
             }
         };
         // The half-step velocities move the positions: x + dt v + dt^2 a / 2.
-        let threads = self.settings.threads.clamp(1, 64);
+        let threads = crate::threads::clamp(self.settings.threads);
         let vhx = par_map(n, threads, |i| base.vx[i] + 0.5 * dt * r0[i].ax);
         let vhy = par_map(n, threads, |i| base.vy[i] + 0.5 * dt * r0[i].ay);
         // The predicted end: everything advanced by the start's rates.

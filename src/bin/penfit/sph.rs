@@ -147,10 +147,10 @@ pub struct SceneArgs {
     #[arg(long, default_value_t = penfit::sph::penetration::DEFAULT_CFL)]
     cfl: f64,
     /// Artificial viscosity's linear coefficient alpha (Monaghan).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = penfit::sph::solid::Settings::default().alpha)]
     alpha: f64,
     /// Artificial viscosity's quadratic coefficient beta (Monaghan).
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = penfit::sph::solid::Settings::default().beta)]
     beta: f64,
     /// Shaw and Reid's (2009) acceleration correction of the viscosity, a
     /// fraction in [0, 1]: the share of the viscous acceleration's smooth part
@@ -254,11 +254,14 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
         targets.extend(TargetLibrary::from_file(p)?);
     }
     let target = targets.get(target_name)?.clone();
-    let spacing = match (&a.spacing, a.resolution.as_str()) {
-        (Some(s), _) => quantity("spacing", s, Quantity::Length)?,
-        (None, "coarse") => 0.8e-3,
-        (None, "paper") => 0.25e-3,
-        (None, other) => bail!("--resolution {other}: expected coarse or paper (or give --spacing)"),
+    let spacing = match &a.spacing {
+        Some(s) => quantity("spacing", s, Quantity::Length)?,
+        None => penfit::sph::penetration::resolution_spacing(&a.resolution).ok_or_else(|| {
+            anyhow::anyhow!(
+                "--resolution {}: expected coarse or paper (or give --spacing)",
+                a.resolution
+            )
+        })?,
     };
     // The shock constants: each flag overrides the target's shipped row; a
     // target without one needs all three flags.
@@ -318,9 +321,7 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
         Some(t) => scene.material.tension_cutoff = quantity("tension-cutoff", t, Quantity::Pressure)?,
     }
     scene.validate()?;
-    let threads = a
-        .threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let threads = a.threads.unwrap_or_else(|| penfit::threads::available());
     // Refuse to overwrite before spending the run's time.
     if std::fs::metadata(&a.out).is_ok_and(|m| !m.is_dir()) {
         bail!(

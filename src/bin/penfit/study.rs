@@ -96,7 +96,7 @@ pub fn run(command: Command) -> Result<()> {
     let threads = match args.threads {
         Some(0) => bail!("--threads must be at least 1"),
         Some(t) => t,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        None => penfit::threads::available(),
     };
     let config = StudyConfig {
         truths: TrueLaw::ALL.to_vec(),
