@@ -321,7 +321,7 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
         Some(t) => scene.material.tension_cutoff = quantity("tension-cutoff", t, Quantity::Pressure)?,
     }
     scene.validate()?;
-    let threads = a.threads.unwrap_or_else(|| penfit::threads::available());
+    let threads = a.threads.unwrap_or_else(penfit::threads::available);
     // Refuse to overwrite before spending the run's time.
     if std::fs::metadata(&a.out).is_ok_and(|m| !m.is_dir()) {
         bail!(
