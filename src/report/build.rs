@@ -255,6 +255,7 @@ pub fn build(options: &ReportOptions) -> Result<(Report, Vec<crate::data::FileIn
             y_label: "b0 (dimensionless)".into(),
             log_x: false,
             log_y: false,
+            equal_aspect: false,
             series,
         };
         let cmp = comparison_table(&r.comparison, &best);
@@ -365,6 +366,7 @@ pub fn build(options: &ReportOptions) -> Result<(Report, Vec<crate::data::FileIn
             y_label: "final depth Lf (mm)".into(),
             log_x: false,
             log_y: false,
+            equal_aspect: false,
             series,
         };
         let mut bands = Table {
@@ -505,6 +507,7 @@ pub fn build(options: &ReportOptions) -> Result<(Report, Vec<crate::data::FileIn
         y_label: "time per call (s)".into(),
         log_x: true,
         log_y: true,
+        equal_aspect: false,
         series: vec![
             Series::Points {
                 name: "closed form".into(),

@@ -43,6 +43,7 @@ fn pit_chart(v: &Validation) -> Chart {
         y_label: "count / count if calibrated (dimensionless)".into(),
         log_x: false,
         log_y: false,
+        equal_aspect: false,
         series: vec![
             Series::Line {
                 name: "held-out shots".into(),

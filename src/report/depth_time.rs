@@ -114,8 +114,8 @@ pub fn section(data: &Path, syn: &Dataset, opts: &ShotFitOptions) -> Result<Sect
         heading: "Depth-time fits and their residuals".into(),
         text: vec!["Three synthetic aluminium-1 histories (data/synthetic, depth noise sd 0.05 mm, every 5th sample drawn) with the fitted closed-form L(t); below, all residuals. They scatter evenly about zero with the stated noise, and the fitted b0 recovers the truth (data/synthetic/truth.toml).".into()],
         plots: vec![
-            ("depth-time-fits".into(), Chart { title: "Depth-time histories and fits".into(), x_label: "time t (us)".into(), y_label: "depth L (mm)".into(), log_x: false, log_y: false, series: fit_series }.render()),
-            ("depth-time-residuals".into(), Chart { title: "Residuals of the fits".into(), x_label: "time t (us)".into(), y_label: "data - fit (mm)".into(), log_x: false, log_y: false, series: resid_series }.render()),
+            ("depth-time-fits".into(), Chart { title: "Depth-time histories and fits".into(), x_label: "time t (us)".into(), y_label: "depth L (mm)".into(), log_x: false, log_y: false, equal_aspect: false, series: fit_series }.render()),
+            ("depth-time-residuals".into(), Chart { title: "Residuals of the fits".into(), x_label: "time t (us)".into(), y_label: "data - fit (mm)".into(), log_x: false, log_y: false, equal_aspect: false, series: resid_series }.render()),
         ],
         tables: vec![fit_rows],
     })

@@ -133,6 +133,7 @@ pub fn section(exp: &Dataset, samples: usize, seed: u64) -> Result<Section, Stri
             y_label: "final depth Lf (mm)".into(),
             log_x: false,
             log_y: false,
+            equal_aspect: false,
             series: vec![
                 band(&runs[0], "95% prediction band", "#aec7e8"),
                 band(&runs[1], "95% confidence band", "#1f77b4"),

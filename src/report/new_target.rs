@@ -54,6 +54,7 @@ pub fn section(data: &Path, stem: &str, target: &str, how: &str) -> Result<(Sect
         y_label: "b0 (dimensionless)".into(),
         log_x: false,
         log_y: false,
+        equal_aspect: false,
         series: vec![
             super::build::band_series(&best, &speeds, "#1f77b4"),
             Series::Line {

@@ -44,6 +44,9 @@ pub struct Chart {
     pub log_x: bool,
     /// Logarithmic y.
     pub log_y: bool,
+    /// One unit of x as long on the page as one unit of y (both axes linear):
+    /// a crater's shape, not stretched to fill the plot.
+    pub equal_aspect: bool,
     /// What is drawn.
     pub series: Vec<Series>,
 }
@@ -86,6 +89,19 @@ fn fmt_tick(v: f64) -> String {
 
 fn esc(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
+/// The x and y ranges widened so that one unit of each is as long on the
+/// plot: the range that is short for its side grows, x to the right (a radius
+/// starts at the axis), y equally at both ends.
+fn equal_aspect(x: (f64, f64), y: (f64, f64)) -> ((f64, f64), (f64, f64)) {
+    let (per_x, per_y) = ((x.1 - x.0) / (W - L - R), (y.1 - y.0) / (H - T - B));
+    if per_x > per_y {
+        let grow = 0.5 * (per_x * (H - T - B) - (y.1 - y.0));
+        (x, (y.0 - grow, y.1 + grow))
+    } else {
+        ((x.0, x.0 + per_y * (W - L - R)), y)
+    }
 }
 
 impl Chart {
@@ -143,6 +159,11 @@ impl Chart {
             },
             y1 + pad,
         );
+        let ((x0, x1), (y0, y1)) = if self.equal_aspect && !self.log_x && !self.log_y {
+            equal_aspect((x0, x1), (y0, y1))
+        } else {
+            ((x0, x1), (y0, y1))
+        };
         let px = |x: f64| L + (tx(x) - x0) / (x1 - x0) * (W - L - R);
         let py = |y: f64| H - B - (ty(y) - y0) / (y1 - y0) * (H - T - B);
         let mut s = String::new();
@@ -315,6 +336,17 @@ mod tests {
     use super::*;
 
     #[test]
+    fn equal_aspect_gives_one_unit_the_same_length_on_both_axes() {
+        for (x, y) in [((0.0, 20.0), (-60.0, 5.0)), ((0.0, 80.0), (-10.0, 0.0))] {
+            let ((x0, x1), (y0, y1)) = equal_aspect(x, y);
+            let (per_x, per_y) = ((x1 - x0) / (W - L - R), (y1 - y0) / (H - T - B));
+            assert!((per_x / per_y - 1.0).abs() < 1e-12, "{x:?} {y:?}");
+            // Only widened: the data still fit, and x still starts where it did.
+            assert!(x0 == x.0 && x1 >= x.1 - 1e-12 && y0 <= y.0 && y1 >= y.1);
+        }
+    }
+
+    #[test]
     fn renders_axes_legend_and_data() {
         let c = Chart {
             title: "t".into(),
@@ -322,6 +354,7 @@ mod tests {
             y_label: "Lf (mm)".into(),
             log_x: false,
             log_y: false,
+            equal_aspect: false,
             series: vec![
                 Series::Line {
                     name: "model".into(),

@@ -226,6 +226,7 @@ pub fn crater_chart(
         y_label: "axial position z (mm)".to_string(),
         log_x: false,
         log_y: false,
+        equal_aspect: true,
         series,
     })
 }
