@@ -93,6 +93,13 @@ fn every_bad_file_reports_its_exact_problem() {
             ": row 2, column 'impact_velocity_m_s': the value is inf; expected a finite number",
         ),
         (
+            // A fuzzed footer whose schema list claims about 25 GB: polars
+            // reserves it without touching it, and the file is refused.
+            &["tests/data/bad/huge_parquet_schema.parquet"],
+            "huge_parquet_schema.parquet",
+            ": not a readable Parquet file: parquet: File out of specification",
+        ),
+        (
             &["tests/data/bad/unclosed_quote.csv"],
             "unclosed_quote.csv",
             ": row 2: a quoted cell opens in this row and is not closed before the line ends",

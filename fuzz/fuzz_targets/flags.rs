@@ -5,7 +5,7 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use penfit::fit::law::LawForm;
+use penfit::fit::LawForm;
 use penfit::mc::Dist;
 use penfit::nose::Nose;
 use penfit::scene_spec::parse_speeds;
