@@ -43,6 +43,23 @@ fn benches(c: &mut Criterion) {
     let mut g = c.benchmark_group("validate");
     g.sample_size(10);
     g.bench_function(
+        "leave-one-nose-out, Forrestal 21 shots, six forms, leave-one-nose-out selection (the default)",
+        |b| {
+            b.iter(|| {
+                black_box(
+                    validate(
+                        &obs,
+                        GroupBy::Nose,
+                        &DEFAULT_FORMS,
+                        &options,
+                        GroupBy::Nose.matching_rule(),
+                    )
+                    .unwrap(),
+                )
+            })
+        },
+    );
+    g.bench_function(
         "leave-one-nose-out, Forrestal 21 shots, six forms, LOO selection",
         |b| b.iter(|| black_box(validate(&obs, GroupBy::Nose, &DEFAULT_FORMS, &options, SelectionRule::Loo).unwrap())),
     );
