@@ -15,16 +15,11 @@ fn run(args: &[&str]) -> (Option<i32>, String, bool) {
     (out.status.code(), String::from_utf8_lossy(&out.stderr).into(), empty)
 }
 
-const SCENE: [&str; 8] = [
-    "--target",
-    "aluminium-1",
-    "--mass",
-    "3.6g",
-    "--diameter",
-    "6.4mm",
-    "--b0",
-    "quartic",
-];
+/// Shaw's projectile and target with the quartic law.
+const SCENE: [&str; 8] = {
+    let f = common::SHAW_FLAT_AL1;
+    [f[0], f[1], f[2], f[3], f[4], f[5], "--b0", "quartic"]
+};
 
 fn mc(extra: &[&str]) -> (Option<i32>, String, bool) {
     let mut a = vec!["mc", "--quiet"];

@@ -29,20 +29,9 @@ fn tampered(dir: &std::path::Path, from: &str, to: &str) -> std::path::PathBuf {
 }
 
 fn predict_with(dir: &std::path::Path, fit: &std::path::Path, extra: &[&str]) -> (Option<i32>, String, String) {
-    let mut a = vec![
-        "predict",
-        "--target",
-        "aluminium-1",
-        "--mass",
-        "3.6g",
-        "--diameter",
-        "6.4mm",
-        "--speeds",
-        "1km/s",
-        "--json",
-        "--b0",
-        fit.to_str().unwrap(),
-    ];
+    let mut a = vec!["predict"];
+    a.extend(common::SHAW_FLAT_AL1);
+    a.extend(["--speeds", "1km/s", "--json", "--b0", fit.to_str().unwrap()]);
     a.extend(extra);
     run(dir, &a)
 }
@@ -190,23 +179,9 @@ fn the_monte_carlo_also_takes_the_fits_a0_law() {
     let dir = tempfile::tempdir().unwrap();
     let tate = tampered(dir.path(), "a0_law = \"bishop\"", "a0_law = \"tate\"");
     let mc = |fit: &std::path::Path, extra: &[&str]| {
-        let mut a = vec![
-            "mc",
-            "--quiet",
-            "--json",
-            "--target",
-            "aluminium-1",
-            "--mass",
-            "3.6g",
-            "--diameter",
-            "6.4mm",
-            "--speeds",
-            "1km/s",
-            "--samples",
-            "4096",
-            "--b0",
-            fit.to_str().unwrap(),
-        ];
+        let mut a = vec!["mc", "--quiet", "--json"];
+        a.extend(common::SHAW_FLAT_AL1);
+        a.extend(["--speeds", "1km/s", "--samples", "4096", "--b0", fit.to_str().unwrap()]);
         a.extend(extra);
         let (code, out, err) = run(dir.path(), &a);
         assert_eq!(code, Some(0), "{err}");

@@ -485,36 +485,20 @@ fn number_values(
         Format::Parquet => i + 1,
     };
     let check = |i: usize, v: f64, out: &mut Collector| -> Option<f64> {
-        if v.is_finite() {
-            let si = v * factor;
-            if si.is_finite() {
-                return Some(si);
-            }
-            out.push(
-                "non-finite",
-                Problem::error(
-                    file,
-                    Some(row(i)),
-                    Some(name),
-                    format!(
-                        "{} overflows when converted to SI units; expected a finite value of physical size",
-                        crate::units::compact(v)
-                    ),
-                ),
-            );
-            None
-        } else {
-            out.push(
-                "non-finite",
-                Problem::error(
-                    file,
-                    Some(row(i)),
-                    Some(name),
-                    format!("the value is {v}; expected a finite number (the cell is inf or nan, or beyond 1.8e308)"),
-                ),
-            );
-            None
+        let si = v * factor;
+        if si.is_finite() {
+            return Some(si);
         }
+        let message = if v.is_finite() {
+            format!(
+                "{} overflows when converted to SI units; expected a finite value of physical size",
+                crate::units::compact(v)
+            )
+        } else {
+            format!("the value is {v}; expected a finite number (the cell is inf or nan, or beyond 1.8e308)")
+        };
+        out.push("non-finite", Problem::error(file, Some(row(i)), Some(name), message));
+        None
     };
     if let DataType::String = col.dtype() {
         let Ok(s) = col.str() else { return vec![None; col.len()] };

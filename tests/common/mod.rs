@@ -55,3 +55,6 @@ pub fn sph_run_al1() -> std::process::Command {
     ]);
     c
 }
+
+/// Shaw's 3.6 g, 6.4 mm projectile into aluminium-1, as flags.
+pub const SHAW_FLAT_AL1: [&str; 6] = ["--target", "aluminium-1", "--mass", "3.6g", "--diameter", "6.4mm"];
