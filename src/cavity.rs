@@ -38,10 +38,11 @@ impl A0Law {
         match text.trim().to_ascii_lowercase().as_str() {
             "bishop" | "spherical" => Ok(A0Law::Bishop),
             "tate" => Ok(A0Law::Tate),
-            other => other
-                .parse::<f64>()
-                .map(A0Law::Given)
-                .map_err(|_| format!("A0 law '{text}' is not 'bishop', 'tate' or a number")),
+            other => match other.parse::<f64>() {
+                Ok(v) if v.is_finite() && v >= 0.0 => Ok(A0Law::Given(v)),
+                Ok(v) => Err(format!("A0 = {v} must be a finite number >= 0 (dimensionless)")),
+                Err(_) => Err(format!("A0 law '{text}' is not 'bishop', 'tate' or a number")),
+            },
         }
     }
 
@@ -135,5 +136,12 @@ mod tests {
         let t = Target::new("x", 1000.0, 1e9, 0.3, 5e9).unwrap();
         assert!(A0Law::Bishop.a0(&t).is_err());
         assert!(A0Law::Given(f64::NAN).a0(&t).is_err());
+        // A given A0 is checked where it is parsed, as a flag or a key.
+        assert_eq!(A0Law::parse("1.2"), Ok(A0Law::Given(1.2)));
+        assert_eq!(
+            A0Law::parse("-1").unwrap_err(),
+            "A0 = -1 must be a finite number >= 0 (dimensionless)"
+        );
+        assert!(A0Law::parse("inf").is_err() && A0Law::parse("NaN").is_err());
     }
 }

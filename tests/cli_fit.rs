@@ -418,4 +418,20 @@ fn a_fit_that_cannot_be_made_says_why_not_that_an_optimiser_failed() {
         );
         assert_eq!(err.matches("s1:").count(), 1, "{err}");
     }
+    // A negative A0 is refused as the flag, not shot by shot.
+    let forrestal = repo("data/forrestal1988/shots.csv").display().to_string();
+    let (code, _, err) = run_in_tmp(&[
+        "fit",
+        "law",
+        &forrestal,
+        "--target",
+        "aluminium-1",
+        "--a0=-1",
+        "--dry-run",
+    ]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("--a0: A0 = -1 must be a finite number >= 0 (dimensionless)"),
+        "{err}"
+    );
 }

@@ -105,13 +105,18 @@ pub fn require_observations<'a>(
         return Ok(());
     }
     let mut seen: Vec<&str> = Vec::new();
-    let mut why = Vec::new();
+    let mut why: Vec<(&str, &str)> = Vec::new();
     for (id, reason) in reasons {
         if !seen.contains(&id.as_str()) {
             seen.push(id);
-            why.push(format!("{id}: {reason}"));
+            why.push((id, reason));
         }
     }
+    // One reason for every shot is said once.
+    if why.len() > 1 && why.iter().all(|(_, r)| *r == why[0].1) {
+        bail!("no shot can enter the law: every shot ({}): {}", why.len(), why[0].1);
+    }
+    let why: Vec<String> = why.iter().map(|(id, r)| format!("{id}: {r}")).collect();
     bail!("no shot can enter the law: {}", why.join("; "))
 }
 
