@@ -34,7 +34,7 @@ pub use depth_law::{
     DepthPrediction, ModelError, ModelErrorForm,
 };
 pub use error::FitError;
-pub use law::{fit_law, B0Point, LawFit, LawForm};
+pub use law::{fit_law, B0Point, LawFit, LawForm, MAX_DEGREE};
 pub use select::{compare_laws, Comparison, FormScore};
 pub use shot::{fit_shot, Estimate, FitData, ShotFit, ShotFitOptions};
 pub use stats::{chi2_quantile, normal_quantile, student_t_cdf, student_t_quantile};
