@@ -182,7 +182,7 @@ impl SceneSpec {
                     let x = number(value)?;
                     // Checked here, in the file's own unit: "got -3.6 g", not
                     // the SI value of a later constructor.
-                    let zero_ok = matches!(base, "yield_stress" | "velocity" | "velocities" | "range");
+                    let zero_ok = matches!(base, "yield_stress" | "velocity");
                     let si = u.to_si(x);
                     if !si.is_finite() {
                         return Err(format!(
