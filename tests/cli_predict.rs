@@ -14,15 +14,10 @@ fn run(args: &[&str]) -> (i32, String, String) {
     )
 }
 
-const FLAT: [&str; 7] = [
-    "predict",
-    "--target",
-    "aluminium-1",
-    "--mass",
-    "3.6g",
-    "--diameter",
-    "6.4mm",
-];
+const FLAT: [&str; 7] = {
+    let f = common::SHAW_FLAT_AL1;
+    ["predict", f[0], f[1], f[2], f[3], f[4], f[5]]
+};
 
 #[test]
 fn predict_prints_lf_tf_and_the_solver() {

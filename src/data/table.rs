@@ -524,7 +524,13 @@ fn number_values(
             })
             .collect()
     } else {
-        if !is_numeric(col.dtype()) {
+        // A boolean or a date casts to a number too, but is not one.
+        let cast = if is_numeric(col.dtype()) {
+            col.cast(&DataType::Float64).ok()
+        } else {
+            None
+        };
+        let Some(c) = cast else {
             out.push(
                 "dtype",
                 Problem::error(
@@ -535,18 +541,6 @@ fn number_values(
                         "the column holds {} values; expected numbers (floating-point, integer or decimal)",
                         col.dtype()
                     ),
-                ),
-            );
-            return vec![None; col.len()];
-        }
-        let Ok(c) = col.cast(&DataType::Float64) else {
-            out.push(
-                "dtype",
-                Problem::error(
-                    file,
-                    None,
-                    Some(name),
-                    format!("column of type {} is not numeric", col.dtype()),
                 ),
             );
             return vec![None; col.len()];
