@@ -100,34 +100,27 @@ fn a_history_too_large_for_memory_is_refused_and_nothing_is_written() {
 #[test]
 fn a_polynomial_degree_past_the_maximum_is_a_clear_error() {
     let shots = repo("data/forrestal1988/shots.csv").display().to_string();
-    let (code, err, empty) = run(&[
-        "fit",
-        "law",
-        &shots,
-        "--target",
-        "aluminium-1",
-        "--forms",
-        "poly18446744073709551615",
-        "--name",
-        "x",
-    ]);
+    let fit = |form: &str| {
+        run(&[
+            "fit",
+            "law",
+            &shots,
+            "--target",
+            "aluminium-1",
+            "--forms",
+            form,
+            "--name",
+            "x",
+        ])
+    };
+    let (code, err, empty) = fit("poly18446744073709551615");
     assert_eq!(code, Some(2), "{err}");
     assert!(
         err.contains("--forms: law form 'poly18446744073709551615' has degree 18446744073709551615; expected a polynomial degree of at most 10"),
         "{err}"
     );
     assert!(empty);
-    let (code, err, _) = run(&[
-        "fit",
-        "law",
-        &shots,
-        "--target",
-        "aluminium-1",
-        "--forms",
-        "poly11",
-        "--name",
-        "x",
-    ]);
+    let (code, err, _) = fit("poly11");
     assert_eq!(code, Some(2), "{err}");
     assert!(
         err.contains("law form 'poly11' has degree 11; expected a polynomial degree of at most 10"),

@@ -301,26 +301,19 @@ fn choose(scored: &[FormCalibration], weights: &[f64], rule: SelectionRule) -> (
     let runner = (0..scored.len())
         .filter(|&i| i != pick && weights[i] > 0.0)
         .max_by(|&a, &b| weights[a].total_cmp(&weights[b]));
+    let next = runner.map_or(String::new(), |r| {
+        format!(", next {} at {:.0}%", scored[r].form.label(), 100.0 * weights[r])
+    });
     let reason = match rule {
         SelectionRule::Loo => format!(
-            "{label} predicts held-out shots best (leave-one-out elpd {:.2}); its weight among the forms is {:.0}%{}",
+            "{label} predicts held-out shots best (leave-one-out elpd {:.2}); its weight among the forms is {:.0}%{next}",
             scored[pick].elpd_loo,
             100.0 * weights[pick],
-            runner.map_or(String::new(), |r| format!(
-                ", next {} at {:.0}%",
-                scored[r].form.label(),
-                100.0 * weights[r]
-            ))
         ),
         SelectionRule::LooNose => format!(
-            "{label} predicts each nose's shots from the other noses best (leave-one-nose-out elpd {:.2}); its weight among the forms is {:.0}%{}",
+            "{label} predicts each nose's shots from the other noses best (leave-one-nose-out elpd {:.2}); its weight among the forms is {:.0}%{next}",
             scored[pick].elpd_nose,
             100.0 * weights[pick],
-            runner.map_or(String::new(), |r| format!(
-                ", next {} at {:.0}%",
-                scored[r].form.label(),
-                100.0 * weights[r]
-            ))
         ),
         _ => format!(
             "{label} has the best {} ({:.2}); its leave-one-out weight is {:.0}%",
