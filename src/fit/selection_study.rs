@@ -303,27 +303,11 @@ pub fn run_study(config: &StudyConfig) -> Vec<StudyRow> {
             let cell = (t as u64) << 32 | n as u64;
             // Each replicate's tallies, summed in replicate order afterwards,
             // so the sums do not depend on how replicates met threads.
-            let mut per_rep: Vec<(usize, Vec<Tally>)> = std::thread::scope(|s| {
-                let handles: Vec<_> = (0..threads)
-                    .map(|w| {
-                        s.spawn(move || {
-                            (w..config.replicates)
-                                .step_by(threads)
-                                .map(|rep| {
-                                    let mut tallies = vec![Tally::default(); CHOOSERS.len()];
-                                    replicate(config, truth, n, cell, rep, &mut tallies);
-                                    (rep, tallies)
-                                })
-                                .collect::<Vec<_>>()
-                        })
-                    })
-                    .collect();
-                handles
-                    .into_iter()
-                    .flat_map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
-                    .collect()
+            let per_rep: Vec<(usize, Vec<Tally>)> = crate::threads::map(config.replicates, threads, |rep| {
+                let mut tallies = vec![Tally::default(); CHOOSERS.len()];
+                replicate(config, truth, n, cell, rep, &mut tallies);
+                (rep, tallies)
             });
-            per_rep.sort_by_key(|(rep, _)| *rep);
             for (c, chooser) in CHOOSERS.iter().enumerate() {
                 let mut total = Tally::default();
                 for (_, tallies) in &per_rep {

@@ -173,22 +173,7 @@ impl Neighbours {
             (lens, tops, list)
         };
         // The calling thread searches the first part itself: one spawn fewer.
-        let parts: Vec<(Vec<usize>, Vec<u32>, Vec<u32>)> = std::thread::scope(|s| {
-            let handles: Vec<_> = (1..threads)
-                .map(|t| {
-                    let part = &part;
-                    s.spawn(move || part(t))
-                })
-                .collect();
-            let mut parts = vec![part(0)];
-            // A worker's panic is a bug: re-raise it rather than lose its particles.
-            parts.extend(
-                handles
-                    .into_iter()
-                    .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e))),
-            );
-            parts
-        });
+        let parts: Vec<(Vec<usize>, Vec<u32>, Vec<u32>)> = crate::threads::map(threads, threads, part);
         // The first part's list becomes the whole list, with room for the
         // others: only their pairs are copied, and nothing is reallocated.
         let total: usize = parts.iter().map(|(_, _, part)| part.len()).sum();
