@@ -6,16 +6,14 @@
 //! Markdown with the same content.
 
 mod build;
-mod calibration;
-mod comparison;
-mod depth_time;
-mod experiments;
-mod new_target;
-mod speed;
+mod crater;
+mod figures;
+mod sections;
 pub mod svg;
 mod write;
 
 pub use build::{build, ReportOptions};
+pub use crater::crater_chart;
 pub use write::{to_html, to_markdown};
 
 /// A table of text cells.

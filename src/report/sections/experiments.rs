@@ -1,8 +1,6 @@
 //! Confidence and prediction bands against the Forrestal (1988) experiments,
 //! from the law calibrated on their final depths.
 
-use super::svg::{Chart, Series};
-use super::Section;
 use crate::b0::LawLibrary;
 use crate::cavity::A0Law;
 use crate::data::Dataset;
@@ -10,6 +8,8 @@ use crate::fit::artifact::Artifact;
 use crate::fit::{calibrate, observations, refit, DepthLawOptions, SelectionRule, ShotFitOptions, DEFAULT_FORMS};
 use crate::mc::{propagate, BandKind, LawDraw, McInputs, McOptions};
 use crate::projectile::Projectile;
+use crate::report::svg::{Chart, Series};
+use crate::report::Section;
 use crate::scene::{PreparedScene, Scene};
 
 /// One filled band and its median from a Monte Carlo run, in mm against km/s.
@@ -77,7 +77,7 @@ pub fn section(exp: &Dataset, samples: usize, seed: u64) -> Result<Section, Stri
             first.projectile.friction(),
         )
         .map_err(|e| e.to_string())?;
-        let speeds = super::build::grid(400.0, 1500.0, 22);
+        let speeds = crate::report::figures::grid(400.0, 1500.0, 22);
         let mut runs = Vec::new();
         for kind in [BandKind::Prediction, BandKind::Confidence] {
             let inputs = McInputs::nominal(

@@ -4,9 +4,15 @@
 
 use std::time::Instant;
 
-use super::Table;
+use crate::b0::LawLibrary;
+use crate::cavity::A0Law;
+use crate::data::Dataset;
 use crate::mc::{propagate, Dist, LawDraw, McInputs, McOptions};
+use crate::report::figures::{flat_projectile, COLORS};
+use crate::report::svg::{Chart, Series};
+use crate::report::{Section, Table};
 use crate::scene::PreparedScene;
+use crate::scene::Scene;
 use crate::solver::{Solver, SolverChoice};
 
 /// (method, relative error, seconds per call).
@@ -111,4 +117,75 @@ pub(crate) fn table(points: &[Point]) -> Table {
             })
             .collect(),
     }
+}
+
+/// The speed-against-error section: every solver forced at several
+/// tolerances on one scene with an exact answer, and a Monte Carlo band
+/// edge against its exact value.
+///
+/// # Errors
+/// A message if the scene cannot be prepared or a solver fails.
+pub(crate) fn section(sph: &Dataset) -> Result<Section, String> {
+    let target = sph.shots[0].target.clone();
+    let law = LawLibrary::shipped()
+        .resolve("forrestal1988", None)
+        .map_err(|e| e.to_string())?;
+    let scene = PreparedScene::new(Scene::new(
+        target,
+        flat_projectile()?,
+        vec![],
+        law.clone(),
+        A0Law::Bishop,
+    ))
+    .map_err(|e| e.to_string())?;
+    let (solvers, mc) = measure(&scene, 1500.0, &law)?;
+    let group = |prefix: &str, pts: &[Point]| {
+        pts.iter()
+            .filter(|p| p.0.starts_with(prefix))
+            .map(|p| (p.1, p.2))
+            .collect::<Vec<_>>()
+    };
+    let speed_chart = Chart {
+        title: "Speed against error (Lf, aluminium-1, 1.5 km/s)".into(),
+        x_label: "relative error of Lf".into(),
+        y_label: "time per call (s)".into(),
+        log_x: true,
+        log_y: true,
+        equal_aspect: false,
+        series: vec![
+            Series::Points {
+                name: "closed form".into(),
+                color: COLORS[0],
+                points: group("closed", &solvers),
+                errors: None,
+            },
+            Series::Line {
+                name: "quadrature".into(),
+                color: COLORS[1],
+                points: group("quadrature", &solvers),
+                dashed: false,
+            },
+            Series::Line {
+                name: "ODE".into(),
+                color: COLORS[2],
+                points: group("ODE", &solvers),
+                dashed: false,
+            },
+            Series::Line {
+                name: "Monte Carlo band edge".into(),
+                color: COLORS[3],
+                points: group("Monte", &mc),
+                dashed: true,
+            },
+        ],
+    };
+    Ok(Section {
+        heading: "Speed against error".into(),
+        text: vec![
+            format!("One scene with an exact answer (constant b0, so the closed form is exact to rounding): each solver forced at several tolerances, timed on this machine ({} build). Monte Carlo: the 97.5% edge of Lf for v0 ~ N(1.5 km/s, 20 m/s) against its exact value (the model is monotone in v0), with the stated MC error beside the true error.", if cfg!(debug_assertions) { "debug" } else { "release" }),
+            "The solver penfit chooses is the cheapest exact one: the closed form whenever b0 is fixed during the shot.".into(),
+        ],
+        plots: vec![("speed-error".into(), speed_chart.render())],
+        tables: vec![table(&solvers), table(&mc)],
+    })
 }

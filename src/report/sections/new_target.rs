@@ -4,12 +4,13 @@
 
 use std::path::Path;
 
-use super::svg::{Chart, Series};
-use super::{Section, Table};
 use crate::cavity::A0Law;
 use crate::data::{load, FileInfo, LoadOptions, Shot};
 use crate::fit::{calibrate, observations, refit, DepthLawOptions, SelectionRule, ShotFitOptions, DEFAULT_FORMS};
-use crate::sph::snapshot::{crater_chart, FinalState};
+use crate::report::crater_chart;
+use crate::report::svg::{Chart, Series};
+use crate::report::{Section, Table};
+use crate::sph::snapshot::FinalState;
 
 /// The section for `target` from `<data>/sph/<stem>_shots.csv` and
 /// `_histories.csv`; `how` says how the shots were made (command, spacing).
@@ -56,14 +57,14 @@ pub fn section(data: &Path, stem: &str, target: &str, how: &str) -> Result<(Sect
         log_y: false,
         equal_aspect: false,
         series: vec![
-            super::build::band_series(&best, &speeds, "#1f77b4"),
+            crate::report::figures::band_series(&best, &speeds, "#1f77b4"),
             Series::Line {
                 name: format!("fitted {} (chosen)", best.form.label()),
                 color: "#1f77b4",
                 points: speeds.iter().map(|&v| (v / 1e3, best.eval(v))).collect(),
                 dashed: false,
             },
-            super::build::per_shot_points(&r, "per-shot b0 (SPH histories)"),
+            crate::report::figures::per_shot_points(&r, "per-shot b0 (SPH histories)"),
         ],
     };
     let mut chart = chart;

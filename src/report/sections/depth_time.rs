@@ -3,12 +3,12 @@
 
 use std::path::Path;
 
-use super::svg::{Chart, Series};
-use super::{Section, Table};
 use crate::b0::{B0Law, Constant, NamedLaw};
 use crate::cavity::A0Law;
 use crate::data::Dataset;
 use crate::fit::{fit_shot, ShotFitOptions};
+use crate::report::svg::{Chart, Series};
+use crate::report::{Section, Table};
 use crate::scene::{PreparedScene, Scene};
 use crate::solver::ClosedFormMotion;
 

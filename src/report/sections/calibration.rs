@@ -2,13 +2,13 @@
 //! bands on the Forrestal (1988) shots, from `penfit validate`, with the PIT
 //! histogram and the paper's model on the same shots beside it.
 
-use super::svg::{Chart, Series};
-use super::{Section, Table};
 use crate::b0::LawLibrary;
 use crate::cavity::A0Law;
 use crate::data::Dataset;
 use crate::fit::validate::{validate, GroupBy, Validation, LEVELS};
 use crate::fit::{observations, DepthLawOptions, DEFAULT_FORMS};
+use crate::report::svg::{Chart, Series};
+use crate::report::{Section, Table};
 use crate::scene::{PreparedScene, Scene};
 
 /// The summary row of one validation.

@@ -1,0 +1,139 @@
+//! Figures and tables more than one section draws: the colours, speed
+//! grids, the shipped flat projectile, Monte Carlo bands, law bands and the
+//! law comparison table.
+
+use super::svg::Series;
+use super::Table;
+use crate::b0::NamedLaw;
+use crate::cavity::A0Law;
+use crate::nose::{Flat, Nose};
+use crate::projectile::Projectile;
+use crate::scene::{PreparedScene, Scene};
+
+/// The colours of the series, in order.
+pub(crate) const COLORS: [&str; 6] = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#7f7f7f"];
+
+/// n + 1 evenly spaced values from `from` to `to`.
+pub(crate) fn grid(from: f64, to: f64, n: usize) -> Vec<f64> {
+    (0..=n).map(|i| from + (to - from) * i as f64 / n as f64).collect()
+}
+
+/// Shaw's Table 3 projectile: 3.6 g, 6.4 mm, flat nose, no friction.
+pub(crate) fn flat_projectile() -> Result<Projectile, String> {
+    Projectile::new(3.6e-3, 6.4e-3, Nose::Flat(Flat), 0.0).map_err(|e| e.to_string())
+}
+
+/// The final depth (mm) against speed (km/s) of the flat projectile into
+/// `target` under `law`, at nominal inputs.
+pub(crate) fn lf_curve(target: &crate::Target, law: &NamedLaw, speeds: &[f64]) -> Result<Vec<(f64, f64)>, String> {
+    let s = PreparedScene::new(Scene::new(
+        target.clone(),
+        flat_projectile()?,
+        vec![],
+        law.clone(),
+        A0Law::Bishop,
+    ))
+    .map_err(|e| e.to_string())?;
+    Ok(speeds
+        .iter()
+        .filter_map(|&v| {
+            s.predict(v)
+                .ok()
+                .and_then(|p| p.result.stop.depth())
+                .map(|d| (v / 1e3, d * 1e3))
+        })
+        .collect())
+}
+
+/// The Monte Carlo 2.5-97.5% band of Lf and its median, in mm against km/s.
+pub(crate) fn mc_series(mc: &crate::mc::McResult) -> Vec<Series> {
+    vec![
+        Series::Band {
+            name: "MC 2.5-97.5%".into(),
+            color: COLORS[0],
+            x: mc.bands.iter().map(|b| b.v0 / 1e3).collect(),
+            low: mc.bands.iter().map(|b| b.depth[0].value * 1e3).collect(),
+            high: mc.bands.iter().map(|b| b.depth[2].value * 1e3).collect(),
+        },
+        Series::Line {
+            name: "MC median".into(),
+            color: COLORS[0],
+            points: mc.bands.iter().map(|b| (b.v0 / 1e3, b.depth[1].value * 1e3)).collect(),
+            dashed: false,
+        },
+    ]
+}
+
+/// The fitted law's confidence band on b0 over `speeds` (m/s), drawn in km/s.
+pub(crate) fn band_series(best: &crate::fit::LawFit, speeds: &[f64], color: &'static str) -> Series {
+    let band: Vec<(f64, f64)> = speeds.iter().map(|&v| best.band(v)).collect();
+    Series::Band {
+        name: format!("{} {:.0}% band", best.form.label(), best.level * 100.0),
+        color,
+        x: speeds.iter().map(|v| v / 1e3).collect(),
+        low: band.iter().map(|b| b.0).collect(),
+        high: band.iter().map(|b| b.1).collect(),
+    }
+}
+
+/// Each shot's fitted b0 against its speed (km/s), with its interval as a bar.
+pub(crate) fn per_shot_points(r: &crate::fit::Refit, name: &str) -> Series {
+    Series::Points {
+        name: name.into(),
+        color: "#000000",
+        points: r.points.iter().map(|p| (p.v0 / 1e3, p.b0)).collect(),
+        errors: Some(r.shots.iter().map(|f| f.b0.best_interval()).collect()),
+    }
+}
+
+/// The law comparison as a table: each form's scores and parameters, the
+/// chosen one marked.
+pub(crate) fn comparison_table(comparison: &crate::fit::Comparison, best: &crate::fit::LawFit) -> Table {
+    let mut cmp = Table {
+        header: [
+            "form",
+            "p",
+            "AIC",
+            "AICc",
+            "BIC",
+            "LOO-CV",
+            "parameters (95% intervals)",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows: vec![],
+    };
+    for s in &comparison.scores {
+        match &s.fit {
+            Ok(f) => cmp.rows.push(vec![
+                format!(
+                    "{}{}",
+                    f.form.label(),
+                    if f.form == best.form { " (chosen)" } else { "" }
+                ),
+                f.p().to_string(),
+                format!("{:.2}", f.aic()),
+                format!("{:.2}", f.aicc()),
+                format!("{:.2}", f.bic()),
+                format!("{:.3}", f.loo),
+                f.names
+                    .iter()
+                    .zip(&f.parameters)
+                    .zip(&f.intervals)
+                    .map(|((n, v), (a, b))| format!("{n} = {v:.4} [{a:.4}, {b:.4}]"))
+                    .collect::<Vec<_>>()
+                    .join("; "),
+            ]),
+            Err(e) => cmp.rows.push(vec![
+                s.form.label(),
+                s.form.parameters().to_string(),
+                "-".into(),
+                "-".into(),
+                "-".into(),
+                "-".into(),
+                format!("not fitted: {e}"),
+            ]),
+        }
+    }
+    cmp
+}
