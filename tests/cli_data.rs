@@ -93,11 +93,17 @@ fn every_bad_file_reports_its_exact_problem() {
             ": row 2, column 'impact_velocity_m_s': the value is inf; expected a finite number",
         ),
         (
-            // A fuzzed footer whose schema list claims about 25 GB: polars
-            // reserves it without touching it, and the file is refused.
+            // A fuzzed footer whose schema list claims about 25 GB.
             &["tests/data/bad/huge_parquet_schema.parquet"],
             "huge_parquet_schema.parquet",
-            ": not a readable Parquet file: parquet: File out of specification",
+            ": not a readable Parquet file: its footer cannot be read: File out of specification",
+        ),
+        (
+            // A fuzzed page header with a negative value count, which the
+            // decoder would take as about 2^64 and abort on reserving.
+            &["tests/data/bad/negative_page_values.parquet"],
+            "negative_page_values.parquet",
+            ": not a readable Parquet file: column 'impact_velocity_m_s', row group 1: page 1: the header claims -19 values; a page of a row group of 18 rows holds 0 to 18",
         ),
         (
             &["tests/data/bad/unclosed_quote.csv"],

@@ -320,6 +320,13 @@ pub(crate) fn read_table(path: &Path, out: &mut Collector) -> Option<(RawTable, 
             (header, None)
         }
         Format::Parquet => {
+            if let Err(e) = super::parquet_pages::check(&bytes) {
+                out.push(
+                    "parquet",
+                    Problem::error(&file, None, None, format!("not a readable Parquet file: {e}")),
+                );
+                return None;
+            }
             let read = guarded(|| ParquetReader::new(std::io::Cursor::new(bytes.as_slice())).finish());
             let df = match read {
                 Ok(df) => df,
