@@ -10,8 +10,10 @@
 
 mod columns;
 mod loader;
+mod parquet_pages;
 mod problem;
 mod shot;
+mod shots_table;
 pub mod synth;
 mod table;
 mod two_column;
