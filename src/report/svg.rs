@@ -129,15 +129,45 @@ impl Chart {
 
     /// The chart as a standalone `<svg>` element.
     pub fn render(&self) -> String {
-        let pts = self.all_points();
-        let tx = |x: f64| if self.log_x { x.log10() } else { x };
-        let ty = |y: f64| if self.log_y { y.log10() } else { y };
+        let f = self.frame();
+        let mut s = String::new();
+        let _ = write!(
+            s,
+            r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {W} {H}" width="{W}" height="{H}" font-family="sans-serif" font-size="12" role="img" aria-label="{}">"#,
+            esc(&self.title)
+        );
+        let _ = write!(s, r#"<rect x="0" y="0" width="{W}" height="{H}" fill="white"/>"#);
+        let _ = write!(
+            s,
+            r#"<text x="{}" y="20" text-anchor="middle" font-size="14" font-weight="bold">{}</text>"#,
+            (L + W - R) / 2.0,
+            esc(&self.title)
+        );
+        self.axes(&f, &mut s);
+        for series in &self.series {
+            f.draw(series, &mut s);
+        }
+        self.legend(&mut s);
+        s.push_str("</svg>");
+        s
+    }
+
+    /// The plotted ranges (in log10 on a logarithmic axis): the data's, with
+    /// 5% room in y (and 0 in view when the data are positive), equal scales
+    /// where asked.
+    fn frame(&self) -> Frame {
+        let f = Frame {
+            log_x: self.log_x,
+            log_y: self.log_y,
+            x: (0.0, 1.0),
+            y: (0.0, 1.0),
+        };
         let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
-        for &(x, y) in &pts {
-            x0 = x0.min(tx(x));
-            x1 = x1.max(tx(x));
-            y0 = y0.min(ty(y));
-            y1 = y1.max(ty(y));
+        for (x, y) in self.all_points() {
+            x0 = x0.min(f.tx(x));
+            x1 = x1.max(f.tx(x));
+            y0 = y0.min(f.ty(y));
+            y1 = y1.max(f.ty(y));
         }
         if !x0.is_finite() {
             (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
@@ -159,27 +189,16 @@ impl Chart {
             },
             y1 + pad,
         );
-        let ((x0, x1), (y0, y1)) = if self.equal_aspect && !self.log_x && !self.log_y {
+        let (x, y) = if self.equal_aspect && !self.log_x && !self.log_y {
             equal_aspect((x0, x1), (y0, y1))
         } else {
             ((x0, x1), (y0, y1))
         };
-        let px = |x: f64| L + (tx(x) - x0) / (x1 - x0) * (W - L - R);
-        let py = |y: f64| H - B - (ty(y) - y0) / (y1 - y0) * (H - T - B);
-        let mut s = String::new();
-        let _ = write!(
-            s,
-            r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {W} {H}" width="{W}" height="{H}" font-family="sans-serif" font-size="12" role="img" aria-label="{}">"#,
-            esc(&self.title)
-        );
-        let _ = write!(s, r#"<rect x="0" y="0" width="{W}" height="{H}" fill="white"/>"#);
-        let _ = write!(
-            s,
-            r#"<text x="{}" y="20" text-anchor="middle" font-size="14" font-weight="bold">{}</text>"#,
-            (L + W - R) / 2.0,
-            esc(&self.title)
-        );
-        // Axes, ticks and grid.
+        Frame { x, y, ..f }
+    }
+
+    /// The plot's border, ticks, grid and axis labels.
+    fn axes(&self, f: &Frame, s: &mut String) {
         let _ = write!(
             s,
             r##"<rect x="{L}" y="{T}" width="{}" height="{}" fill="none" stroke="#333"/>"##,
@@ -197,8 +216,8 @@ impl Chart {
                 nice_ticks(lo, hi).into_iter().map(|t| (t, fmt_tick(t))).collect()
             }
         };
-        for (v, label) in ticks(x0, x1, self.log_x) {
-            let x = px(v);
+        for (v, label) in ticks(f.x.0, f.x.1, self.log_x) {
+            let x = f.px(v);
             let _ = write!(
                 s,
                 r##"<line x1="{x:.1}" y1="{T}" x2="{x:.1}" y2="{}" stroke="#ddd"/><text x="{x:.1}" y="{}" text-anchor="middle">{label}</text>"##,
@@ -206,8 +225,8 @@ impl Chart {
                 H - B + 16.0
             );
         }
-        for (v, label) in ticks(y0, y1, self.log_y) {
-            let y = py(v);
+        for (v, label) in ticks(f.y.0, f.y.1, self.log_y) {
+            let y = f.py(v);
             let _ = write!(
                 s,
                 r##"<line x1="{L}" y1="{y:.1}" x2="{}" y2="{y:.1}" stroke="#ddd"/><text x="{}" y="{:.1}" text-anchor="end">{label}</text>"##,
@@ -230,69 +249,10 @@ impl Chart {
             (T + H - B) / 2.0,
             esc(&self.y_label)
         );
-        let ok =
-            |x: f64, y: f64| x.is_finite() && y.is_finite() && (!self.log_x || x > 0.0) && (!self.log_y || y > 0.0);
-        // Series, then the legend.
-        for series in &self.series {
-            match series {
-                Series::Band {
-                    color, x, low, high, ..
-                } => {
-                    let mut d = String::new();
-                    for (i, (&xi, &yi)) in x.iter().zip(high).enumerate().filter(|(_, (a, b))| ok(**a, **b)) {
-                        let _ = write!(d, "{}{:.1},{:.1} ", if i == 0 { "M" } else { "L" }, px(xi), py(yi));
-                    }
-                    for (&xi, &yi) in x.iter().zip(low).rev().filter(|(a, b)| ok(**a, **b)) {
-                        let _ = write!(d, "L{:.1},{:.1} ", px(xi), py(yi));
-                    }
-                    let _ = write!(
-                        s,
-                        r#"<path d="{d}Z" fill="{color}" fill-opacity="0.25" stroke="none"/>"#
-                    );
-                }
-                Series::Line {
-                    color, points, dashed, ..
-                } => {
-                    let p: Vec<String> = points
-                        .iter()
-                        .filter(|(x, y)| ok(*x, *y))
-                        .map(|&(x, y)| format!("{:.1},{:.1}", px(x), py(y)))
-                        .collect();
-                    let dash = if *dashed { r#" stroke-dasharray="6 4""# } else { "" };
-                    let _ = write!(
-                        s,
-                        r#"<polyline points="{}" fill="none" stroke="{color}" stroke-width="2"{dash}/>"#,
-                        p.join(" ")
-                    );
-                }
-                Series::Points {
-                    color, points, errors, ..
-                } => {
-                    for (i, &(x, y)) in points.iter().enumerate().filter(|(_, (x, y))| ok(*x, *y)) {
-                        if let Some((lo, hi)) = errors
-                            .as_ref()
-                            .and_then(|e| e.get(i))
-                            .copied()
-                            .filter(|(lo, hi)| ok(x, *lo) && ok(x, *hi))
-                        {
-                            let _ = write!(
-                                s,
-                                r#"<line x1="{0:.1}" y1="{1:.1}" x2="{0:.1}" y2="{2:.1}" stroke="{color}"/>"#,
-                                px(x),
-                                py(lo),
-                                py(hi)
-                            );
-                        }
-                        let _ = write!(
-                            s,
-                            r#"<circle cx="{:.1}" cy="{:.1}" r="3.5" fill="{color}"/>"#,
-                            px(x),
-                            py(y)
-                        );
-                    }
-                }
-            }
-        }
+    }
+
+    /// One entry per series, right of the plot.
+    fn legend(&self, s: &mut String) {
         for (i, series) in self.series.iter().enumerate() {
             let (name, color, kind) = match series {
                 Series::Line {
@@ -326,8 +286,110 @@ impl Chart {
                 esc(name)
             );
         }
-        s.push_str("</svg>");
-        s
+    }
+}
+
+/// The plotted ranges and the map from data to page coordinates.
+struct Frame {
+    log_x: bool,
+    log_y: bool,
+    /// x range on the axis (log10 where logarithmic).
+    x: (f64, f64),
+    /// y range on the axis (log10 where logarithmic).
+    y: (f64, f64),
+}
+
+impl Frame {
+    fn tx(&self, x: f64) -> f64 {
+        if self.log_x {
+            x.log10()
+        } else {
+            x
+        }
+    }
+
+    fn ty(&self, y: f64) -> f64 {
+        if self.log_y {
+            y.log10()
+        } else {
+            y
+        }
+    }
+
+    fn px(&self, x: f64) -> f64 {
+        L + (self.tx(x) - self.x.0) / (self.x.1 - self.x.0) * (W - L - R)
+    }
+
+    fn py(&self, y: f64) -> f64 {
+        H - B - (self.ty(y) - self.y.0) / (self.y.1 - self.y.0) * (H - T - B)
+    }
+
+    /// Whether a point can be drawn: finite, and positive on a log axis.
+    fn ok(&self, x: f64, y: f64) -> bool {
+        x.is_finite() && y.is_finite() && (!self.log_x || x > 0.0) && (!self.log_y || y > 0.0)
+    }
+
+    /// One series' marks.
+    fn draw(&self, series: &Series, s: &mut String) {
+        let (px, py, ok) = (|x| self.px(x), |y| self.py(y), |x, y| self.ok(x, y));
+        match series {
+            Series::Band {
+                color, x, low, high, ..
+            } => {
+                let mut d = String::new();
+                for (i, (&xi, &yi)) in x.iter().zip(high).enumerate().filter(|(_, (a, b))| ok(**a, **b)) {
+                    let _ = write!(d, "{}{:.1},{:.1} ", if i == 0 { "M" } else { "L" }, px(xi), py(yi));
+                }
+                for (&xi, &yi) in x.iter().zip(low).rev().filter(|(a, b)| ok(**a, **b)) {
+                    let _ = write!(d, "L{:.1},{:.1} ", px(xi), py(yi));
+                }
+                let _ = write!(
+                    s,
+                    r#"<path d="{d}Z" fill="{color}" fill-opacity="0.25" stroke="none"/>"#
+                );
+            }
+            Series::Line {
+                color, points, dashed, ..
+            } => {
+                let p: Vec<String> = points
+                    .iter()
+                    .filter(|(x, y)| ok(*x, *y))
+                    .map(|&(x, y)| format!("{:.1},{:.1}", px(x), py(y)))
+                    .collect();
+                let dash = if *dashed { r#" stroke-dasharray="6 4""# } else { "" };
+                let _ = write!(
+                    s,
+                    r#"<polyline points="{}" fill="none" stroke="{color}" stroke-width="2"{dash}/>"#,
+                    p.join(" ")
+                );
+            }
+            Series::Points {
+                color, points, errors, ..
+            } => {
+                for (i, &(x, y)) in points.iter().enumerate().filter(|(_, (x, y))| ok(*x, *y)) {
+                    if let Some((lo, hi)) = errors
+                        .as_ref()
+                        .and_then(|e| e.get(i))
+                        .copied()
+                        .filter(|(lo, hi)| ok(x, *lo) && ok(x, *hi))
+                    {
+                        let _ = write!(
+                            s,
+                            r#"<line x1="{0:.1}" y1="{1:.1}" x2="{0:.1}" y2="{2:.1}" stroke="{color}"/>"#,
+                            px(x),
+                            py(lo),
+                            py(hi)
+                        );
+                    }
+                    let _ = write!(
+                        s,
+                        r#"<circle cx="{:.1}" cy="{:.1}" r="3.5" fill="{color}"/>"#,
+                        px(x),
+                        py(y)
+                    );
+                }
+            }
+        }
     }
 }
 
