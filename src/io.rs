@@ -1,7 +1,57 @@
 //! File output that never leaves a partial file behind.
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+use thiserror::Error;
+
+/// Why an output could not be written. Nothing is left half written.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[non_exhaustive]
+pub enum WriteError {
+    /// A name that cannot be the stem of a file inside its folder.
+    #[error("{what} '{name}' cannot name a file inside the output folder: use 1 to 100 letters, digits, '.', '_', '+' or '-', not starting with '.' or '-'")]
+    BadName {
+        /// Where the name came from (a flag, a column, "the fit's name").
+        what: String,
+        /// The name as given.
+        name: String,
+    },
+    /// The file exists and replacing it was not asked for.
+    #[error("{} exists and replacing it was not asked for", path.display())]
+    Exists {
+        /// The file.
+        path: PathBuf,
+    },
+    /// The path exists and is a folder, a device or a pipe.
+    #[error("{} exists and is not a regular file (a folder, device or pipe); penfit writes only regular files", path.display())]
+    NotRegular {
+        /// The path.
+        path: PathBuf,
+    },
+    /// The operating system refused the write.
+    #[error("cannot write {}: {message}", path.display())]
+    Io {
+        /// The file or folder.
+        path: PathBuf,
+        /// The system's message.
+        message: String,
+    },
+    /// The content cannot be written in this form (for example a shot whose
+    /// nose a shots table cannot hold), or encoding it failed.
+    #[error("{0}")]
+    Content(String),
+}
+
+impl WriteError {
+    /// The path of an output that exists and was not to be replaced.
+    pub fn existing(&self) -> Option<&Path> {
+        match self {
+            WriteError::Exists { path } => Some(path),
+            _ => None,
+        }
+    }
+}
 
 /// Checks that `name` can be the stem of a file inside the folder it is
 /// written to: 1 to 100 letters, digits, '.', '_', '+' or '-', not starting
@@ -9,9 +59,9 @@ use std::path::Path;
 /// never makes a hidden file, and is never empty.
 ///
 /// # Errors
-/// A message with the name and what a name may hold; `what` says where it came
-/// from (a flag, a column).
-pub fn check_file_stem(what: &str, name: &str) -> Result<(), String> {
+/// [`WriteError::BadName`], with `what` saying where the name came from (a
+/// flag, a column).
+pub fn check_file_stem(what: &str, name: &str) -> Result<(), WriteError> {
     let ok = !name.is_empty()
         && name.len() <= 100
         && !name.starts_with(['.', '-'])
@@ -21,9 +71,10 @@ pub fn check_file_stem(what: &str, name: &str) -> Result<(), String> {
     if ok {
         Ok(())
     } else {
-        Err(format!(
-            "{what} '{name}' cannot name a file inside the output folder: use 1 to 100 letters, digits, '.', '_', '+' or '-', not starting with '.' or '-'"
-        ))
+        Err(WriteError::BadName {
+            what: what.to_string(),
+            name: name.to_string(),
+        })
     }
 }
 
@@ -32,22 +83,24 @@ pub fn check_file_stem(what: &str, name: &str) -> Result<(), String> {
 /// unless `overwrite` is set.
 ///
 /// # Errors
-/// A message naming the path when it exists (and `overwrite` is false), when
-/// it exists and is not a regular file (whatever `overwrite` says), or when the
-/// write fails; the target is then untouched.
-pub fn atomic_write(path: &Path, bytes: &[u8], overwrite: bool) -> Result<(), String> {
+/// [`WriteError::Exists`] when the path exists and `overwrite` is false,
+/// [`WriteError::NotRegular`] when it exists and is not a regular file
+/// (whatever `overwrite` says), [`WriteError::Io`] when the write fails; the
+/// target is then untouched.
+pub fn atomic_write(path: &Path, bytes: &[u8], overwrite: bool) -> Result<(), WriteError> {
     if let Ok(meta) = std::fs::metadata(path) {
         // Renaming over a folder, a device or a pipe would replace it with a
         // file: only regular files are ever replaced.
         if !meta.is_file() {
-            return Err(format!(
-                "{} exists and is not a regular file (a folder, device or pipe); penfit writes only regular files",
-                path.display()
-            ));
+            return Err(WriteError::NotRegular {
+                path: path.to_path_buf(),
+            });
         }
     }
     if !overwrite && path.exists() {
-        return Err(format!("{} exists; pass --force to replace it", path.display()));
+        return Err(WriteError::Exists {
+            path: path.to_path_buf(),
+        });
     }
     let dir = path
         .parent()
@@ -66,7 +119,10 @@ pub fn atomic_write(path: &Path, bytes: &[u8], overwrite: bool) -> Result<(), St
     })();
     result.map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
-        format!("cannot write {}: {e}", path.display())
+        WriteError::Io {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        }
     })
 }
 
@@ -93,7 +149,7 @@ mod stem_tests {
             "é",
             long.as_str(),
         ] {
-            let e = check_file_stem("--name", bad).unwrap_err();
+            let e = check_file_stem("--name", bad).unwrap_err().to_string();
             assert!(
                 e.starts_with(&format!("--name '{bad}' cannot name a file")),
                 "{bad}: {e}"
@@ -112,7 +168,8 @@ mod write_tests {
         let folder = dir.path().join("a-folder");
         std::fs::create_dir(&folder).unwrap();
         let e = atomic_write(&folder, b"x", true).unwrap_err();
-        assert!(e.contains("is not a regular file"), "{e}");
+        assert_eq!(e, super::WriteError::NotRegular { path: folder.clone() });
+        assert!(e.to_string().contains("is not a regular file"), "{e}");
         assert!(folder.is_dir());
         #[cfg(unix)]
         {
@@ -122,13 +179,14 @@ mod write_tests {
             // SAFETY: mkfifo reads a valid NUL-terminated path.
             assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
             let e = atomic_write(&fifo, b"x", true).unwrap_err();
-            assert!(e.contains("is not a regular file"), "{e}");
+            assert_eq!(e, super::WriteError::NotRegular { path: fifo.clone() });
             assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
         }
         // A regular file is replaced when asked, and refused otherwise.
         let file = dir.path().join("f.txt");
         atomic_write(&file, b"old", false).unwrap();
-        assert!(atomic_write(&file, b"new", false).unwrap_err().contains("exists"));
+        let e = atomic_write(&file, b"new", false).unwrap_err();
+        assert_eq!(e.existing(), Some(file.as_path()));
         assert_eq!(std::fs::read(&file).unwrap(), b"old");
         atomic_write(&file, b"new", true).unwrap();
         assert_eq!(std::fs::read(&file).unwrap(), b"new");

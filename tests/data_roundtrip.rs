@@ -66,10 +66,9 @@ fn round_trip_csv_and_parquet() {
             assert!(rel(a.final_depth.unwrap().value, b.final_depth.unwrap().value) < 1e-11);
             assert_eq!(a.stop_time.unwrap().uncertainty, b.stop_time.unwrap().uncertainty);
         }
-        // A second write refuses to overwrite.
-        assert!(write_dataset(&data, dir.path(), "rt", format, false)
-            .unwrap_err()
-            .contains("--force"));
+        // A second write refuses to overwrite, naming the first file it would replace.
+        let e = write_dataset(&data, dir.path(), "rt", format, false).unwrap_err();
+        assert_eq!(e.existing(), Some(written[0].as_path()), "{e}");
     }
 }
 

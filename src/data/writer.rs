@@ -5,9 +5,9 @@ use std::path::{Path, PathBuf};
 
 use polars::prelude::*;
 
-use super::shot::{Dataset, Uncertainty};
+use super::shot::{Dataset, Shot, Uncertainty};
 use super::table::Format;
-use crate::io::atomic_write;
+use crate::io::{atomic_write, WriteError};
 use crate::nose::Nose;
 
 /// An SI value in a display unit, to 12 significant digits: drops the binary
@@ -31,16 +31,17 @@ fn nose_text(nose: &Nose) -> String {
 /// existing files are replaced only with `overwrite`.
 ///
 /// # Errors
-/// A message naming the file that could not be written (nothing is left half
-/// written), a shot with a profile nose (profiles live in their own files), or
-/// a `stem` that cannot name a file inside `dir` ([`crate::io::check_file_stem`]).
+/// [`WriteError`]: a file that exists (without `overwrite`) or cannot be
+/// written, checked for both files before either is written; a shot with a
+/// profile nose (profiles live in their own files); or a `stem` that cannot
+/// name a file inside `dir` ([`crate::io::check_file_stem`]).
 pub fn write_dataset(
     data: &Dataset,
     dir: &Path,
     stem: &str,
     format: Format,
     overwrite: bool,
-) -> Result<Vec<PathBuf>, String> {
+) -> Result<Vec<PathBuf>, WriteError> {
     crate::io::check_file_stem("the data set's name", stem)?;
     let ext = match format {
         Format::Csv => "csv",
@@ -53,8 +54,10 @@ pub fn write_dataset(
         .into_iter()
         .flatten()
     {
-        if !overwrite && p.exists() {
-            return Err(format!("{} exists; pass --force to replace it", p.display()));
+        match std::fs::metadata(p) {
+            Ok(m) if !m.is_file() => return Err(WriteError::NotRegular { path: p.clone() }),
+            Ok(_) if !overwrite => return Err(WriteError::Exists { path: p.clone() }),
+            _ => {}
         }
     }
     if let Some(s) = data
@@ -62,12 +65,30 @@ pub fn write_dataset(
         .iter()
         .find(|s| matches!(s.projectile.nose(), Nose::Profile(_)))
     {
-        return Err(format!(
+        return Err(WriteError::Content(format!(
             "shot '{}' has a profile nose, which a shots table cannot hold",
             s.id
-        ));
+        )));
     }
-    let n = data.shots.len();
+    let mut shots = shots_frame(&data.shots)?;
+    let bytes = encode(&mut shots, format)?;
+    let history_bytes = match histories_frame(&data.shots)? {
+        Some(mut df) => Some(encode(&mut df, format)?),
+        None => None,
+    };
+    let mut written = Vec::new();
+    atomic_write(&shots_path, &bytes, overwrite)?;
+    written.push(shots_path);
+    if let Some(b) = history_bytes {
+        atomic_write(&hist_path, &b, overwrite)?;
+        written.push(hist_path);
+    }
+    Ok(written)
+}
+
+/// The shots table, one row per shot, in the paper's units.
+fn shots_frame(s: &[Shot]) -> Result<DataFrame, WriteError> {
+    let n = s.len();
     let opt = |f: &dyn Fn(usize) -> Option<f64>| -> Vec<Option<f64>> { (0..n).map(f).collect() };
     let sd = |u: Uncertainty| {
         if let Uncertainty::StandardDeviation(s) = u {
@@ -83,8 +104,7 @@ pub fn write_dataset(
             None
         }
     };
-    let s = &data.shots;
-    let mut shots = DataFrame::new(
+    DataFrame::new(
         n,
         vec![
             Column::new("shot_id".into(), s.iter().map(|x| x.id.clone()).collect::<Vec<_>>()),
@@ -168,63 +188,60 @@ pub fn write_dataset(
             ),
         ],
     )
-    .map_err(|e| e.to_string())?;
-    let mut written = Vec::new();
-    let bytes = encode(&mut shots, format)?;
-    let mut history_bytes = None;
-    if has_history {
-        let (mut ids, mut t, mut d) = (Vec::new(), Vec::new(), Vec::new());
-        let with_v = s
-            .iter()
-            .filter_map(|x| x.history.as_ref())
-            .all(|h| h.velocity.is_some());
-        // A deceleration column only when every history has one (an SPH run's
-        // does), as for the velocity: a table column cannot be half empty.
-        let with_a = s
-            .iter()
-            .filter_map(|x| x.history.as_ref())
-            .all(|h| h.deceleration.is_some());
-        let (mut v, mut a) = (Vec::new(), Vec::new());
-        for shot in s {
-            if let Some(h) = &shot.history {
-                for i in 0..h.len() {
-                    ids.push(shot.id.clone());
-                    t.push(tidy(h.time[i] * 1e6));
-                    d.push(tidy(h.depth[i] * 1e3));
-                    if with_v {
-                        v.push(h.velocity.as_ref().map_or(f64::NAN, |vs| vs[i]));
-                    }
-                    if with_a {
-                        a.push(h.deceleration.as_ref().map_or(f64::NAN, |xs| xs[i]));
-                    }
+    .map_err(|e| WriteError::Content(e.to_string()))
+}
+
+/// The history table, one row per sample of every shot that has a history;
+/// None when no shot has one.
+fn histories_frame(s: &[Shot]) -> Result<Option<DataFrame>, WriteError> {
+    if !s.iter().any(|x| x.history.is_some()) {
+        return Ok(None);
+    }
+    let (mut ids, mut t, mut d) = (Vec::new(), Vec::new(), Vec::new());
+    let with_v = s
+        .iter()
+        .filter_map(|x| x.history.as_ref())
+        .all(|h| h.velocity.is_some());
+    // A deceleration column only when every history has one (an SPH run's
+    // does), as for the velocity: a table column cannot be half empty.
+    let with_a = s
+        .iter()
+        .filter_map(|x| x.history.as_ref())
+        .all(|h| h.deceleration.is_some());
+    let (mut v, mut a) = (Vec::new(), Vec::new());
+    for shot in s {
+        if let Some(h) = &shot.history {
+            for i in 0..h.len() {
+                ids.push(shot.id.clone());
+                t.push(tidy(h.time[i] * 1e6));
+                d.push(tidy(h.depth[i] * 1e3));
+                if with_v {
+                    v.push(h.velocity.as_ref().map_or(f64::NAN, |vs| vs[i]));
+                }
+                if with_a {
+                    a.push(h.deceleration.as_ref().map_or(f64::NAN, |xs| xs[i]));
                 }
             }
         }
-        let mut cols = vec![
-            Column::new("shot_id".into(), ids),
-            Column::new("t_us".into(), t),
-            Column::new("depth_mm".into(), d),
-        ];
-        if with_v {
-            cols.push(Column::new("velocity_m_s".into(), v));
-        }
-        if with_a {
-            cols.push(Column::new("deceleration_m_s2".into(), a));
-        }
-        let height = cols[0].len();
-        let mut df = DataFrame::new(height, cols).map_err(|e| e.to_string())?;
-        history_bytes = Some(encode(&mut df, format)?);
     }
-    atomic_write(&shots_path, &bytes, overwrite)?;
-    written.push(shots_path);
-    if let Some(b) = history_bytes {
-        atomic_write(&hist_path, &b, overwrite)?;
-        written.push(hist_path);
+    let mut cols = vec![
+        Column::new("shot_id".into(), ids),
+        Column::new("t_us".into(), t),
+        Column::new("depth_mm".into(), d),
+    ];
+    if with_v {
+        cols.push(Column::new("velocity_m_s".into(), v));
     }
-    Ok(written)
+    if with_a {
+        cols.push(Column::new("deceleration_m_s2".into(), a));
+    }
+    let height = cols[0].len();
+    DataFrame::new(height, cols)
+        .map(Some)
+        .map_err(|e| WriteError::Content(e.to_string()))
 }
 
-fn encode(df: &mut DataFrame, format: Format) -> Result<Vec<u8>, String> {
+fn encode(df: &mut DataFrame, format: Format) -> Result<Vec<u8>, WriteError> {
     let mut buf = Vec::new();
     match format {
         Format::Csv => CsvWriter::new(&mut buf)
@@ -233,6 +250,6 @@ fn encode(df: &mut DataFrame, format: Format) -> Result<Vec<u8>, String> {
             .finish(df),
         Format::Parquet => ParquetWriter::new(&mut buf).finish(df).map(|_| ()),
     }
-    .map_err(|e| e.to_string())?;
+    .map_err(|e| WriteError::Content(e.to_string()))?;
     Ok(buf)
 }

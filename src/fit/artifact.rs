@@ -12,6 +12,7 @@ use super::law::{B0Point, LawFit, LawForm};
 use super::select::Comparison;
 use crate::b0::{B0Law, Bounded, Constant, NamedLaw, Polynomial};
 use crate::data::FileInfo;
+use crate::io::WriteError;
 use crate::target::Target;
 
 /// The target an artifact belongs to.
@@ -359,13 +360,17 @@ impl Artifact {
     /// existing file unless `overwrite`.
     ///
     /// # Errors
-    /// A message naming the file, or the name when it cannot name a file
-    /// inside `dir` ([`crate::io::check_file_stem`]).
-    pub fn save(&self, dir: &Path, overwrite: bool) -> Result<PathBuf, String> {
+    /// [`WriteError`]: the file exists (without `overwrite`) or cannot be
+    /// written, or the name cannot name a file inside `dir`
+    /// ([`crate::io::check_file_stem`]).
+    pub fn save(&self, dir: &Path, overwrite: bool) -> Result<PathBuf, WriteError> {
         crate::io::check_file_stem("the fit's name", &self.name)?;
-        std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+        std::fs::create_dir_all(dir).map_err(|e| WriteError::Io {
+            path: dir.to_path_buf(),
+            message: e.to_string(),
+        })?;
         let path = dir.join(format!("{}.toml", self.name));
-        let text = toml::to_string(self).map_err(|e| e.to_string())?;
+        let text = toml::to_string(self).map_err(|e| WriteError::Content(e.to_string()))?;
         let header = format!(
             "# penfit fit artifact: b0 law '{}' for target '{}'. Velocities in m/s.\n",
             self.name, self.target.name

@@ -63,7 +63,7 @@ pub fn shard(jobs: &[Job], k: usize, n: usize) -> Result<Vec<Job>, SphError> {
 /// # Errors
 /// [`SphError::Parameter`] naming the text and the form expected.
 pub fn parse_shard(text: &str) -> Result<(usize, usize), SphError> {
-    let bad = || SphError::Parameter(format!("--shard '{text}': expected K/N with 1 <= K <= N, e.g. 2/8"));
+    let bad = || SphError::Parameter(format!("shard '{text}': expected K/N with 1 <= K <= N, e.g. 2/8"));
     let (k, n) = text.split_once('/').ok_or_else(bad)?;
     let (k, n): (usize, usize) = (
         k.trim().parse().map_err(|_| bad())?,

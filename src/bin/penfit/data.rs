@@ -182,7 +182,7 @@ pub fn run(command: Command) -> Result<u8> {
                 bail!("{} exists; pass --force to replace it", truth_path.display());
             }
             let written =
-                write_dataset(&data, &a.out, "synthetic", format(&a.format)?, a.force).map_err(anyhow::Error::msg)?;
+                write_dataset(&data, &a.out, "synthetic", format(&a.format)?, a.force).map_err(crate::write_error)?;
             let mut text = format!(
                 "# Truth of the synthetic data set beside this file, written by `penfit data synth`.\n# Regenerate: penfit data synth --out {} --seed {} --noise {} --speeds {} --samples {} --force\n",
                 a.out.display(),
@@ -192,7 +192,7 @@ pub fn run(command: Command) -> Result<u8> {
                 a.samples
             );
             text.push_str(&toml::to_string(&truth)?);
-            penfit::io::atomic_write(&truth_path, text.as_bytes(), a.force).map_err(anyhow::Error::msg)?;
+            penfit::io::atomic_write(&truth_path, text.as_bytes(), a.force).map_err(crate::write_error)?;
             for p in written.iter().chain([&truth_path]) {
                 println!("wrote {}", p.display());
             }
@@ -228,7 +228,7 @@ pub fn run(command: Command) -> Result<u8> {
             let v0 = parse_quantity(&a.speed, Quantity::Velocity).map_err(|e| anyhow!("--speed: {e}"))?;
             let source = penfit::data::Source::parse(&a.source)
                 .ok_or_else(|| anyhow!("--source '{}' is not sph, experiment or synthetic", a.source))?;
-            penfit::io::check_file_stem("--shot-id", &a.shot_id).map_err(anyhow::Error::msg)?;
+            penfit::io::check_file_stem("--shot-id", &a.shot_id).map_err(crate::write_error)?;
             let shot = penfit::data::Shot {
                 id: a.shot_id.clone(),
                 source,
@@ -247,7 +247,7 @@ pub fn run(command: Command) -> Result<u8> {
                 files: vec![],
             };
             for p in
-                write_dataset(&data, &a.out, &a.shot_id, format(&a.format)?, a.force).map_err(anyhow::Error::msg)?
+                write_dataset(&data, &a.out, &a.shot_id, format(&a.format)?, a.force).map_err(crate::write_error)?
             {
                 println!("wrote {}", p.display());
             }

@@ -385,7 +385,7 @@ fn calibrated_artifact(
 /// Runs the chain, prints it, saves the artifact; returns the report text.
 fn law(args: &LawArgs, data: &Dataset) -> Result<(Refit, String, Option<PathBuf>)> {
     if let Some(name) = &args.name {
-        penfit::io::check_file_stem("--name", name).map_err(anyhow::Error::msg)?;
+        penfit::io::check_file_stem("--name", name).map_err(crate::write_error)?;
     }
     let opts = options(&args.common)?;
     let forms = forms(args)?;
@@ -471,7 +471,7 @@ fn law(args: &LawArgs, data: &Dataset) -> Result<(Refit, String, Option<PathBuf>
     } else {
         let name = args.name.clone().unwrap_or_else(|| format!("{}-b0", r.target.name()));
         let artifact = calibrated_artifact(&name, &r, &cal, chosen, &args.common.a0, data)?;
-        Some(artifact.save(&args.fits, args.force).map_err(anyhow::Error::msg)?)
+        Some(artifact.save(&args.fits, args.force).map_err(crate::write_error)?)
     };
     Ok((r, out, saved))
 }
@@ -545,7 +545,7 @@ pub fn run_refit(args: RefitArgs) -> Result<()> {
             .clone()
             .unwrap_or_else(|| format!("{}-b0", r.target.name()));
         let path = args.reports.join(format!("{name}-refit.md"));
-        penfit::io::atomic_write(&path, report.as_bytes(), true).map_err(anyhow::Error::msg)?;
+        penfit::io::atomic_write(&path, report.as_bytes(), true).map_err(crate::write_error)?;
         println!("wrote {}", path.display());
     }
     Ok(())

@@ -35,7 +35,7 @@ enum Command {
     Fit(fit::Command),
     /// The whole chain for one target: per-shot fits, law comparison, artifact, report.
     Refit(fit::RefitArgs),
-    /// Monte Carlo confidence bands of Lf and tf over a grid of speeds.
+    /// Monte Carlo bands of Lf and tf over a grid of speeds: prediction (the next shot) or confidence (the mean law).
     #[command(args_override_self = true)]
     Mc(mc::Args),
     /// The main job: refit, choose the law, Monte Carlo, report (HTML and Markdown) on the shipped data.
@@ -45,7 +45,7 @@ enum Command {
     /// Simulation studies of penfit's own methods, such as the law-choice rule.
     #[command(subcommand)]
     Study(study::Command),
-    /// Simulate a penetration with SPH (axisymmetric target, rigid flat nose).
+    /// Simulate a penetration with SPH (axisymmetric target, rigid projectile).
     #[command(subcommand)]
     Sph(sph::Command),
 }
@@ -94,5 +94,14 @@ fn main() -> ExitCode {
             }
             ExitCode::from(2)
         }
+    }
+}
+
+/// A write's error as the command line says it: an output that exists names
+/// the flag that replaces it.
+pub(crate) fn write_error(e: penfit::io::WriteError) -> anyhow::Error {
+    match e.existing() {
+        Some(path) => anyhow::anyhow!("{} exists; pass --force to replace it", path.display()),
+        None => anyhow::Error::new(e),
     }
 }

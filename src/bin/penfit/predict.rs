@@ -271,7 +271,7 @@ pub fn run(args: Args) -> Result<()> {
         eprintln!("warning: {line}");
     }
     if let (Some(path), Some(csv)) = (&args.history, history_csv) {
-        penfit::io::atomic_write(path, csv.as_bytes(), args.force).map_err(anyhow::Error::msg)?;
+        penfit::io::atomic_write(path, csv.as_bytes(), args.force).map_err(crate::write_error)?;
         let solver = scene
             .scene()
             .speeds

@@ -35,12 +35,12 @@ pub fn run(args: Args) -> Result<()> {
     let plot_dir = args.out.join("plots");
     std::fs::create_dir_all(&plot_dir).map_err(|e| anyhow!("cannot create {}: {e}", plot_dir.display()))?;
     for (name, svg) in &plots {
-        penfit::io::atomic_write(&plot_dir.join(name), svg.as_bytes(), true).map_err(anyhow::Error::msg)?;
+        penfit::io::atomic_write(&plot_dir.join(name), svg.as_bytes(), true).map_err(crate::write_error)?;
     }
     let html_path = args.out.join("penfit-report.html");
     let md_path = args.out.join("penfit-report.md");
-    penfit::io::atomic_write(&md_path, md.as_bytes(), true).map_err(anyhow::Error::msg)?;
-    penfit::io::atomic_write(&html_path, html.as_bytes(), true).map_err(anyhow::Error::msg)?;
+    penfit::io::atomic_write(&md_path, md.as_bytes(), true).map_err(crate::write_error)?;
+    penfit::io::atomic_write(&html_path, html.as_bytes(), true).map_err(crate::write_error)?;
     for s in &report.sections {
         if s.heading.starts_with("b0 refitted") {
             if let Some(t) = s.text.get(1) {

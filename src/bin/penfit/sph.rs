@@ -217,7 +217,7 @@ pub fn run(command: Command) -> Result<()> {
             }
             let all = sweep::jobs(&a.targets, &speeds);
             let (k, n) = match &a.shard {
-                Some(t) => sweep::parse_shard(t)?,
+                Some(t) => sweep::parse_shard(t).map_err(|e| anyhow::anyhow!("--{e}"))?,
                 None => sweep::shard_from_slurm(|v| std::env::var(v).ok())?.unwrap_or((1, 1)),
             };
             let mine = sweep::shard(&all, k, n)?;
@@ -248,7 +248,7 @@ fn outputs(out: &std::path::Path, name: &str) -> [PathBuf; 4] {
 fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()> {
     // The shot's files are named after it: refuse a name that leaves the
     // output folder before any work is done.
-    penfit::io::check_file_stem("--name", name).map_err(anyhow::Error::msg)?;
+    penfit::io::check_file_stem("--name", name).map_err(crate::write_error)?;
     let mut targets = TargetLibrary::shipped();
     if let Some(p) = &a.targets_file {
         targets.extend(TargetLibrary::from_file(p)?);
@@ -353,9 +353,9 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
         shots: vec![shot],
         files: vec![],
     };
-    let mut written = write_dataset(&data, &a.out, name, Format::Csv, a.force).map_err(anyhow::Error::msg)?;
+    let mut written = write_dataset(&data, &a.out, name, Format::Csv, a.force).map_err(crate::write_error)?;
     let csv = snapshot::csv(&outcome.target, &scene.material);
-    atomic_write(&snapshot_path, csv.as_bytes(), a.force).map_err(anyhow::Error::msg)?;
+    atomic_write(&snapshot_path, csv.as_bytes(), a.force).map_err(crate::write_error)?;
     written.push(snapshot_path);
     let title = format!(
         "{name}: {} at {:.0} m/s, final state ({:.2} mm spacing)",
@@ -363,14 +363,14 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
         speed,
         scene.spacing * 1e3
     );
-    let chart = snapshot::crater_chart(
+    let chart = penfit::report::crater_chart(
         &snapshot::FinalState::of(&outcome.target),
         last,
         scene.diameter,
         &scene.nose,
         &title,
     )?;
-    atomic_write(&crater_path, chart.render().as_bytes(), a.force).map_err(anyhow::Error::msg)?;
+    atomic_write(&crater_path, chart.render().as_bytes(), a.force).map_err(crate::write_error)?;
     written.push(crater_path);
     println!(
         "{name}: {} particles, {} steps ({} integrator, {} rate evaluations) in {:.1} s ({:.2e} particle-steps/s); final depth {:.2} mm{}; energy balance {:+.2}%; {} contact corrections ({:.1}% of the impact momentum)",
@@ -407,7 +407,7 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
 /// Loads every shot file in the directory (the loader refuses duplicate ids)
 /// and writes them as one data set.
 fn merge(a: &MergeArgs) -> Result<()> {
-    penfit::io::check_file_stem("--name", &a.name).map_err(anyhow::Error::msg)?;
+    penfit::io::check_file_stem("--name", &a.name).map_err(crate::write_error)?;
     let mine = [format!("{}_shots.csv", a.name), format!("{}_histories.csv", a.name)];
     let mut files: Vec<PathBuf> = std::fs::read_dir(&a.dir)
         .map_err(|e| anyhow::anyhow!("{}: {e}", a.dir.display()))?
@@ -430,7 +430,7 @@ fn merge(a: &MergeArgs) -> Result<()> {
     for p in &problems {
         eprintln!("{p}");
     }
-    for p in write_dataset(&data, &a.dir, &a.name, Format::Csv, a.force).map_err(anyhow::Error::msg)? {
+    for p in write_dataset(&data, &a.dir, &a.name, Format::Csv, a.force).map_err(crate::write_error)? {
         println!("wrote {}", p.display());
     }
     println!("merged {} shots from {} files", data.shots.len(), files.len());
