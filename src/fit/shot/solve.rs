@@ -322,12 +322,6 @@ pub(super) fn profile_edge(
     None
 }
 
-/// Fits one shot.
-///
-/// # Errors
-/// [`FitError`] when the shot lacks the data (no history, no stated
-/// uncertainty on a final observation), there are too few observations for the
-
 /// Several blocks of unknown noise (or one beside blocks of stated noise):
 /// estimates each such block's sigma from a fit of that block alone, so the
 /// joint fit weighs the blocks by their own scatter. Returns whether the
