@@ -146,9 +146,17 @@ impl Dist {
     }
 
     /// The quantile function at p in (0, 1) (clamped, so statrs never panics).
+    /// Parameters that [`Dist::validate`] refuses give meaningless values or
+    /// NaN, never a panic.
     pub fn quantile(&self, p: f64) -> f64 {
         let p = p.clamp(1e-15, 1.0 - 1e-15);
-        let z = |p: f64| std_normal().inverse_cdf(p.clamp(1e-15, 1.0 - 1e-15));
+        let z = |p: f64| {
+            if p.is_nan() {
+                f64::NAN
+            } else {
+                std_normal().inverse_cdf(p.clamp(1e-15, 1.0 - 1e-15))
+            }
+        };
         match *self {
             Dist::Fixed(v) => v,
             Dist::Normal { mean, sd } => mean + sd * z(p),
@@ -157,7 +165,8 @@ impl Dist {
             Dist::TruncatedNormal { mean, sd, low, high } => {
                 let n = std_normal();
                 let (a, b) = (n.cdf((low - mean) / sd), n.cdf((high - mean) / sd));
-                (mean + sd * z(a + p * (b - a))).clamp(low, high)
+                // max/min rather than clamp: clamp panics when low > high.
+                (mean + sd * z(a + p * (b - a))).max(low).min(high)
             }
             Dist::Triangular { low, mode, high } => {
                 let f = (mode - low) / (high - low);
@@ -332,6 +341,61 @@ mod tests {
             })
             .fold(0.0, f64::max);
         assert!(d < 1.628 / nf.sqrt(), "KS distance {d}");
+    }
+
+    #[test]
+    fn parameters_validate_refuses_never_panic() {
+        let nan = f64::NAN;
+        let bad = [
+            Dist::TruncatedNormal {
+                mean: 0.0,
+                sd: 1.0,
+                low: 2.0,
+                high: 1.0,
+            },
+            Dist::TruncatedNormal {
+                mean: 0.0,
+                sd: 0.0,
+                low: -1.0,
+                high: 1.0,
+            },
+            Dist::TruncatedNormal {
+                mean: nan,
+                sd: 1.0,
+                low: -1.0,
+                high: 1.0,
+            },
+            Dist::Triangular {
+                low: 2.0,
+                mode: 1.0,
+                high: 0.0,
+            },
+            Dist::Uniform { low: 1.0, high: 0.0 },
+            Dist::LogNormal {
+                median: -1.0,
+                sigma: 0.1,
+            },
+            Dist::Normal { mean: 0.0, sd: nan },
+        ];
+        let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+        let mut out = [0.0; 8];
+        for d in bad {
+            assert!(d.validate().is_err(), "{d:?}");
+            for p in [0.0, 0.3, 1.0, nan] {
+                let _ = d.quantile(p);
+            }
+            let _ = (d.sample(&mut rng), d.mean(), d.sd());
+            d.fill(&mut rng, &mut out);
+        }
+        // Reversed ends stay within them in the one order that makes sense.
+        let q = Dist::TruncatedNormal {
+            mean: 0.0,
+            sd: 1.0,
+            low: 2.0,
+            high: 1.0,
+        }
+        .quantile(0.5);
+        assert_eq!(q, 1.0);
     }
 
     #[test]
