@@ -78,6 +78,24 @@ pub fn check_file_stem(what: &str, name: &str) -> Result<(), WriteError> {
     }
 }
 
+/// Checks, before any work, that [`atomic_write`] could write `path`: it
+/// does not exist, or it is a regular file and `overwrite` is set.
+///
+/// # Errors
+/// [`WriteError::Exists`] or [`WriteError::NotRegular`], as [`atomic_write`]
+/// would give them.
+pub fn check_output(path: &Path, overwrite: bool) -> Result<(), WriteError> {
+    match std::fs::metadata(path) {
+        Ok(m) if !m.is_file() => Err(WriteError::NotRegular {
+            path: path.to_path_buf(),
+        }),
+        Ok(_) if !overwrite => Err(WriteError::Exists {
+            path: path.to_path_buf(),
+        }),
+        _ => Ok(()),
+    }
+}
+
 /// Writes `bytes` to `path` atomically: to a temporary file in the same folder,
 /// flushed, then renamed over the target. Refuses to replace an existing file
 /// unless `overwrite` is set.
@@ -184,7 +202,14 @@ mod write_tests {
         }
         // A regular file is replaced when asked, and refused otherwise.
         let file = dir.path().join("f.txt");
+        super::check_output(&file, false).unwrap();
         atomic_write(&file, b"old", false).unwrap();
+        assert_eq!(
+            super::check_output(&file, false).unwrap_err().existing(),
+            Some(file.as_path())
+        );
+        super::check_output(&file, true).unwrap();
+        assert!(super::check_output(&folder, true).is_err());
         let e = atomic_write(&file, b"new", false).unwrap_err();
         assert_eq!(e.existing(), Some(file.as_path()));
         assert_eq!(std::fs::read(&file).unwrap(), b"old");

@@ -105,10 +105,12 @@ fn masri_durban_runs_quadrature_and_ode_history() {
         "{:?}",
         last
     );
-    // A second run does not overwrite without --force.
-    let (code, _, err) = run(&args);
+    // A second run does not overwrite without --force, and says so before
+    // any work: nothing is printed.
+    let (code, out, err) = run(&args);
     assert_eq!(code, 2);
     assert!(err.contains("exists; pass --force"), "{err}");
+    assert!(out.is_empty(), "{out}");
     args.push("--force");
     assert_eq!(run(&args).0, 0);
 }

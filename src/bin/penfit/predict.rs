@@ -7,7 +7,7 @@ use anyhow::{Context, Result};
 use penfit::b0::{B0AtShot, LawLibrary};
 use penfit::scene_spec::{parse_speeds, SceneSpec};
 use penfit::units::{parse_quantity, Quantity};
-use penfit::{PreparedScene, Stop, TargetLibrary};
+use penfit::{Prediction, PreparedScene, Stop, TargetLibrary};
 use serde_json::json;
 
 #[derive(clap::Args)]
@@ -95,6 +95,53 @@ fn quantity(flag: &str, text: &Option<String>, q: Quantity) -> Result<Option<f64
 }
 
 pub fn run(args: Args) -> Result<()> {
+    if let Some(path) = &args.history {
+        penfit::io::check_output(path, args.force).map_err(crate::write_error)?;
+    }
+    let (scene, saved_fit) = scene_of(&args)?;
+    let t_end = quantity("t-end", &args.t_end, Quantity::Time)?;
+    let predictions = scene.predict_all()?;
+
+    // Histories are computed in full before anything is written.
+    let history_csv = match &args.history {
+        Some(_) => Some(history_csv(&scene, args.samples, t_end)?),
+        None => None,
+    };
+
+    let s = scene.scene();
+    let bands = match &saved_fit {
+        Some(path) => Some(fit_bands(s, path)?),
+        None => None,
+    };
+    if args.json {
+        print_json(&scene, &predictions, bands.as_ref())?;
+    } else {
+        print_table(&scene, &predictions, bands.as_ref())?;
+    }
+    let warnings = penfit::warning::summarise(predictions.iter().flat_map(|p| &p.warnings), predictions.len());
+    for line in warnings {
+        eprintln!("warning: {line}");
+    }
+    if let (Some(path), Some(csv)) = (&args.history, history_csv) {
+        penfit::io::atomic_write(path, csv.as_bytes(), args.force).map_err(crate::write_error)?;
+        let solver = scene
+            .scene()
+            .speeds
+            .first()
+            .map(|&v| scene.motion(v).and_then(|(m, _, _)| m.history_solver(s.solver)));
+        let solver = solver.and_then(Result::ok).map_or("-", |x| x.label());
+        eprintln!(
+            "wrote {} ({} samples per speed, {solver} solver)",
+            path.display(),
+            args.samples
+        );
+    }
+    Ok(())
+}
+
+/// The scene the flags and the scene file describe, and the saved fit its
+/// b0 names, if any.
+fn scene_of(args: &Args) -> Result<(PreparedScene, Option<PathBuf>)> {
     let mut targets = TargetLibrary::shipped();
     if let Some(p) = &args.targets {
         targets.extend(TargetLibrary::from_file(p)?);
@@ -139,150 +186,126 @@ pub fn run(args: Args) -> Result<()> {
         .as_deref()
         .and_then(|name| penfit::fit::artifact::artifact_path(name, std::path::Path::new("fits")));
     let scene = PreparedScene::new(spec.build(&targets, &laws)?)?;
-    let t_end = quantity("t-end", &args.t_end, Quantity::Time)?;
-    let predictions = scene.predict_all()?;
+    Ok((scene, saved_fit))
+}
 
-    // Histories are computed in full before anything is written.
-    let history_csv = match &args.history {
-        Some(_) => Some(history_csv(&scene, args.samples, t_end)?),
-        None => None,
-    };
-
-    let s = scene.scene();
-    let f = scene.factors();
-    let bands = match &saved_fit {
-        Some(path) => Some(fit_bands(s, path)?),
-        None => None,
-    };
-    if args.json {
-        let rows: Vec<_> = predictions
-            .iter()
-            .enumerate()
-            .map(|(i, p)| {
-                let band = |k: usize| {
-                    bands
-                        .as_ref()
-                        .map(|b| json!([b.edges[i][k].0 * 1e3, b.edges[i][k].1 * 1e3]))
-                };
-                json!({
-                    "confidence_95_mm": band(0),
-                    "prediction_95_mm": band(1),
-                    "v0_m_s": p.v0,
-                    "b0": b0_json(&p.b0),
-                    "depth_mm": p.result.stop.depth().map(|d| d * 1e3),
-                    "stop_time_us": p.result.stop.time().map(|t| t * 1e6),
-                    "stops": p.result.stop != Stop::Never,
-                    "solver": p.result.solver.label(),
-                    "rel_error_estimate": p.result.rel_error,
-                    "evaluations": p.result.evaluations,
-                    "warnings": p.warnings.iter().map(|w| w.to_string()).collect::<Vec<_>>(),
-                })
+/// The predictions as one JSON document on stdout.
+fn print_json(scene: &PreparedScene, predictions: &[Prediction], bands: Option<&FitBands>) -> Result<()> {
+    let (s, f) = (scene.scene(), scene.factors());
+    let rows: Vec<_> = predictions
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let band = |k: usize| {
+                bands
+                    .as_ref()
+                    .map(|b| json!([b.edges[i][k].0 * 1e3, b.edges[i][k].1 * 1e3]))
+            };
+            json!({
+                "confidence_95_mm": band(0),
+                "prediction_95_mm": band(1),
+                "v0_m_s": p.v0,
+                "b0": b0_json(&p.b0),
+                "depth_mm": p.result.stop.depth().map(|d| d * 1e3),
+                "stop_time_us": p.result.stop.time().map(|t| t * 1e6),
+                "stops": p.result.stop != Stop::Never,
+                "solver": p.result.solver.label(),
+                "rel_error_estimate": p.result.rel_error,
+                "evaluations": p.result.evaluations,
+                "warnings": p.warnings.iter().map(|w| w.to_string()).collect::<Vec<_>>(),
             })
-            .collect();
-        let out = json!({
-            "penfit_version": env!("CARGO_PKG_VERSION"),
-            "target": {
-                "name": s.target.name(), "density_kg_m3": s.target.density(),
-                "youngs_modulus_gpa": s.target.youngs_modulus() / 1e9, "poisson_ratio": s.target.poisson_ratio(),
-                "yield_stress_gpa": s.target.yield_stress() / 1e9, "wave_speed_m_s": s.target.wave_speed(),
-            },
-            "projectile": {
-                "mass_g": s.projectile.mass() * 1e3, "diameter_mm": s.projectile.diameter() * 1e3,
-                "nose": s.projectile.nose().describe(), "friction": s.projectile.friction(),
-                "ka": f.ka, "kb": f.kb, "nose_factor_method": f.method.label(),
-            },
-            "a0_law": s.a0.label(), "a0": scene.a0(),
-            "b0_law": s.b0.name, "b0_form": s.b0.law.form(),
-            "bands": bands.as_ref().map(|b| b.note.clone()),
-            "predictions": rows,
-        });
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        })
+        .collect();
+    let out = json!({
+        "penfit_version": env!("CARGO_PKG_VERSION"),
+        "target": {
+            "name": s.target.name(), "density_kg_m3": s.target.density(),
+            "youngs_modulus_gpa": s.target.youngs_modulus() / 1e9, "poisson_ratio": s.target.poisson_ratio(),
+            "yield_stress_gpa": s.target.yield_stress() / 1e9, "wave_speed_m_s": s.target.wave_speed(),
+        },
+        "projectile": {
+            "mass_g": s.projectile.mass() * 1e3, "diameter_mm": s.projectile.diameter() * 1e3,
+            "nose": s.projectile.nose().describe(), "friction": s.projectile.friction(),
+            "ka": f.ka, "kb": f.kb, "nose_factor_method": f.method.label(),
+        },
+        "a0_law": s.a0.label(), "a0": scene.a0(),
+        "b0_law": s.b0.name, "b0_form": s.b0.law.form(),
+        "bands": bands.map(|b| b.note.clone()),
+        "predictions": rows,
+    });
+    println!("{}", serde_json::to_string_pretty(&out)?);
+    Ok(())
+}
+
+/// The predictions as a table on stdout, with the scene above it.
+fn print_table(scene: &PreparedScene, predictions: &[Prediction], bands: Option<&FitBands>) -> Result<()> {
+    let (s, f) = (scene.scene(), scene.factors());
+    println!(
+        "target {} (rho {} kg/m3, E {} GPa, nu {}, Y0 {} GPa, c {:.0} m/s)",
+        s.target.name(),
+        s.target.density(),
+        s.target.youngs_modulus() / 1e9,
+        s.target.poisson_ratio(),
+        s.target.yield_stress() / 1e9,
+        s.target.wave_speed()
+    );
+    println!(
+        "projectile {} g, D0 {} mm, {} nose, mu {} (kA {:.6}, kB {:.6}, {})",
+        short(s.projectile.mass() * 1e3),
+        short(s.projectile.diameter() * 1e3),
+        s.projectile.nose().describe(),
+        s.projectile.friction(),
+        f.ka,
+        f.kb,
+        f.method.label()
+    );
+    let a0 = scene.a0().map_or("none (Y0 = 0)".into(), |a| format!("{a:.4}"));
+    println!("A0 {} = {a0}; b0 law {} ({})", s.a0.label(), s.b0.name, s.b0.law.form());
+    let band_head = if bands.is_some() {
+        format!("  {:>20} {:>20}", "95% confidence (mm)", "95% prediction (mm)")
     } else {
-        println!(
-            "target {} (rho {} kg/m3, E {} GPa, nu {}, Y0 {} GPa, c {:.0} m/s)",
-            s.target.name(),
-            s.target.density(),
-            s.target.youngs_modulus() / 1e9,
-            s.target.poisson_ratio(),
-            s.target.yield_stress() / 1e9,
-            s.target.wave_speed()
-        );
-        println!(
-            "projectile {} g, D0 {} mm, {} nose, mu {} (kA {:.6}, kB {:.6}, {})",
-            short(s.projectile.mass() * 1e3),
-            short(s.projectile.diameter() * 1e3),
-            s.projectile.nose().describe(),
-            s.projectile.friction(),
-            f.ka,
-            f.kb,
-            f.method.label()
-        );
-        let a0 = scene.a0().map_or("none (Y0 = 0)".into(), |a| format!("{a:.4}"));
-        println!("A0 {} = {a0}; b0 law {} ({})", s.a0.label(), s.b0.name, s.b0.law.form());
-        let band_head = if bands.is_some() {
-            format!("  {:>20} {:>20}", "95% confidence (mm)", "95% prediction (mm)")
-        } else {
-            String::new()
+        String::new()
+    };
+    println!(
+        "{:>10} {:>10} {:>10} {:>10}  {:<12} {:>10}{band_head}",
+        "v0 (km/s)", "b0", "Lf (mm)", "tf (us)", "solver", "rel. error"
+    );
+    // One write per row would be a system call per speed on a large grid.
+    let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+    for (i, p) in predictions.iter().enumerate() {
+        let (lf, tf) = match p.result.stop {
+            Stop::At { depth, time } => (format!("{:.2}", depth * 1e3), format!("{:.2}", time * 1e6)),
+            Stop::Never => ("never stops".into(), "-".into()),
         };
-        println!(
-            "{:>10} {:>10} {:>10} {:>10}  {:<12} {:>10}{band_head}",
-            "v0 (km/s)", "b0", "Lf (mm)", "tf (us)", "solver", "rel. error"
-        );
-        // One write per row would be a system call per speed on a large grid.
-        let mut out = std::io::BufWriter::new(std::io::stdout().lock());
-        for (i, p) in predictions.iter().enumerate() {
-            let (lf, tf) = match p.result.stop {
-                Stop::At { depth, time } => (format!("{:.2}", depth * 1e3), format!("{:.2}", time * 1e6)),
-                Stop::Never => ("never stops".into(), "-".into()),
-            };
-            let b0 = match p.b0 {
-                B0AtShot::Impact(b) => format!("{b:.4}"),
-                B0AtShot::Instantaneous { .. } => format!("{:.4}*", p.b0.at(p.v0)),
-            };
-            let cells = bands.as_ref().map_or(String::new(), |b| {
-                let cell = |(lo, hi): (f64, f64)| format!("{:>20}", format!("[{:.2}, {:.2}]", lo * 1e3, hi * 1e3));
-                format!("  {} {}", cell(b.edges[i][0]), cell(b.edges[i][1]))
-            });
-            writeln!(
-                out,
-                "{:>10.4} {:>10} {:>10} {:>10}  {:<12} {:>10.1e}{cells}",
-                p.v0 / 1e3,
-                b0,
-                lf,
-                tf,
-                p.result.solver.label(),
-                p.result.rel_error
-            )?;
-        }
-        out.flush()?;
-        drop(out);
-        if let Some(b) = &bands {
-            println!("{}", b.note);
-        }
-        if predictions
-            .iter()
-            .any(|p| matches!(p.b0, B0AtShot::Instantaneous { .. }))
-        {
-            println!("* b0 at impact; it changes with the instantaneous velocity during the shot");
-        }
+        let b0 = match p.b0 {
+            B0AtShot::Impact(b) => format!("{b:.4}"),
+            B0AtShot::Instantaneous { .. } => format!("{:.4}*", p.b0.at(p.v0)),
+        };
+        let cells = bands.map_or(String::new(), |b| {
+            let cell = |(lo, hi): (f64, f64)| format!("{:>20}", format!("[{:.2}, {:.2}]", lo * 1e3, hi * 1e3));
+            format!("  {} {}", cell(b.edges[i][0]), cell(b.edges[i][1]))
+        });
+        writeln!(
+            out,
+            "{:>10.4} {:>10} {:>10} {:>10}  {:<12} {:>10.1e}{cells}",
+            p.v0 / 1e3,
+            b0,
+            lf,
+            tf,
+            p.result.solver.label(),
+            p.result.rel_error
+        )?;
     }
-    let warnings = penfit::warning::summarise(predictions.iter().flat_map(|p| &p.warnings), predictions.len());
-    for line in warnings {
-        eprintln!("warning: {line}");
+    out.flush()?;
+    drop(out);
+    if let Some(b) = bands {
+        println!("{}", b.note);
     }
-    if let (Some(path), Some(csv)) = (&args.history, history_csv) {
-        penfit::io::atomic_write(path, csv.as_bytes(), args.force).map_err(crate::write_error)?;
-        let solver = scene
-            .scene()
-            .speeds
-            .first()
-            .map(|&v| scene.motion(v).and_then(|(m, _, _)| m.history_solver(s.solver)));
-        let solver = solver.and_then(Result::ok).map_or("-", |x| x.label());
-        eprintln!(
-            "wrote {} ({} samples per speed, {solver} solver)",
-            path.display(),
-            args.samples
-        );
+    if predictions
+        .iter()
+        .any(|p| matches!(p.b0, B0AtShot::Instantaneous { .. }))
+    {
+        println!("* b0 at impact; it changes with the instantaneous velocity during the shot");
     }
     Ok(())
 }
