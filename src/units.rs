@@ -138,12 +138,13 @@ pub const UNITS: &[Unit] = &[
     unit!(Mass, 1e3, 1.0, "t", "t"),
     // The units of range data in the US customary system, by their exact
     // definitions: 1 in = 25.4 mm, 1 ft = 12 in, 1 lb = 0.45359237 kg,
-    // 1 gr = 1/7000 lb, 1 psi = 1 lbf/in^2 with g_n = 9.80665 m/s^2.
+    // 1 gr = 1/7000 lb, 1 oz = 1/16 lb, 1 psi = 1 lbf/in^2 with g_n = 9.80665 m/s^2.
     unit!(Velocity, 0.3048, 1.0, "ft_s", "ft/s"),
     unit!(Length, 0.0254, 1.0, "in", "in"),
     unit!(Length, 0.3048, 1.0, "ft", "ft"),
     unit!(Mass, 0.45359237, 7000.0, "gr", "gr"),
     unit!(Mass, 0.45359237, 1.0, "lb", "lb"),
+    unit!(Mass, 0.45359237, 16.0, "oz", "oz"),
     unit!(Pressure, 0.45359237 * 9.80665, 0.0254 * 0.0254, "psi", "psi"),
     unit!(Pressure, 0.45359237 * 9.80665 * 1e3, 0.0254 * 0.0254, "ksi", "ksi"),
     unit!(Density, 0.45359237, 0.0254 * 0.0254 * 0.0254, "lb_in3", "lb/in^3"),

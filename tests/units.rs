@@ -38,6 +38,7 @@ const EXPECTED: &[(&str, Quantity, f64)] = &[
     ("t", Quantity::Mass, 1000.0),
     ("gr", Quantity::Mass, 6.479_891e-5),
     ("lb", Quantity::Mass, 0.453_592_37),
+    ("oz", Quantity::Mass, 0.028_349_523_125),
     ("deg", Quantity::Angle, 0.017_453_292_519_943_295),
     ("rad", Quantity::Angle, 1.0),
 ];
@@ -75,6 +76,8 @@ fn range_data_in_grains_inches_feet_per_second_and_pounds_read() {
     assert!((parse_quantity("3240 ft/s", Quantity::Velocity).unwrap() - 987.552).abs() < 1e-9);
     assert!((parse_quantity("0.224in", Quantity::Length).unwrap() - 5.6896e-3).abs() < 1e-15);
     assert_eq!(parse_quantity("1lb", Quantity::Mass).unwrap(), 0.453_592_37);
+    // A 2 oz steel sphere: 56.699 g (NIST SP 811: 1 oz = 28.349 523 125 g).
+    assert!((parse_quantity("2oz", Quantity::Mass).unwrap() - 0.056_699_046_25).abs() < 1e-15);
     assert!((parse_quantity("60ksi", Quantity::Pressure).unwrap() - 413.685_437_59e6).abs() < 1.0);
     let (base, unit) = split_column("impact_velocity_ft_s");
     assert_eq!((base, unit.map(|u| u.factor())), ("impact_velocity", Some(0.3048)));
