@@ -25,6 +25,7 @@
 //! rel_tol = 1e-10
 //! ```
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use thiserror::Error;
@@ -90,35 +91,61 @@ pub struct SceneSpec {
     pub solver: Option<String>,
     /// Tolerance.
     pub rel_tol: Option<f64>,
+    /// Where each part came from, by field name (`"mass"`): a scene file's
+    /// section and key, or whatever [`SceneSpec::mark_origins`] was given (a
+    /// flag). An error about a part names it.
+    pub origins: BTreeMap<&'static str, String>,
+}
+
+/// Every field of a scene spec but the origins, for the macros below.
+macro_rules! with_fields {
+    ($m:ident!($($args:tt)*)) => {
+        $m!($($args)* target, density, youngs_modulus, poisson_ratio, yield_stress, mass, diameter, nose,
+            profile, interpolation, friction, speeds, b0, a0, solver, rel_tol)
+    };
 }
 
 macro_rules! merge_fields {
-    ($self:ident, $other:ident, $($f:ident),*) => { $( if $other.$f.is_some() { $self.$f = $other.$f; } )* };
+    ($self:ident, $other:ident, $($f:ident),*) => {
+        $( if $other.$f.is_some() {
+            $self.$f = $other.$f;
+            match $other.origins.remove(stringify!($f)) {
+                Some(o) => { $self.origins.insert(stringify!($f), o); }
+                None => { $self.origins.remove(stringify!($f)); }
+            }
+        } )*
+    };
+}
+
+macro_rules! set_fields {
+    ($self:ident, $out:ident, $($f:ident),*) => { $( if $self.$f.is_some() { $out.push(stringify!($f)); } )* };
 }
 
 impl SceneSpec {
-    /// Fills this spec's fields with `other`'s where `other` has them.
-    pub fn override_with(&mut self, other: SceneSpec) {
-        merge_fields!(
-            self,
-            other,
-            target,
-            density,
-            youngs_modulus,
-            poisson_ratio,
-            yield_stress,
-            mass,
-            diameter,
-            nose,
-            profile,
-            interpolation,
-            friction,
-            speeds,
-            b0,
-            a0,
-            solver,
-            rel_tol
-        );
+    /// Fills this spec's fields with `other`'s where `other` has them, with
+    /// their origins.
+    pub fn override_with(&mut self, mut other: SceneSpec) {
+        with_fields!(merge_fields!(self, other,));
+    }
+
+    /// The names of the fields that are set.
+    pub fn set_fields(&self) -> Vec<&'static str> {
+        let mut out = Vec::new();
+        with_fields!(set_fields!(self, out,));
+        out
+    }
+
+    /// Records `origin(field)` as the origin of every field that is set (for
+    /// example the flag that gave it).
+    pub fn mark_origins(&mut self, origin: impl Fn(&'static str) -> String) {
+        for f in self.set_fields() {
+            self.origins.insert(f, origin(f));
+        }
+    }
+
+    /// The origin of `field` for an error: where it was given, else `part`.
+    fn origin(&self, field: &str, part: &str) -> String {
+        self.origins.get(field).cloned().unwrap_or_else(|| part.to_string())
     }
 
     /// Reads a scene file.
@@ -161,11 +188,25 @@ impl SceneSpec {
                 bases.push((base, key));
             }
             for (key, value) in table {
+                let before = spec.clone();
                 spec.read_key(section, key, value)
                     .map_err(|m| err(format!("{origin} key '{key}'"), m))?;
+                for f in spec.changed_from(&before) {
+                    spec.origins.insert(f, format!("{origin} key '{key}'"));
+                }
             }
         }
         Ok(spec)
+    }
+
+    /// The fields whose values differ from `before`'s.
+    fn changed_from(&self, before: &SceneSpec) -> Vec<&'static str> {
+        macro_rules! changed {
+            ($out:ident, $($f:ident),*) => { $( if self.$f != before.$f { $out.push(stringify!($f)); } )* };
+        }
+        let mut out = Vec::new();
+        with_fields!(changed!(out,));
+        out
     }
 
     fn read_key(&mut self, section: &str, key: &str, value: &toml::Value) -> Result<(), String> {
@@ -285,18 +326,20 @@ impl SceneSpec {
     pub fn build(&self, targets: &TargetLibrary, laws: &LawLibrary) -> Result<Scene, SceneError> {
         let target = match &self.target {
             Some(name) => {
-                let t = targets.get(name).map_err(|e| err("target", e.to_string()))?;
+                let t = targets
+                    .get(name)
+                    .map_err(|e| err(self.origin("target", "target"), e.to_string()))?;
                 t.with_values(
                     self.density.unwrap_or(t.density()),
                     self.youngs_modulus.unwrap_or(t.youngs_modulus()),
                     self.poisson_ratio.unwrap_or(t.poisson_ratio()),
                     self.yield_stress.unwrap_or(t.yield_stress()),
                 )
-                .map_err(|e| err("target", e.to_string()))?
+                .map_err(|e| err(self.target_origin(), e.to_string()))?
             }
             None => match (self.density, self.youngs_modulus, self.poisson_ratio, self.yield_stress) {
                 (Some(d), Some(e), Some(nu), Some(y)) => {
-                    Target::new("custom", d, e, nu, y).map_err(|e| err("target", e.to_string()))?
+                    Target::new("custom", d, e, nu, y).map_err(|e| err(self.target_origin(), e.to_string()))?
                 }
                 _ => {
                     return Err(err(
@@ -330,13 +373,14 @@ impl SceneSpec {
                 })?,
             };
             Nose::Profile(
-                Profile::from_csv(&path, self.interpolation.unwrap_or_default()).map_err(|e| err("nose profile", e))?,
+                Profile::from_csv(&path, self.interpolation.unwrap_or_default())
+                    .map_err(|e| err(self.origin("profile", "nose profile"), e))?,
             )
         } else {
-            Nose::parse(&nose_text, diameter).map_err(|e| err("nose", e))?
+            Nose::parse(&nose_text, diameter).map_err(|e| err(self.origin("nose", "nose"), e))?
         };
         let projectile = Projectile::new(mass, diameter, nose, self.friction.unwrap_or(0.0))
-            .map_err(|e| err("projectile", e.to_string()))?;
+            .map_err(|e| err(self.projectile_origin(), e.to_string()))?;
         let speeds = self.speeds.clone().ok_or_else(|| {
             err(
                 "impact",
@@ -367,12 +411,12 @@ impl SceneSpec {
             }
             None => (
                 laws.resolve(&law_name, Some(target.name()))
-                    .map_err(|e| err("b0", e.to_string()))?,
+                    .map_err(|e| err(self.origin("b0", "b0"), e.to_string()))?,
                 None,
             ),
         };
         let a0 = match (&self.a0, fit_a0) {
-            (Some(text), _) => A0Law::parse(text).map_err(|e| err("a0", e))?,
+            (Some(text), _) => A0Law::parse(text).map_err(|e| err(self.origin("a0", "a0"), e))?,
             (None, Some(a0)) => a0,
             (None, None) => A0Law::Bishop,
         };
@@ -381,13 +425,45 @@ impl SceneSpec {
             .as_deref()
             .unwrap_or("auto")
             .parse()
-            .map_err(|e: String| err("solver", e))?;
+            .map_err(|e: String| err(self.origin("solver", "solver"), e))?;
         let mut scene = Scene::new(target, projectile, speeds, b0, a0);
         scene.solver = solver;
         if let Some(t) = self.rel_tol {
+            if !(t > 0.0 && t < 1.0) {
+                return Err(err(
+                    self.origin("rel_tol", "rel_tol"),
+                    format!("the solver's relative tolerance must be in (0, 1), got {t}"),
+                ));
+            }
             scene.rel_tol = t;
         }
         Ok(scene)
+    }
+
+    /// The origins of the target's parts given, joined: an error in the
+    /// target built from them names each.
+    fn target_origin(&self) -> String {
+        self.joined_origin(
+            &["target", "density", "youngs_modulus", "poisson_ratio", "yield_stress"],
+            "target",
+        )
+    }
+
+    fn projectile_origin(&self) -> String {
+        self.joined_origin(&["mass", "diameter", "nose", "friction"], "projectile")
+    }
+
+    fn joined_origin(&self, fields: &[&str], part: &str) -> String {
+        let given: Vec<&str> = fields
+            .iter()
+            .filter_map(|f| self.origins.get(f))
+            .map(String::as_str)
+            .collect();
+        if given.is_empty() {
+            part.to_string()
+        } else {
+            format!("{part} ({})", given.join(", "))
+        }
     }
 }
 

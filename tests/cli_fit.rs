@@ -97,7 +97,11 @@ fn fit_law_needs_a_target_when_the_data_hold_two() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("choose one with --target"));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--target: the data hold shots on 2 targets (aluminium-1, aluminium-2); name one of them"),
+        "{err}"
+    );
 }
 
 #[test]

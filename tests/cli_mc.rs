@@ -77,3 +77,38 @@ fn bad_distributions_are_clear_errors() {
         String::from_utf8_lossy(&out.stderr).contains("is not normal, lognormal, uniform, truncnormal or triangular")
     );
 }
+
+#[test]
+fn sample_counts_that_cannot_give_a_band_are_refused_before_any_work() {
+    for (extra, expect) in [
+        (
+            vec!["--samples", "0"],
+            "--samples: expected at least 1 sample per speed",
+        ),
+        (vec!["--sobol", "1"], "--sobol: expected at least 2 base samples"),
+        (vec!["--sobol", "0"], "--sobol: expected at least 2 base samples"),
+        (
+            vec!["--percentiles", "0,50"],
+            "--percentiles: 0 is not a percentile strictly between 0 and 100",
+        ),
+    ] {
+        let out = penfit()
+            .args([
+                "mc",
+                "--target",
+                "aluminium-1",
+                "--speeds",
+                "1km/s",
+                "--diameter",
+                "6.4mm",
+            ])
+            .args(["--mass", "normal(3.6g, 0.05g)", "--b0", "quartic", "--quiet"])
+            .args(&extra)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{extra:?}: {err}");
+        assert!(err.contains(expect), "{extra:?}: {err}");
+        assert!(out.stdout.is_empty(), "{extra:?}: printed before refusing");
+    }
+}

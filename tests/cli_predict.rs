@@ -171,17 +171,28 @@ fn bad_input_is_a_clear_error_and_writes_nothing() {
     for (extra, expect) in [
         (
             vec!["--speed", "1km/s", "--b0", "quartic", "--mass=-3g"],
-            "projectile mass m (kg) must be finite and > 0",
+            "--mass: expected a finite, positive mass, got -3g",
         ),
-        (vec!["--speed", "1", "--b0", "quartic"], "no unit"),
-        (vec!["--speed", "1km/s", "--b0", "cubic"], "no b0 law named 'cubic'"),
+        (vec!["--speed", "1", "--b0", "quartic"], "--speeds: '1' has no unit"),
+        (
+            vec!["--speed", "1km/s", "--b0", "cubic"],
+            "--b0: no b0 law named 'cubic'",
+        ),
         (
             vec!["--speed", "1km/s", "--b0", "quartic", "--target", "steel"],
-            "no target named 'steel'",
+            "--target: no target named 'steel'",
         ),
         (
             vec!["--speed", "1km/s", "--b0", "quartic", "--nose", "cone:0deg"],
-            "cone half-angle",
+            "--nose: cone half-angle must be above 0 and at most 90deg, got 0deg",
+        ),
+        (
+            vec!["--speed", "1km/s", "--b0", "quartic", "--rel-tol", "0"],
+            "--rel-tol: the solver's relative tolerance must be in (0, 1), got 0",
+        ),
+        (
+            vec!["--speed", "1km/s", "--b0", "quartic", "--friction=-0.1"],
+            "--friction): friction coefficient mu must be finite and >= 0, got -0.1",
         ),
         (
             vec!["--speed", "1km/s", "--b0", "masri-durban", "--solver", "closed-form"],

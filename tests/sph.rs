@@ -639,9 +639,15 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
     assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
     // Bad input names the flag and what it expected.
     let err = sph_run_al1_refused(&["--speed=-1km/s"], dir.path());
-    assert!(err.contains("impact speed (m/s)"), "{err}");
+    assert!(
+        err.contains("--speed: expected a finite, positive velocity, got -1km/s"),
+        "{err}"
+    );
     let err = sph_run_al1_refused(&["--speed", "1km/s", "--alpha=-0.5"], dir.path());
-    assert!(err.contains("artificial viscosity alpha"), "{err}");
+    assert!(
+        err.contains("--alpha: artificial viscosity alpha -0.5: expected a finite value >= 0"),
+        "{err}"
+    );
     assert!(!dir.path().join("x_shots.csv").exists());
     // A target of the user's own with no shock constants needs them as flags.
     let targets = dir.path().join("mine.csv");
@@ -673,7 +679,12 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
     let fresh = tempfile::tempdir().unwrap();
     let err = sph_run_al1_refused(&["--speed", "1km/s", "--tension-cutoff=-1GPa"], fresh.path());
     assert!(
-        err.contains("tension cutoff") && err.contains("positive pressure"),
+        err.contains("--tension-cutoff: expected a finite, positive pressure, got -1GPa"),
+        "{err}"
+    );
+    let err = sph_run_al1_refused(&["--speed", "1km/s", "--spacing=-1mm"], fresh.path());
+    assert!(
+        err.contains("--spacing: expected a finite, positive length, got -1mm"),
         "{err}"
     );
     assert_eq!(std::fs::read_dir(fresh.path()).unwrap().count(), 0, "nothing written");
@@ -685,8 +696,17 @@ fn sph_run_writes_a_shot_the_loader_and_the_fit_accept() {
     for (flag, value, want) in [
         ("--nose", "cone:95deg", "half-angle"),
         ("--nose", profile.to_str().unwrap(), "profile nose cannot be written"),
-        ("--acceleration-correction", "2", "acceleration correction"),
-        ("--density-diffusion", "1.5", "density diffusion delta"),
+        (
+            "--acceleration-correction",
+            "2",
+            "--acceleration-correction: acceleration correction 2",
+        ),
+        (
+            "--density-diffusion",
+            "1.5",
+            "--density-diffusion: density diffusion delta 1.5",
+        ),
+        ("--cfl", "0", "--cfl: CFL number 0: expected a value in (0, 1]"),
     ] {
         let err = sph_run_al1_refused(&["--speed", "1km/s", flag, value], dir.path());
         assert!(err.contains(want), "{flag} {value}: {err}");

@@ -55,7 +55,7 @@ pub fn refit(
         (None, []) => return Err("the data hold no shots".into()),
         (None, many) => {
             return Err(format!(
-                "the data hold shots on {} targets ({}); choose one with --target",
+                "the data hold shots on {} targets ({}); name one of them",
                 many.len(),
                 many.join(", ")
             ))

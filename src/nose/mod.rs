@@ -121,8 +121,12 @@ impl Nose {
             "flat" => Ok(Nose::Flat(Flat)),
             "hemisphere" | "hemispherical" | "spherical" => Ok(Nose::Hemisphere(Hemisphere)),
             "cone" | "conical" => {
-                let angle = crate::units::parse_quantity(need("a half-angle")?, crate::units::Quantity::Angle)?;
-                Cone::new(angle).map(Nose::Cone).map_err(param)
+                let text = need("a half-angle")?;
+                let angle = crate::units::parse_quantity(text, crate::units::Quantity::Angle)?;
+                // Said in the unit given: "got 100deg", not its radians.
+                Cone::new(angle)
+                    .map(Nose::Cone)
+                    .map_err(|_| format!("cone half-angle must be above 0 and at most 90deg, got {}", text.trim()))
             }
             "ogive" | "ogival" => {
                 let a = need("a calibre-radius-head")?;

@@ -42,6 +42,20 @@ pub enum SphError {
     /// A parameter outside its domain; the message names it, its value and unit.
     #[error("{0}")]
     Parameter(String),
+    /// A numerical setting outside its domain: `field` is the setting's name
+    /// in [`solid::Settings`] (`"alpha"`), so a caller can name where it came
+    /// from.
+    #[error("{what} {value}: expected {expected}")]
+    Setting {
+        /// The field of the settings.
+        field: &'static str,
+        /// What it is, in words.
+        what: &'static str,
+        /// The value given.
+        value: f64,
+        /// Its domain, and the usual values.
+        expected: &'static str,
+    },
     /// The integration broke down (a state stopped being finite).
     #[error("SPH run unstable: {0}")]
     Unstable(String),

@@ -81,7 +81,7 @@ pub fn depth_observations(data: &Dataset, target: Option<&str>, a0: A0Law) -> Re
         .filter(|s| target.is_none_or(|t| s.target.name().eq_ignore_ascii_case(t)))
         .collect();
     if shots.is_empty() {
-        bail!("no shot in the data is on target '{}'", target.unwrap_or("?"));
+        bail!("--target: no shot in the data is on target '{}'", target.unwrap_or("?"));
     }
     let options = ShotFitOptions {
         a0,
@@ -389,7 +389,7 @@ fn law(args: &LawArgs, data: &Dataset) -> Result<(Refit, String, Option<PathBuf>
     }
     let opts = options(&args.common)?;
     let forms = forms(args)?;
-    let r = refit(data, args.target.as_deref(), &opts, &forms).map_err(anyhow::Error::msg)?;
+    let r = refit(data, args.target.as_deref(), &opts, &forms).map_err(|e| anyhow::anyhow!("--target: {e}"))?;
     let (depth_opts, rule) = depth_options(&args.depth, opts.level, SelectionRule::DEFAULT)?;
     let shots: Vec<_> = data
         .shots

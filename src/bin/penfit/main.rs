@@ -12,7 +12,7 @@ mod validate;
 
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 /// Fit, check and propagate rigid-projectile penetration models (Shaw 2012).
 #[derive(Parser)]
@@ -73,7 +73,13 @@ fn main() -> ExitCode {
         libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
         libc::mallopt(libc::M_TRIM_THRESHOLD, 1 << 30);
     }
-    let cli = Cli::parse();
+    let cli = match with_negative_numbers(Cli::command())
+        .try_get_matches()
+        .and_then(|m| Cli::from_arg_matches(&m))
+    {
+        Ok(cli) => cli,
+        Err(e) => e.exit(),
+    };
     let result = match cli.command {
         Command::Predict(args) => predict::run(args).map(|()| 0),
         Command::Data(command) => data::run(command),
@@ -104,4 +110,19 @@ pub(crate) fn write_error(e: penfit::io::WriteError) -> anyhow::Error {
         Some(path) => anyhow::anyhow!("{} exists; pass --force to replace it", path.display()),
         None => anyhow::Error::new(e),
     }
+}
+
+/// Every option that takes a value accepts a negative number after a space
+/// (`--friction -0.1`), so such a value reaches penfit's own check, which names
+/// the flag and the range expected, instead of clap's "unexpected argument".
+fn with_negative_numbers(command: clap::Command) -> clap::Command {
+    command
+        .mut_args(|a| {
+            if a.get_action().takes_values() && !a.is_positional() {
+                a.allow_negative_numbers(true)
+            } else {
+                a
+            }
+        })
+        .mut_subcommands(with_negative_numbers)
 }

@@ -240,6 +240,21 @@ pub fn print(r: &McResult, json_out: bool) {
 }
 
 pub fn run(args: Args) -> Result<()> {
+    if args.samples == 0 {
+        bail!(
+            "--samples: expected at least 1 sample per speed (the count is rounded up to a multiple of {})",
+            penfit::mc::CHUNK
+        );
+    }
+    if let Some(p) = args.percentiles.iter().find(|p| !(**p > 0.0 && **p < 100.0)) {
+        bail!("--percentiles: {p} is not a percentile strictly between 0 and 100");
+    }
+    if let Some(n) = args.sobol {
+        if n < 2 {
+            bail!("--sobol: expected at least 2 base samples (a few thousand for two digits), got {n}");
+        }
+        penfit::mc::sobol_memory(n).map_err(|e| anyhow!("--sobol: {e}"))?;
+    }
     let (inputs, options) = build(&args)?;
     let bar = crate::progress::progress_bar("Monte Carlo", args.quiet || args.json);
     let bar = move |done: usize, total: usize| bar(done as f64, total as f64);

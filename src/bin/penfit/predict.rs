@@ -88,10 +88,19 @@ pub struct Args {
     json: bool,
 }
 
+/// The value of `--flag` in SI, checked in the unit it was given in: every
+/// quantity here is positive, and a yield stress may be zero.
 fn quantity(flag: &str, text: &Option<String>, q: Quantity) -> Result<Option<f64>> {
-    text.as_deref()
-        .map(|t| parse_quantity(t, q).map_err(|e| anyhow::anyhow!("--{flag}: {e}")))
-        .transpose()
+    let Some(t) = text.as_deref() else {
+        return Ok(None);
+    };
+    let v = parse_quantity(t, q).map_err(|e| anyhow::anyhow!("--{flag}: {e}"))?;
+    let zero_ok = flag == "yield-stress";
+    if !v.is_finite() || v < 0.0 || (v == 0.0 && !zero_ok) {
+        let want = if zero_ok { "zero or positive" } else { "positive" };
+        anyhow::bail!("--{flag}: expected a finite, {want} {q}, got {}", t.trim());
+    }
+    Ok(Some(v))
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -179,7 +188,14 @@ fn scene_of(args: &Args) -> Result<(PreparedScene, Option<PathBuf>)> {
         a0: args.a0.clone(),
         solver: args.solver.clone(),
         rel_tol: args.rel_tol,
+        origins: Default::default(),
     };
+    let mut flags = flags;
+    flags.mark_origins(|field| match field {
+        "speeds" => "--speeds".to_string(),
+        "interpolation" => "--spline".to_string(),
+        f => format!("--{}", f.replace('_', "-")),
+    });
     spec.override_with(flags);
     let saved_fit = spec
         .b0

@@ -22,6 +22,9 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<()> {
+    if args.samples == 0 {
+        anyhow::bail!("--samples: expected at least 1 Monte Carlo sample per speed");
+    }
     let start = std::time::Instant::now();
     let options = ReportOptions {
         data_dir: args.data.clone(),

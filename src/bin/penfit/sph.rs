@@ -200,8 +200,14 @@ pub struct SceneArgs {
     quiet: bool,
 }
 
+/// The value of `--flag` in SI, checked in the unit it was given in: every
+/// quantity of an SPH shot is positive.
 fn quantity(flag: &str, text: &str, q: Quantity) -> Result<f64> {
-    parse_quantity(text, q).map_err(|e| anyhow::anyhow!("--{flag}: {e}"))
+    let v = parse_quantity(text, q).map_err(|e| anyhow::anyhow!("--{flag}: {e}"))?;
+    if !(v.is_finite() && v > 0.0) {
+        bail!("--{flag}: expected a finite, positive {q}, got {}", text.trim());
+    }
+    Ok(v)
 }
 
 pub fn run(command: Command) -> Result<()> {
@@ -320,7 +326,11 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
         Some("none") => scene.material.tension_cutoff = f64::INFINITY,
         Some(t) => scene.material.tension_cutoff = quantity("tension-cutoff", t, Quantity::Pressure)?,
     }
-    scene.validate()?;
+    // A numerical setting's error names the flag that set it.
+    scene.validate().map_err(|e| match &e {
+        penfit::sph::SphError::Setting { field, .. } => anyhow::anyhow!("--{}: {e}", field.replace('_', "-")),
+        _ => anyhow::Error::new(e),
+    })?;
     let threads = a.threads.unwrap_or_else(penfit::threads::available);
     // Refuse to overwrite before spending the run's time.
     if std::fs::metadata(&a.out).is_ok_and(|m| !m.is_dir()) {

@@ -20,14 +20,20 @@ pub fn sobol_memory(n: usize) -> Result<(), crate::error::MemoryError> {
 /// coefficients held at their fitted values), from `n` base samples.
 ///
 /// # Errors
-/// A message if the law cannot be prepared or a draw falls outside the model's
-/// domain (the indices would then be meaningless).
+/// A message if `n` is below 2 (an index and its error need two samples),
+/// the law cannot be prepared or a draw falls outside the model's domain
+/// (the indices would then be meaningless).
 pub fn sobol_depth(
     inputs: &McInputs,
     v: f64,
     n: usize,
     seed: u64,
 ) -> Result<Vec<(&'static str, crate::mc::SobolIndex)>, String> {
+    if n < 2 {
+        return Err(format!(
+            "Sobol indices from {n} base sample(s): at least 2 are needed for an index and its error (a few thousand for two digits)"
+        ));
+    }
     sobol_memory(n).map_err(|e| e.to_string())?;
     let prep = prepare(inputs)?;
     let dists = inputs.dists();

@@ -60,40 +60,61 @@ impl Settings {
     /// Checks the Courant number and the viscosity's coefficients.
     ///
     /// # Errors
-    /// [`SphError::Parameter`] naming the bad one and its domain.
+    /// [`SphError::Setting`] naming the bad one and its domain.
     pub fn validate(&self) -> Result<(), SphError> {
-        if !(self.cfl > 0.0 && self.cfl <= 1.0) {
-            return Err(SphError::Parameter(format!(
-                "CFL number {}: expected a value in (0, 1]",
-                self.cfl
-            )));
+        let checks: [(&'static str, &'static str, f64, bool, &'static str); 6] = [
+            (
+                "cfl",
+                "CFL number",
+                self.cfl,
+                self.cfl > 0.0 && self.cfl <= 1.0,
+                "a value in (0, 1]",
+            ),
+            (
+                "alpha",
+                "artificial viscosity alpha",
+                self.alpha,
+                self.alpha >= 0.0 && self.alpha.is_finite(),
+                "a finite value >= 0",
+            ),
+            (
+                "beta",
+                "artificial viscosity beta",
+                self.beta,
+                self.beta >= 0.0 && self.beta.is_finite(),
+                "a finite value >= 0",
+            ),
+            (
+                "artificial_stress",
+                "artificial stress coefficient",
+                self.artificial_stress,
+                self.artificial_stress >= 0.0 && self.artificial_stress.is_finite(),
+                "a finite value >= 0 (0 for none; Gray et al. use 0.3)",
+            ),
+            (
+                "density_diffusion",
+                "density diffusion delta",
+                self.density_diffusion,
+                (0.0..=1.0).contains(&self.density_diffusion),
+                "a value in [0, 1] (0 for none; 0.1 is usual)",
+            ),
+            (
+                "acceleration_correction",
+                "acceleration correction",
+                self.acceleration_correction,
+                (0.0..=1.0).contains(&self.acceleration_correction),
+                "a fraction in [0, 1] (0 for none, 1 for Shaw and Reid's full correction)",
+            ),
+        ];
+        match checks.into_iter().find(|c| !c.3) {
+            Some((field, what, value, _, expected)) => Err(SphError::Setting {
+                field,
+                what,
+                value,
+                expected,
+            }),
+            None => Ok(()),
         }
-        for (what, v) in [("alpha", self.alpha), ("beta", self.beta)] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(SphError::Parameter(format!(
-                    "artificial viscosity {what} = {v}: expected a finite value >= 0"
-                )));
-            }
-        }
-        if !(self.artificial_stress.is_finite() && self.artificial_stress >= 0.0) {
-            return Err(SphError::Parameter(format!(
-                "artificial stress coefficient {}: expected a finite value >= 0 (0 for none; Gray et al. use 0.3)",
-                self.artificial_stress
-            )));
-        }
-        if !(0.0..=1.0).contains(&self.density_diffusion) {
-            return Err(SphError::Parameter(format!(
-                "density diffusion delta {}: expected a value in [0, 1] (0 for none; 0.1 is usual)",
-                self.density_diffusion
-            )));
-        }
-        if !(0.0..=1.0).contains(&self.acceleration_correction) {
-            return Err(SphError::Parameter(format!(
-                "acceleration correction {}: expected a fraction in [0, 1] (0 for none, 1 for Shaw and Reid's full correction)",
-                self.acceleration_correction
-            )));
-        }
-        Ok(())
     }
 }
 

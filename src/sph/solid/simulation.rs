@@ -49,7 +49,7 @@ impl Simulation {
     /// For particles of spacing dx (m) with smoothing length h = 1.3 dx.
     ///
     /// # Errors
-    /// [`SphError::Parameter`] for a bad material, spacing or setting, or
+    /// [`SphError::Parameter`] for a bad material or spacing, [`SphError::Setting`] for a bad setting, or
     /// particles whose arrays differ in length or hold non-finite values.
     pub fn new(particles: Particles, dx: f64, material: Material, settings: Settings) -> Result<Self, SphError> {
         material.validate()?;
