@@ -60,7 +60,7 @@ fn every_bad_file_reports_its_exact_problem() {
         (
             &["tests/data/bad/unknown_unit.csv"],
             "unknown_unit.csv",
-            ": row 1, column 'mass_oz': unknown unit 'oz' for mass; expected one of: g, mg, kg, t, gr, lb",
+            ": row 1, column 'mass_slug': unknown unit 'slug' for mass; expected one of: g, mg, kg, t, gr, lb, oz",
         ),
         (
             &["tests/data/bad/no_unit.csv"],
