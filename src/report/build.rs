@@ -103,8 +103,11 @@ pub fn build(options: &ReportOptions) -> Result<(Report, Vec<FileInfo>), String>
         .sections
         .push(sections::comparison::section(&sph, &exp, &bounded_laws));
     report.sections.push(sections::speed::section(&sph)?);
-    report
-        .sections
-        .push(sections::provenance::section(&files, options, notes));
+    report.sections.push(sections::provenance::section(
+        &files,
+        options.seed,
+        options.samples,
+        notes,
+    ));
     Ok((report, files))
 }

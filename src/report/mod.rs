@@ -6,14 +6,18 @@
 //! Markdown with the same content.
 
 mod build;
+pub mod config;
 mod crater;
 mod figures;
 mod sections;
 pub mod svg;
+mod user;
 mod write;
 
 pub use build::{build, ReportOptions};
+pub use config::ReportConfig;
 pub use crater::crater_chart;
+pub use user::build_for_data;
 pub use write::{to_html, to_markdown};
 
 /// A table of text cells.

@@ -1,12 +1,28 @@
-//! `penfit report`: the whole chain on the shipped data, as HTML and Markdown.
+//! `penfit report`: the whole chain, as HTML and Markdown, on the shipped
+//! data or on the user's own files.
 
 use std::path::PathBuf;
 
-use anyhow::{anyhow, Result};
-use penfit::report::{build, to_html, to_markdown, ReportOptions};
+use anyhow::{anyhow, bail, Result};
+use penfit::report::{build, build_for_data, to_html, to_markdown, Report, ReportConfig, ReportOptions};
 
 #[derive(clap::Args)]
+#[command(
+    after_help = "Without FILES, the report on the shipped data (--data). With FILES (shots and history tables, \
+CSV or Parquet), the same report on them: per-shot b0, the law forms calibrated on final depths, \
+confidence and prediction bands on Lf, depth-time fits, held-out coverage, speed against error and \
+provenance, written to OUT/TARGET-report.html and .md. The config (TOML, units in the key names) \
+names the band projectiles and speeds, the samples and the seed; see docs/cli.md."
+)]
 pub struct Args {
+    /// Shot and history tables of your own (CSV or Parquet).
+    files: Vec<PathBuf>,
+    /// The target to report on (needed when the files hold several).
+    #[arg(long)]
+    target: Option<String>,
+    /// Report config (TOML): band projectiles, speeds, samples, seed.
+    #[arg(long)]
+    config: Option<PathBuf>,
     /// Folder of the shipped data.
     #[arg(long, default_value = "data")]
     data: PathBuf,
@@ -26,12 +42,19 @@ pub fn run(args: Args) -> Result<()> {
         anyhow::bail!("--samples: expected at least 1 Monte Carlo sample per speed");
     }
     let start = std::time::Instant::now();
-    let options = ReportOptions {
-        data_dir: args.data.clone(),
-        seed: args.seed,
-        samples: args.samples,
+    let (report, stem) = if args.files.is_empty() {
+        if args.target.is_some() || args.config.is_some() {
+            bail!("--target and --config are for a report on your own FILES; the shipped-data report takes neither");
+        }
+        let options = ReportOptions {
+            data_dir: args.data.clone(),
+            seed: args.seed,
+            samples: args.samples,
+        };
+        (build(&options).map_err(|e| anyhow!("{e}"))?.0, "penfit".to_string())
+    } else {
+        user_report(&args)?
     };
-    let (report, _) = build(&options).map_err(|e| anyhow!("{e}"))?;
     // Everything is built before anything is written; each file is written atomically.
     let html = to_html(&report);
     let (md, plots) = to_markdown(&report);
@@ -40,8 +63,8 @@ pub fn run(args: Args) -> Result<()> {
     for (name, svg) in &plots {
         penfit::io::atomic_write(&plot_dir.join(name), svg.as_bytes(), true).map_err(crate::write_error)?;
     }
-    let html_path = args.out.join("penfit-report.html");
-    let md_path = args.out.join("penfit-report.md");
+    let html_path = args.out.join(format!("{stem}-report.html"));
+    let md_path = args.out.join(format!("{stem}-report.md"));
     penfit::io::atomic_write(&md_path, md.as_bytes(), true).map_err(crate::write_error)?;
     penfit::io::atomic_write(&html_path, html.as_bytes(), true).map_err(crate::write_error)?;
     for s in &report.sections {
@@ -59,4 +82,30 @@ pub fn run(args: Args) -> Result<()> {
         start.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+/// The report on the user's FILES, and the stem of its file names (the
+/// target). The config's samples and seed give way to the flags when those
+/// differ from their defaults.
+fn user_report(args: &Args) -> Result<(Report, String)> {
+    let mut config = match &args.config {
+        Some(p) => ReportConfig::from_file(p).map_err(|e| anyhow!("--config: {e}"))?,
+        None => ReportConfig::default(),
+    };
+    let defaults = ReportOptions::default();
+    if args.samples != defaults.samples {
+        config.samples = args.samples;
+    }
+    if args.seed != defaults.seed {
+        config.seed = args.seed;
+    }
+    let (report, _, target) = build_for_data(&args.files, args.target.as_deref(), &config).map_err(|e| {
+        if e.starts_with("no shot in the data is on target") || e.contains("targets (") {
+            anyhow!("--target: {e}")
+        } else {
+            anyhow!("{e}")
+        }
+    })?;
+    penfit::io::check_file_stem("the target's name", &target).map_err(crate::write_error)?;
+    Ok((report, target))
 }

@@ -12,7 +12,7 @@ use crate::report::{Section, Table};
 use crate::scene::{PreparedScene, Scene};
 
 /// The summary row of one validation.
-fn summary_row(label: &str, v: &Validation) -> Vec<String> {
+pub(crate) fn summary_row(label: &str, v: &Validation) -> Vec<String> {
     let mut row = vec![label.to_string(), v.n.to_string()];
     for level in LEVELS {
         let c = v.coverage.get(&format!("{level}")).copied().unwrap_or(f64::NAN);
@@ -28,7 +28,7 @@ fn summary_row(label: &str, v: &Validation) -> Vec<String> {
 }
 
 /// The PIT histogram as a step line: flat at 1 when the bands are calibrated.
-fn pit_chart(v: &Validation) -> Chart {
+pub(crate) fn pit_chart(v: &Validation) -> Chart {
     let bins = v.pit_histogram.len().max(1) as f64;
     let expected = v.n as f64 / bins;
     let mut steps = Vec::new();
@@ -188,7 +188,7 @@ pub fn section(exp: &Dataset) -> Result<Section, String> {
 
 /// The forms calibrated on final depths: model error, scores and weight (from
 /// the selection rule's cross-validation); the chosen one marked.
-pub(super) fn forms_table(cal: &crate::fit::Calibration) -> Table {
+pub(crate) fn forms_table(cal: &crate::fit::Calibration) -> Table {
     let mut t = Table {
         header: [
             "form",

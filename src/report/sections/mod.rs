@@ -8,3 +8,7 @@ pub(crate) mod new_target;
 pub(crate) mod provenance;
 pub(crate) mod speed;
 pub(crate) mod sph_target;
+pub(crate) mod user_bands;
+pub(crate) mod user_coverage;
+pub(crate) mod user_histories;
+pub(crate) mod user_laws;

@@ -2,11 +2,11 @@
 //! samples, every data file read with its SHA-256, and the runs' notes.
 
 use crate::data::FileInfo;
-use crate::report::{ReportOptions, Section, Table};
+use crate::report::{Section, Table};
 
-/// The provenance of a report built from `files` with `options`, followed
-/// by `notes`.
-pub(crate) fn section(files: &[FileInfo], options: &ReportOptions, notes: Vec<String>) -> Section {
+/// The provenance of a report built from `files` with Monte Carlo `seed`
+/// and `samples` per speed, followed by `notes`.
+pub(crate) fn section(files: &[FileInfo], seed: u64, samples: usize, notes: Vec<String>) -> Section {
     let mut prov = Table {
         header: ["file", "SHA-256"].map(String::from).to_vec(),
         rows: vec![],
@@ -17,8 +17,8 @@ pub(crate) fn section(files: &[FileInfo], options: &ReportOptions, notes: Vec<St
     let mut text = vec![format!(
         "penfit {}; Monte Carlo seed {}; {} samples per speed.",
         env!("CARGO_PKG_VERSION"),
-        options.seed,
-        options.samples
+        seed,
+        samples
     )];
     text.extend(notes);
     Section {

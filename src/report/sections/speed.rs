@@ -146,7 +146,7 @@ pub(crate) fn section(sph: &Dataset) -> Result<Section, String> {
             .collect::<Vec<_>>()
     };
     let speed_chart = Chart {
-        title: "Speed against error (Lf, aluminium-1, 1.5 km/s)".into(),
+        title: format!("Speed against error (Lf, {}, 1.5 km/s)", scene.scene().target.name()),
         x_label: "relative error of Lf".into(),
         y_label: "time per call (s)".into(),
         log_x: true,

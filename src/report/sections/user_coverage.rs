@@ -1,0 +1,72 @@
+//! A report on the user's data: coverage of the prediction bands on shots
+//! the fit did not see, holding out one nose, and one shot, at a time.
+
+use crate::fit::validate::LEVELS;
+use crate::fit::validate::{validate, GroupBy, Validation};
+use crate::fit::{DepthLawOptions, DepthObservation, DEFAULT_FORMS};
+use crate::report::sections::calibration::{pit_chart, summary_row};
+use crate::report::{Section, Table};
+
+/// The coverage section for `obs`; `files` is the data's files as a
+/// command line gives them (for the reproduction command).
+pub(crate) fn section(obs: &[DepthObservation], files: &str) -> Section {
+    let heading = "Coverage on shots the fit did not see".to_string();
+    let mut noses: Vec<&str> = obs.iter().map(|o| o.nose.as_str()).collect();
+    noses.sort_unstable();
+    noses.dedup();
+    let mut runs: Vec<(&str, GroupBy, Validation)> = Vec::new();
+    let mut text = Vec::new();
+    let options = DepthLawOptions::default();
+    for (label, by, enough) in [
+        ("one nose at a time", GroupBy::Nose, noses.len() >= 2),
+        ("one shot at a time", GroupBy::Shot, obs.len() >= 4),
+    ] {
+        if !enough {
+            continue;
+        }
+        match validate(obs, by, &DEFAULT_FORMS, &options, by.matching_rule()) {
+            Ok(v) => runs.push((label, by, v)),
+            Err(e) => text.push(format!("Held out {label}: {e}.")),
+        }
+    }
+    if runs.is_empty() && text.is_empty() {
+        text.push(format!(
+            "Not made: holding shots out needs two noses or four shots with final depths, and these data hold {} nose(s) and {} shot(s).",
+            noses.len(),
+            obs.len()
+        ));
+    }
+    let mut header = vec!["held out".to_string(), "shots".to_string()];
+    header.extend(LEVELS.iter().map(|l| format!("inside {:.0}% band", 100.0 * l)));
+    header.extend(
+        [
+            "median half-width (95%)",
+            "interval score (mm)",
+            "bias (mm)",
+            "RMSE (mm)",
+        ]
+        .map(String::from),
+    );
+    let mut summary = Table { header, rows: vec![] };
+    let mut plots = Vec::new();
+    for (label, by, v) in &runs {
+        let inside = (v.coverage.get("0.95").copied().unwrap_or(0.0) * v.n as f64).round();
+        text.push(format!(
+            "Held out {label}: the law (six forms, chosen by the rule that matches the grouping) and its model error are calibrated on the other shots, and each held-out shot is predicted with its 95% prediction band: {inside} of {} fall inside, with a median half-width of {:.1}% of the depth. Reproduce with `penfit validate {files} --by {}`.",
+            v.n,
+            100.0 * v.median_relative_half_width,
+            by.label()
+        ));
+        summary.rows.push(summary_row(label, v));
+        plots.push((format!("pit-by-{}", by.label()), pit_chart(v).render()));
+    }
+    if !runs.is_empty() {
+        text.push("The PIT histogram is flat when the bands are calibrated; a U shape means bands too narrow, a hump bands too wide.".into());
+    }
+    Section {
+        heading,
+        text,
+        plots,
+        tables: if summary.rows.is_empty() { vec![] } else { vec![summary] },
+    }
+}

@@ -1,0 +1,116 @@
+//! The report on the user's own data: the same page as the shipped-data
+//! report, for any shots and histories. The data decide which sections
+//! appear; a section that cannot be made says why in one line.
+
+use std::path::PathBuf;
+
+use super::config::ReportConfig;
+use super::sections::{provenance, speed, user_bands, user_coverage, user_histories, user_laws};
+use super::Report;
+use crate::cavity::A0Law;
+use crate::data::{load, Dataset, FileInfo, LoadOptions, Shot};
+use crate::fit::artifact::Artifact;
+use crate::fit::{calibrate, observations, refit, DepthLawOptions, SelectionRule, ShotFitOptions, DEFAULT_FORMS};
+
+/// Builds the report on the shots of `target` in `paths` (the only target
+/// in the data when None). Returns it with the files read and the target's
+/// name as the data spell it.
+///
+/// # Errors
+/// A message when the files do not load (every problem, with file, row and
+/// column), the target is not in them, or a step of the chain fails.
+pub fn build_for_data(
+    paths: &[PathBuf],
+    target: Option<&str>,
+    config: &ReportConfig,
+) -> Result<(Report, Vec<FileInfo>, String), String> {
+    let (set, problems) = load(paths, &LoadOptions::default())
+        .map_err(|p| p.iter().map(|x| x.to_string()).collect::<Vec<_>>().join("\n"))?;
+    let target = pick_target(&set, target)?;
+    let shots: Vec<&Shot> = set
+        .shots
+        .iter()
+        .filter(|s| s.target.name().eq_ignore_ascii_case(&target))
+        .collect();
+    let options = ShotFitOptions::default();
+    let r = refit(&set, Some(&target), &options, &DEFAULT_FORMS)?;
+    let (obs, skipped) = observations(&shots, &r.shots, A0Law::Bishop);
+    let cal = calibrate(
+        &obs,
+        &DEFAULT_FORMS,
+        &DepthLawOptions::default(),
+        SelectionRule::DEFAULT,
+    );
+    let artifact = match cal.best() {
+        Some(fit) => Some(Artifact::calibrated(
+            &format!("{target}-report"),
+            &r,
+            &cal,
+            fit,
+            A0Law::Bishop,
+            "bishop",
+            &set.files,
+        )?),
+        None => None,
+    };
+    let files_arg = paths
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect::<Vec<_>>()
+        .join(" ");
+    let one = Dataset {
+        shots: vec![shots[0].clone()],
+        files: vec![],
+    };
+    let mut notes: Vec<String> = problems.iter().map(|p| p.to_string()).collect();
+    notes.extend(
+        skipped
+            .iter()
+            .map(|(id, why)| format!("shot '{id}' has no final depth for the calibration: {why}")),
+    );
+    let mut report = Report {
+        title: format!("penfit report: {target}, b0 refit, bands and model comparison"),
+        sections: vec![
+            user_laws::data_section(&set, &shots, &target),
+            user_laws::b0_section(&r, &cal, &target),
+            user_bands::section(artifact.as_ref(), &cal, &shots, &obs, config)?,
+            user_histories::section(&r, &shots, &options)?,
+            user_coverage::section(&obs, &files_arg),
+            speed::section(&one)?,
+            provenance::section(&set.files, config.seed, config.samples, notes),
+        ],
+    };
+    // The plots go beside the shipped report's, so each name carries the target.
+    for s in &mut report.sections {
+        for (stem, _) in &mut s.plots {
+            *stem = format!("{target}-{stem}");
+        }
+    }
+    Ok((report, set.files, target))
+}
+
+/// The target named (as the data spell it), or the data's only one.
+fn pick_target(set: &Dataset, target: Option<&str>) -> Result<String, String> {
+    let mut names: Vec<&str> = set.shots.iter().map(|s| s.target.name()).collect();
+    names.sort_unstable();
+    names.dedup();
+    match (target, names.as_slice()) {
+        (Some(t), _) => names
+            .iter()
+            .find(|n| n.eq_ignore_ascii_case(t))
+            .map(|n| n.to_string())
+            .ok_or_else(|| {
+                format!(
+                    "no shot in the data is on target '{t}' (targets present: {})",
+                    names.join(", ")
+                )
+            }),
+        (None, [one]) => Ok(one.to_string()),
+        (None, []) => Err("the data hold no shots".into()),
+        (None, many) => Err(format!(
+            "the data hold shots on {} targets ({}); name one of them",
+            many.len(),
+            many.join(", ")
+        )),
+    }
+}
