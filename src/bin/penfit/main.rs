@@ -38,7 +38,7 @@ enum Command {
     /// Monte Carlo bands of Lf and tf over a grid of speeds: prediction (the next shot) or confidence (the mean law).
     #[command(args_override_self = true)]
     Mc(mc::Args),
-    /// The main job: refit, choose the law, Monte Carlo, report (HTML and Markdown) on the shipped data.
+    /// The main job: refit, choose the law, Monte Carlo, report (HTML and Markdown) on the shipped data or on your own files.
     Report(report::Args),
     /// Leave-one-group-out validation: coverage, PIT, interval score, bias and RMSE of held-out shots.
     Validate(validate::Args),
