@@ -113,3 +113,15 @@ fn the_data_formats_page_names_every_column_and_unit() {
         );
     }
 }
+
+#[test]
+fn the_readme_library_example_is_the_example_ci_builds() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let example = std::fs::read_to_string(root.join("examples/library.rs")).unwrap();
+    let body = example[example.find("fn main()").expect("a main")..].trim_end();
+    assert!(
+        readme.contains(&format!("```rust\n{body}\n```")),
+        "README.md's library example differs from examples/library.rs"
+    );
+}
