@@ -195,6 +195,28 @@ fn every_bad_file_reports_its_exact_problem() {
             "time_not_increasing.csv",
             ": a history table needs a shots table",
         ),
+        // An empty cell in a column the shot needs is an error of its own,
+        // each in its row: the row is not dropped silently.
+        (
+            &["tests/data/bad/empty_cells.csv"],
+            "empty_cells.csv",
+            ": row 2, column 'mass_g': missing the mass",
+        ),
+        (
+            &["tests/data/bad/empty_cells.csv"],
+            "empty_cells.csv",
+            ": row 3, column 'source': missing: expected sph, experiment or synthetic",
+        ),
+        (
+            &["tests/data/bad/empty_cells.csv"],
+            "empty_cells.csv",
+            ": row 4, column 'nose': missing: expected flat, hemisphere",
+        ),
+        (
+            &["tests/data/bad/empty_cells.csv"],
+            "empty_cells.csv",
+            ": row 5, column 'shot_id': missing: every shot needs an id",
+        ),
     ];
     assert!(cases.len() >= 15);
     for (files, culprit, expected) in cases {
