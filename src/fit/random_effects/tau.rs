@@ -164,7 +164,7 @@ pub(super) fn brent(profile: Profile<'_>, lo: f64, hi: f64) -> Result<(f64, f64)
 /// chi-square(1) quantile. The lower end is 0 when tau = 0 lies inside.
 ///
 /// # Errors
-/// As [`fit_random_effects`].
+/// As [`super::fit_random_effects`].
 pub fn tau_interval(
     model: &dyn MeanModel,
     obs: &Observations,

@@ -7,7 +7,7 @@ use super::{particles::*, rates::*, simulation::*};
 /// ghosts of the particles beneath its nose: they push back when compressed,
 /// let go when the material moves away (no sticking), and keep particles from
 /// passing the surface. No friction. The nose is a flat face unless the
-/// simulation has a [`NoseSurface`]; then `face` is the height of its tip.
+/// simulation has a [`NoseSurface`](crate::sph::nose_surface::NoseSurface); then `face` is the height of its tip.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Punch {
     /// Mass (kg).

@@ -14,7 +14,7 @@
 //! de_i/dt   = -1/2 sum_j m_j (v_i - v_j) . T_ij grad_i W_ij
 //! ```
 //!
-//! sigma = -p I + S with p from the [`Eos`] and S from [`strength::update`]
+//! sigma = -p I + S with p from the [`Eos`](crate::sph::eos::Eos) and S from [`strength::update`](crate::sph::strength::update)
 //! (Jaumann rate, radial return). Pi_ij is Monaghan's artificial viscosity
 //! (alpha, beta); R is the artificial stress of Gray, Monaghan and Swift
 //! (2001) that keeps tensile regions from clumping (f_ij = W(r)/W(dx)). The
