@@ -77,4 +77,18 @@ mod tests {
         assert!((student_t_cdf(2.776445, 4.0) - 0.975).abs() < 1e-6);
         assert!((student_t_quantile(0.95, 4.0) - 2.776445).abs() < 1e-6);
     }
+
+    #[test]
+    fn past_1e7_degrees_of_freedom_t_is_the_normal_bit_for_bit() {
+        // A stated noise gives dof = infinity; a huge finite dof takes the
+        // same branch, so the two agree exactly.
+        let z = student_t_quantile(0.95, f64::INFINITY);
+        let normal_cdf = student_t_cdf(1.5, f64::INFINITY);
+        for dof in [1e8, 1e12] {
+            assert_eq!(student_t_quantile(0.95, dof).to_bits(), z.to_bits(), "dof {dof}");
+            assert_eq!(student_t_cdf(1.5, dof).to_bits(), normal_cdf.to_bits(), "dof {dof}");
+        }
+        // Just below the switch, Student's t still differs from the normal.
+        assert!(student_t_quantile(0.95, 10.0) > z + 0.2);
+    }
 }
