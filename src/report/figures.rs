@@ -137,3 +137,42 @@ pub(crate) fn comparison_table(comparison: &crate::fit::Comparison, best: &crate
     }
     cmp
 }
+
+/// One Monte Carlo run's outer band (its first and last percentile), in mm
+/// against km/s.
+pub(crate) fn mc_band(mc: &crate::mc::McResult, name: &str, color: &'static str) -> Series {
+    Series::Band {
+        name: name.into(),
+        color,
+        x: mc.bands.iter().map(|b| b.v0 / 1e3).collect(),
+        low: mc.bands.iter().map(|b| b.depth[0].value * 1e3).collect(),
+        high: mc.bands.iter().map(|b| b.depth[2].value * 1e3).collect(),
+    }
+}
+
+/// The closed-form motion of `shot` at a constant `b0`, with A0 from `a0`.
+pub(crate) fn fitted_motion(
+    shot: &crate::data::Shot,
+    b0: f64,
+    a0: A0Law,
+) -> Result<crate::solver::ClosedFormMotion, String> {
+    let scene = PreparedScene::new(Scene::new(
+        shot.target.clone(),
+        shot.projectile.clone(),
+        vec![],
+        NamedLaw {
+            name: "fitted".into(),
+            source: String::new(),
+            target: None,
+            law: crate::b0::B0Law::Constant(crate::b0::Constant::new(b0).map_err(|e| e.to_string())?),
+        },
+        a0,
+    ))
+    .map_err(|e| e.to_string())?;
+    Ok(crate::solver::ClosedFormMotion::new(
+        shot.projectile.mass(),
+        shot.impact_velocity,
+        scene.strength_force(),
+        scene.inertia_per_b0() * b0,
+    ))
+}

@@ -3,14 +3,11 @@
 
 use std::path::Path;
 
-use crate::b0::{B0Law, Constant, NamedLaw};
 use crate::cavity::A0Law;
 use crate::data::Dataset;
 use crate::fit::{fit_shot, ShotFitOptions};
 use crate::report::svg::{Chart, Series};
 use crate::report::{Section, Table};
-use crate::scene::{PreparedScene, Scene};
-use crate::solver::ClosedFormMotion;
 
 const COLORS: [&str; 3] = ["#1f77b4", "#d62728", "#2ca02c"];
 
@@ -53,25 +50,7 @@ pub fn section(data: &Path, syn: &Dataset, opts: &ShotFitOptions) -> Result<Sect
         let shot = syn.get(id).ok_or_else(|| format!("synthetic shot {id} missing"))?;
         let f = fit_shot(shot, opts).map_err(|e| e.to_string())?;
         let h = shot.history.as_ref().ok_or("synthetic shot without history")?;
-        let scene = PreparedScene::new(Scene::new(
-            shot.target.clone(),
-            shot.projectile.clone(),
-            vec![],
-            NamedLaw {
-                name: "fitted".into(),
-                source: String::new(),
-                target: None,
-                law: B0Law::Constant(Constant::new(f.b0.value).map_err(|e| e.to_string())?),
-            },
-            A0Law::Bishop,
-        ))
-        .map_err(|e| e.to_string())?;
-        let motion = ClosedFormMotion::new(
-            shot.projectile.mass(),
-            shot.impact_velocity,
-            scene.strength_force(),
-            scene.inertia_per_b0() * f.b0.value,
-        );
+        let motion = crate::report::figures::fitted_motion(shot, f.b0.value, A0Law::Bishop)?;
         let color = COLORS[i];
         fit_series.push(Series::Points {
             name: format!("{:.1} km/s data", shot.impact_velocity / 1e3),

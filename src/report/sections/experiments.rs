@@ -8,20 +8,10 @@ use crate::fit::artifact::Artifact;
 use crate::fit::{calibrate, observations, refit, DepthLawOptions, SelectionRule, ShotFitOptions, DEFAULT_FORMS};
 use crate::mc::{propagate, BandKind, LawDraw, McInputs, McOptions};
 use crate::projectile::Projectile;
+use crate::report::figures::mc_band;
 use crate::report::svg::{Chart, Series};
 use crate::report::Section;
 use crate::scene::{PreparedScene, Scene};
-
-/// One filled band and its median from a Monte Carlo run, in mm against km/s.
-fn band(mc: &crate::mc::McResult, name: &str, color: &'static str) -> Series {
-    Series::Band {
-        name: name.into(),
-        color,
-        x: mc.bands.iter().map(|b| b.v0 / 1e3).collect(),
-        low: mc.bands.iter().map(|b| b.depth[0].value * 1e3).collect(),
-        high: mc.bands.iter().map(|b| b.depth[2].value * 1e3).collect(),
-    }
-}
 
 /// The section, with Monte Carlo bands from `samples` draws per speed under `seed`.
 ///
@@ -135,8 +125,8 @@ pub fn section(exp: &Dataset, samples: usize, seed: u64) -> Result<Section, Stri
             log_y: false,
             equal_aspect: false,
             series: vec![
-                band(&runs[0], "95% prediction band", "#aec7e8"),
-                band(&runs[1], "95% confidence band", "#1f77b4"),
+                mc_band(&runs[0], "95% prediction band", "#aec7e8"),
+                mc_band(&runs[1], "95% confidence band", "#1f77b4"),
                 Series::Line {
                     name: "Shaw quartic".into(),
                     color: "#ff7f0e",

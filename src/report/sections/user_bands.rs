@@ -9,7 +9,7 @@ use crate::fit::{Calibration, DepthLawFit, DepthObservation};
 use crate::mc::{propagate, BandKind, LawDraw, McInputs, McOptions, McResult};
 use crate::projectile::Projectile;
 use crate::report::config::{BandProjectile, ReportConfig};
-use crate::report::figures::grid;
+use crate::report::figures::{grid, mc_band};
 use crate::report::svg::{Chart, Series};
 use crate::report::Section;
 
@@ -114,13 +114,6 @@ pub(crate) fn section(
         }
         let own: Vec<&&Shot> = shots.iter().filter(|s| fired_with(s, &bp.projectile)).collect();
         text.push(counts(&bp.name, fit, &own, obs));
-        let band = |mc: &McResult, name: &str, color: &'static str| Series::Band {
-            name: name.into(),
-            color,
-            x: mc.bands.iter().map(|b| b.v0 / 1e3).collect(),
-            low: mc.bands.iter().map(|b| b.depth[0].value * 1e3).collect(),
-            high: mc.bands.iter().map(|b| b.depth[2].value * 1e3).collect(),
-        };
         let chart = Chart {
             title: format!("Final depth, {}", bp.name),
             x_label: "impact speed v0 (km/s)".into(),
@@ -129,8 +122,8 @@ pub(crate) fn section(
             log_y: false,
             equal_aspect: false,
             series: vec![
-                band(&runs[0], "95% prediction band", "#aec7e8"),
-                band(&runs[1], "95% confidence band", "#1f77b4"),
+                mc_band(&runs[0], "95% prediction band", "#aec7e8"),
+                mc_band(&runs[1], "95% confidence band", "#1f77b4"),
                 Series::Line {
                     name: "median".into(),
                     color: "#1f77b4",

@@ -1,14 +1,11 @@
 //! A report on the user's data: each history with its fitted closed-form
 //! depth L(t) and the residuals, six shots to a chart.
 
-use crate::b0::{B0Law, Constant, NamedLaw};
 use crate::data::Shot;
 use crate::fit::{Refit, ShotFitOptions};
-use crate::report::figures::COLORS;
+use crate::report::figures::{fitted_motion, COLORS};
 use crate::report::svg::{Chart, Series};
 use crate::report::Section;
-use crate::scene::{PreparedScene, Scene};
-use crate::solver::ClosedFormMotion;
 
 /// Shots per chart: more lines than this cannot be told apart.
 const PER_CHART: usize = 6;
@@ -39,7 +36,7 @@ pub(crate) fn section(r: &Refit, shots: &[&Shot], options: &ShotFitOptions) -> R
         let (mut fits, mut residuals) = (Vec::new(), Vec::new());
         for (i, (shot, b0)) in group.iter().enumerate() {
             let color = COLORS[i % COLORS.len()];
-            let motion = motion(shot, *b0, options)?;
+            let motion = fitted_motion(shot, *b0, options.a0)?;
             let h = shot.history.as_ref().ok_or("a history vanished")?;
             let stride = (h.len() / 40).max(1);
             fits.push(Series::Points {
@@ -112,27 +109,4 @@ pub(crate) fn section(r: &Refit, shots: &[&Shot], options: &ShotFitOptions) -> R
         plots,
         tables: vec![],
     })
-}
-
-/// The closed-form motion of `shot` at a constant `b0`.
-fn motion(shot: &Shot, b0: f64, options: &ShotFitOptions) -> Result<ClosedFormMotion, String> {
-    let scene = PreparedScene::new(Scene::new(
-        shot.target.clone(),
-        shot.projectile.clone(),
-        vec![],
-        NamedLaw {
-            name: "fitted".into(),
-            source: String::new(),
-            target: None,
-            law: B0Law::Constant(Constant::new(b0).map_err(|e| e.to_string())?),
-        },
-        options.a0,
-    ))
-    .map_err(|e| e.to_string())?;
-    Ok(ClosedFormMotion::new(
-        shot.projectile.mass(),
-        shot.impact_velocity,
-        scene.strength_force(),
-        scene.inertia_per_b0() * b0,
-    ))
 }
