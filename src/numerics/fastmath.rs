@@ -409,6 +409,18 @@ mod tests {
     }
 
     #[test]
+    fn ln_1p_with_a_known_inverse_is_as_accurate() {
+        // Below about 1e-8, 1 + x loses most of x's digits; the correction
+        // term restores them, so a wrong sign there costs 1e-8 and more.
+        let mut worst = 0;
+        for x in arguments(1e-300, 1e300, 200_000) {
+            let u = 1.0 + x;
+            worst = worst.max(ulps(ln_1p_with_inverse(x, u, 1.0 / u), x.ln_1p()));
+        }
+        assert!(worst <= 2, "ln_1p_with_inverse: {worst} ulp");
+    }
+
+    #[test]
     fn sin_and_cos_are_within_two_ulp_on_the_kernel_interval() {
         let mut worst = (0, 0);
         for x in arguments(0.0, std::f64::consts::FRAC_PI_4, 1_000_000)
