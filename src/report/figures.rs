@@ -176,3 +176,33 @@ pub(crate) fn fitted_motion(
         scene.inertia_per_b0() * b0,
     ))
 }
+
+/// The Monte Carlo prediction and confidence bands (in that order) of
+/// `projectile` into `target` at `speeds`, with the saved fit's law.
+pub(crate) fn prediction_and_confidence(
+    target: &crate::Target,
+    projectile: &Projectile,
+    speeds: &[f64],
+    artifact: &crate::fit::artifact::Artifact,
+    samples: usize,
+    seed: u64,
+) -> Result<[crate::mc::McResult; 2], String> {
+    use crate::mc::{propagate, BandKind, LawDraw, McInputs, McOptions};
+    let run = |kind: BandKind| {
+        let inputs = McInputs::nominal(
+            target,
+            projectile,
+            speeds.to_vec(),
+            A0Law::Bishop,
+            LawDraw::Artifact(Box::new(artifact.clone())),
+        )
+        .for_band(kind)?;
+        let options = McOptions {
+            samples,
+            seed,
+            ..Default::default()
+        };
+        propagate(&inputs, &options, &|_, _| {})
+    };
+    Ok([run(BandKind::Prediction)?, run(BandKind::Confidence)?])
+}

@@ -12,6 +12,22 @@ use crate::report::{Section, Table};
 use crate::scene::{PreparedScene, Scene};
 
 /// The summary row of one validation.
+/// The header of [`summary_row`]'s table.
+pub(crate) fn summary_header() -> Vec<String> {
+    let mut header = vec!["held out".to_string(), "shots".to_string()];
+    header.extend(LEVELS.iter().map(|l| format!("inside {:.0}% band", 100.0 * l)));
+    header.extend(
+        [
+            "median half-width (95%)",
+            "interval score (mm)",
+            "bias (mm)",
+            "RMSE (mm)",
+        ]
+        .map(String::from),
+    );
+    header
+}
+
 pub(crate) fn summary_row(label: &str, v: &Validation) -> Vec<String> {
     let mut row = vec![label.to_string(), v.n.to_string()];
     for level in LEVELS {
@@ -112,17 +128,7 @@ pub fn section(exp: &Dataset) -> Result<Section, String> {
         GroupBy::Shot.matching_rule(),
     )
     .map_err(|e| e.to_string())?;
-    let mut header = vec!["held out".to_string(), "shots".to_string()];
-    header.extend(LEVELS.iter().map(|l| format!("inside {:.0}% band", 100.0 * l)));
-    header.extend(
-        [
-            "median half-width (95%)",
-            "interval score (mm)",
-            "bias (mm)",
-            "RMSE (mm)",
-        ]
-        .map(String::from),
-    );
+    let header = summary_header();
     let summary = Table {
         header,
         rows: std::iter::once(summary_row("one nose at a time", &by_nose))

@@ -6,9 +6,8 @@ use crate::cavity::A0Law;
 use crate::data::Dataset;
 use crate::fit::artifact::Artifact;
 use crate::fit::{calibrate, observations, refit, DepthLawOptions, SelectionRule, ShotFitOptions, DEFAULT_FORMS};
-use crate::mc::{propagate, BandKind, LawDraw, McInputs, McOptions};
 use crate::projectile::Projectile;
-use crate::report::figures::mc_band;
+use crate::report::figures::{mc_band, prediction_and_confidence};
 use crate::report::svg::{Chart, Series};
 use crate::report::Section;
 use crate::scene::{PreparedScene, Scene};
@@ -68,23 +67,7 @@ pub fn section(exp: &Dataset, samples: usize, seed: u64) -> Result<Section, Stri
         )
         .map_err(|e| e.to_string())?;
         let speeds = crate::report::figures::grid(400.0, 1500.0, 22);
-        let mut runs = Vec::new();
-        for kind in [BandKind::Prediction, BandKind::Confidence] {
-            let inputs = McInputs::nominal(
-                &first.target,
-                &projectile,
-                speeds.clone(),
-                A0Law::Bishop,
-                LawDraw::Artifact(Box::new(artifact.clone())),
-            )
-            .for_band(kind)?;
-            let options = McOptions {
-                samples,
-                seed,
-                ..Default::default()
-            };
-            runs.push(propagate(&inputs, &options, &|_, _| {})?);
-        }
+        let runs = prediction_and_confidence(&first.target, &projectile, &speeds, &artifact, samples, seed)?;
         let qs = PreparedScene::new(Scene::new(
             first.target.clone(),
             projectile,

@@ -2,14 +2,12 @@
 //! of Lf from the law calibrated on the final depths, for each projectile of
 //! the config (or each nose and diameter in the data), with the shots on top.
 
-use crate::cavity::A0Law;
 use crate::data::Shot;
 use crate::fit::artifact::Artifact;
 use crate::fit::{Calibration, DepthLawFit, DepthObservation};
-use crate::mc::{propagate, BandKind, LawDraw, McInputs, McOptions, McResult};
 use crate::projectile::Projectile;
 use crate::report::config::{BandProjectile, ReportConfig};
-use crate::report::figures::{grid, mc_band};
+use crate::report::figures::{grid, mc_band, prediction_and_confidence};
 use crate::report::svg::{Chart, Series};
 use crate::report::Section;
 
@@ -95,23 +93,7 @@ pub(crate) fn section(
     for (i, bp) in projectiles(config, shots)?.iter().enumerate() {
         let (from, to) = bp.speeds.unwrap_or((lo, hi.max(lo + 1.0)));
         let speeds = grid(from, to, 20);
-        let mut runs: Vec<McResult> = Vec::new();
-        for kind in [BandKind::Prediction, BandKind::Confidence] {
-            let inputs = McInputs::nominal(
-                &target,
-                &bp.projectile,
-                speeds.clone(),
-                A0Law::Bishop,
-                LawDraw::Artifact(Box::new(artifact.clone())),
-            )
-            .for_band(kind)?;
-            let options = McOptions {
-                samples: config.samples,
-                seed: config.seed,
-                ..Default::default()
-            };
-            runs.push(propagate(&inputs, &options, &|_, _| {})?);
-        }
+        let runs = prediction_and_confidence(&target, &bp.projectile, &speeds, artifact, config.samples, config.seed)?;
         let own: Vec<&&Shot> = shots.iter().filter(|s| fired_with(s, &bp.projectile)).collect();
         text.push(counts(&bp.name, fit, &own, obs));
         let chart = Chart {

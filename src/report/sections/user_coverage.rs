@@ -1,10 +1,9 @@
 //! A report on the user's data: coverage of the prediction bands on shots
 //! the fit did not see, holding out one nose, and one shot, at a time.
 
-use crate::fit::validate::LEVELS;
 use crate::fit::validate::{validate, GroupBy, Validation};
 use crate::fit::{DepthLawOptions, DepthObservation, DEFAULT_FORMS};
-use crate::report::sections::calibration::{pit_chart, summary_row};
+use crate::report::sections::calibration::{pit_chart, summary_header, summary_row};
 use crate::report::{Section, Table};
 
 /// The coverage section for `obs`; `files` is the data's files as a
@@ -36,18 +35,10 @@ pub(crate) fn section(obs: &[DepthObservation], files: &str) -> Section {
             obs.len()
         ));
     }
-    let mut header = vec!["held out".to_string(), "shots".to_string()];
-    header.extend(LEVELS.iter().map(|l| format!("inside {:.0}% band", 100.0 * l)));
-    header.extend(
-        [
-            "median half-width (95%)",
-            "interval score (mm)",
-            "bias (mm)",
-            "RMSE (mm)",
-        ]
-        .map(String::from),
-    );
-    let mut summary = Table { header, rows: vec![] };
+    let mut summary = Table {
+        header: summary_header(),
+        rows: vec![],
+    };
     let mut plots = Vec::new();
     for (label, by, v) in &runs {
         let inside = (v.coverage.get("0.95").copied().unwrap_or(0.0) * v.n as f64).round();
