@@ -133,8 +133,10 @@ fn read_histories(t: &RawTable, shots: &mut [Shot], have_shots_table: bool, out:
         index.insert(s.id.as_str(), k);
     }
     let mut unknown: HashMap<String, usize> = HashMap::new();
-    // Per shot: its history and the file row of each sample.
-    let mut grouped: HashMap<usize, (ShotHistory, Vec<usize>)> = HashMap::new();
+    // Per shot (by index): its history and the file row of each sample.
+    let mut grouped: Vec<Option<(ShotHistory, Vec<usize>)>> = vec![None; shots.len()];
+    // A shot's samples are usually consecutive: the last id found is tried first.
+    let mut last: Option<(&str, usize)> = None;
     for i in 0..t.rows {
         let row = t.row(i);
         let Some(id) = ids[i].as_deref() else {
@@ -144,9 +146,16 @@ fn read_histories(t: &RawTable, shots: &mut [Shot], have_shots_table: bool, out:
             );
             continue;
         };
-        let Some(&k) = index.get(id) else {
-            unknown.entry(id.to_string()).or_insert(row);
-            continue;
+        let k = match last {
+            Some((previous, k)) if previous == id => k,
+            _ => {
+                let Some(&k) = index.get(id) else {
+                    unknown.entry(id.to_string()).or_insert(row);
+                    continue;
+                };
+                last = Some((id, k));
+                k
+            }
         };
         let (Some(ti), Some(di)) = (time[i], depth[i]) else {
             if time[i].is_none() && !t.bad.contains(&(i, "t")) {
@@ -157,7 +166,7 @@ fn read_histories(t: &RawTable, shots: &mut [Shot], have_shots_table: bool, out:
             }
             continue;
         };
-        let (h, rows) = grouped.entry(k).or_insert_with(|| {
+        let (h, rows) = grouped[k].get_or_insert_with(|| {
             (
                 ShotHistory {
                     velocity: velocity.map(|_| Vec::new()),
@@ -205,7 +214,11 @@ fn read_histories(t: &RawTable, shots: &mut [Shot], have_shots_table: bool, out:
             );
         }
     }
-    let mut grouped: Vec<_> = grouped.into_iter().collect();
+    let mut grouped: Vec<_> = grouped
+        .into_iter()
+        .enumerate()
+        .filter_map(|(k, g)| g.map(|g| (k, g)))
+        .collect();
     grouped.sort_by_key(|(_, (_, rows))| rows.first().copied());
     for (k, (h, rows)) in grouped {
         check_depths(&shots[k], &h, &rows, file, d_col, out);

@@ -63,7 +63,9 @@ impl ShotRow<'_> {
     }
 
     fn text(&self, base: &str) -> Option<String> {
-        self.t.text(base).and_then(|(_, v)| v[self.i].clone())
+        self.t
+            .text(base)
+            .and_then(|(_, v)| v[self.i].as_deref().map(str::to_string))
     }
 
     fn value(&self, base: &str) -> Option<f64> {

@@ -41,8 +41,9 @@ impl Format {
 pub(crate) enum Values {
     /// SI numbers (None where the cell is empty or was bad and reported).
     Number(Vec<Option<f64>>),
-    /// Text (None where empty).
-    Text(Vec<Option<String>>),
+    /// Text (None where empty). A run of equal cells (a shot's id down its
+    /// history) shares one string.
+    Text(Vec<Option<Arc<str>>>),
 }
 
 /// A table that has been read and its header matched.
@@ -73,7 +74,7 @@ impl RawTable {
             _ => None,
         }
     }
-    pub fn text(&self, base: &str) -> Option<(&str, &[Option<String>])> {
+    pub fn text(&self, base: &str) -> Option<(&str, &[Option<Arc<str>>])> {
         match self.columns.get(base) {
             Some((name, Values::Text(v))) => Some((name.as_str(), v.as_slice())),
             _ => None,
@@ -126,50 +127,133 @@ fn header_problems(file: &str, header: &[String], kind: TableKind, out: &mut Col
     matched
 }
 
-/// Checks the first line of a CSV file: empty, headerless or wrongly delimited.
+/// A row whose cell count is not the header's.
+#[derive(Debug, Clone, PartialEq, Eq)]
+struct RaggedRow {
+    /// Line of the file where the row starts.
+    line: usize,
+    cells: usize,
+    /// A quoted cell runs over the line end: a quote never closed.
+    unclosed: bool,
+}
+
+/// The ragged rows of a CSV: the first 20, and how many there are in all.
+type Ragged = (Vec<RaggedRow>, usize);
+
+const RAGGED_SHOWN: usize = 20;
+
 /// Whether every row has as many cells as the header. A short row (a file cut
 /// off in its last row, a lost comma) would otherwise be read with empty
 /// cells, and a long one with a cell dropped; each is an error naming its
 /// line (the first 20 are listed).
 fn rows_as_wide_as_header(file: &str, bytes: &[u8], width: usize, out: &mut Collector) -> bool {
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .flexible(true)
-        .from_reader(bytes);
-    let mut bad = 0usize;
-    let mut record = csv::ByteRecord::new();
-    // A record the csv reader cannot parse is reported by the table reader.
-    while let Ok(true) = reader.read_byte_record(&mut record) {
-        if record.len() == width {
-            continue;
-        }
-        bad += 1;
-        if bad <= 20 {
-            let line = record.position().map(|p| p.line() as usize);
-            // A quoted cell that runs over a line end is a quote never closed.
-            let message = if record.iter().any(|c| c.contains(&b'\n')) {
-                "a quoted cell opens in this row and is not closed before the line ends; expected a closing \" (or no quote)".to_string()
-            } else {
-                format!(
-                    "the row has {} cell(s) and the header {width}; expected {width} comma-separated cells (is the file cut off in this row, or a comma lost or added?)",
-                    record.len()
-                )
-            };
-            out.push("ragged", Problem::error(file, line, None, message));
-        }
+    let (rows, count) = plain_ragged_rows(bytes, width).unwrap_or_else(|| parsed_ragged_rows(bytes, width));
+    for row in &rows {
+        let message = if row.unclosed {
+            "a quoted cell opens in this row and is not closed before the line ends; expected a closing \" (or no quote)".to_string()
+        } else {
+            format!(
+                "the row has {} cell(s) and the header {width}; expected {width} comma-separated cells (is the file cut off in this row, or a comma lost or added?)",
+                row.cells
+            )
+        };
+        out.push("ragged", Problem::error(file, Some(row.line), None, message));
     }
-    if bad > 20 {
+    if count > rows.len() {
         out.push(
             "ragged",
             Problem::error(
                 file,
                 None,
                 None,
-                format!("{} more rows have the wrong number of cells", bad - 20),
+                format!("{} more rows have the wrong number of cells", count - rows.len()),
             ),
         );
     }
-    bad == 0
+    count == 0
+}
+
+/// The ragged rows, found by the `csv` crate's parser (quotes and all). A
+/// record the parser cannot read ends the search: the table reader reports it.
+fn parsed_ragged_rows(bytes: &[u8], width: usize) -> Ragged {
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .flexible(true)
+        .from_reader(bytes);
+    let (mut rows, mut count) = (Vec::new(), 0usize);
+    // The parser's own line numbers do not count blank lines; the line of a
+    // row is counted from its byte offset instead, from the last row listed.
+    let (mut counted_to, mut line) = (0usize, 1usize);
+    let mut record = csv::ByteRecord::new();
+    while let Ok(true) = reader.read_byte_record(&mut record) {
+        if record.len() == width {
+            continue;
+        }
+        count += 1;
+        if rows.len() < RAGGED_SHOWN {
+            let mut at = record
+                .position()
+                .map_or(0, |p| p.byte() as usize)
+                .clamp(counted_to, bytes.len());
+            // The offset is where the last row ended: skip the blank lines.
+            while matches!(bytes.get(at), Some(b'\r' | b'\n')) {
+                at += 1;
+            }
+            line += memchr::memchr_iter(b'\n', &bytes[counted_to..at]).count();
+            counted_to = at;
+            rows.push(RaggedRow {
+                line,
+                cells: record.len(),
+                unclosed: record.iter().any(|c| c.contains(&b'\n')),
+            });
+        }
+    }
+    (rows, count)
+}
+
+/// The ragged rows of a CSV without quotes whose line ends are `\n` or
+/// `\r\n`: there a row's cells are its commas plus one, and counting commas
+/// is several times faster than parsing. Rows are numbered and blank lines
+/// skipped as [`parsed_ragged_rows`] does, the first row being the header.
+/// None when the file has a quote or a lone `\r`, and needs the parser.
+fn plain_ragged_rows(bytes: &[u8], width: usize) -> Option<Ragged> {
+    for at in memchr::memchr2_iter(b'"', b'\r', bytes) {
+        if bytes[at] == b'"' || bytes.get(at + 1) != Some(&b'\n') {
+            return None;
+        }
+    }
+    let (mut rows, mut count) = (Vec::new(), 0usize);
+    let mut header_seen = false;
+    let mut end_row = |text: &[u8], line: usize, commas: usize| {
+        if text.is_empty() || text == b"\r" {
+            return;
+        }
+        if !header_seen {
+            header_seen = true;
+        } else if commas + 1 != width {
+            count += 1;
+            if rows.len() < RAGGED_SHOWN {
+                rows.push(RaggedRow {
+                    line,
+                    cells: commas + 1,
+                    unclosed: false,
+                });
+            }
+        }
+    };
+    let (mut line, mut start, mut commas) = (1usize, 0usize, 0usize);
+    for at in memchr::memchr2_iter(b',', b'\n', bytes) {
+        if bytes[at] == b',' {
+            commas += 1;
+            continue;
+        }
+        end_row(&bytes[start..at], line, commas);
+        line += 1;
+        start = at + 1;
+        commas = 0;
+    }
+    end_row(&bytes[start..], line, commas);
+    Some((rows, count))
 }
 
 /// The CSV text as penfit reads it: without the UTF-8 byte-order mark that
@@ -224,6 +308,7 @@ fn utf8_text(file: &str, bytes: &[u8], out: &mut Collector) -> bool {
     false
 }
 
+/// Checks the first line of a CSV file: empty, headerless or wrongly delimited.
 fn csv_header(file: &str, bytes: &[u8], out: &mut Collector) -> Option<Vec<String>> {
     let text = String::from_utf8_lossy(&bytes[..bytes.len().min(65536)]);
     let first = text.lines().next().unwrap_or("").trim_end_matches('\r');
@@ -466,17 +551,27 @@ fn guarded<F: FnOnce() -> PolarsResult<DataFrame>>(read: F) -> Result<DataFrame,
     }
 }
 
-fn text_values(col: &Column) -> Vec<Option<String>> {
-    match col.cast(&DataType::String) {
-        Ok(c) => match c.str() {
-            Ok(s) => s
-                .iter()
-                .map(|v| v.map(|x| x.trim().to_string()).filter(|x| !x.is_empty()))
-                .collect(),
-            Err(_) => vec![None; col.len()],
-        },
-        Err(_) => vec![None; col.len()],
-    }
+fn text_values(col: &Column) -> Vec<Option<Arc<str>>> {
+    let Ok(c) = col.cast(&DataType::String) else {
+        return vec![None; col.len()];
+    };
+    let Ok(s) = c.str() else {
+        return vec![None; col.len()];
+    };
+    let mut last: Option<Arc<str>> = None;
+    s.iter()
+        .map(|v| {
+            let x = v.map(str::trim).filter(|x| !x.is_empty())?;
+            match &last {
+                Some(l) if **l == *x => Some(l.clone()),
+                _ => {
+                    let a: Arc<str> = Arc::from(x);
+                    last = Some(a.clone());
+                    Some(a)
+                }
+            }
+        })
+        .collect()
 }
 
 fn number_values(
@@ -565,4 +660,74 @@ fn number_values(
 /// a number too, but reading `true` as 1 g is not what the file says.
 fn is_numeric(dtype: &DataType) -> bool {
     dtype.is_float() || dtype.is_integer() || matches!(dtype, DataType::Decimal(..))
+}
+
+#[cfg(test)]
+mod tests {
+    use proptest::prelude::*;
+
+    use super::*;
+
+    fn row(line: usize, cells: usize) -> RaggedRow {
+        RaggedRow {
+            line,
+            cells,
+            unclosed: false,
+        }
+    }
+
+    #[test]
+    fn plain_count_finds_short_and_long_rows_with_their_lines() {
+        let text = b"a,b,c\n1,2,3\n1,2\n\n1,2,3,4\r\n1,2,";
+        let expected = (vec![row(3, 2), row(5, 4)], 2);
+        assert_eq!(plain_ragged_rows(text, 3), Some(expected.clone()));
+        assert_eq!(parsed_ragged_rows(text, 3), expected);
+    }
+
+    #[test]
+    fn plain_count_lists_twenty_rows_and_counts_all() {
+        let mut text = b"a,b\n".to_vec();
+        for _ in 0..25 {
+            text.extend_from_slice(b"1\n");
+        }
+        let (rows, count) = plain_ragged_rows(&text, 2).unwrap();
+        assert_eq!((rows.len(), count), (RAGGED_SHOWN, 25));
+        assert_eq!(rows[19], row(21, 1));
+    }
+
+    #[test]
+    fn a_quote_or_a_lone_carriage_return_needs_the_parser() {
+        assert_eq!(plain_ragged_rows(b"a,b\n\"1,2\",3\n", 2), None);
+        assert_eq!(plain_ragged_rows(b"a,b\r1,2\r", 2), None);
+        assert_eq!(plain_ragged_rows(b"a,b\r", 2), None);
+        assert!(plain_ragged_rows(b"a,b\r\n1,2\r\n", 2).is_some());
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+
+        /// Counting commas gives what the parser gives on a file without
+        /// quotes, with blank lines and both kinds of line end.
+        #[test]
+        fn plain_count_agrees_with_the_parser(
+            tokens in proptest::collection::vec(prop::sample::select(vec!["a", " ", ",", ",", "\n", "\n", "\r\n"]), 0..60),
+            width in 1usize..5,
+        ) {
+            let text = tokens.concat().into_bytes();
+            let plain = plain_ragged_rows(&text, width);
+            prop_assert_eq!(plain, Some(parsed_ragged_rows(&text, width)));
+        }
+
+        /// With quotes and lone carriage returns as well, the count either
+        /// declines or agrees.
+        #[test]
+        fn plain_count_declines_or_agrees(
+            text in proptest::collection::vec(prop::sample::select(b"a ,,\n\n\r\"".to_vec()), 0..12),
+            width in 1usize..4,
+        ) {
+            if let Some(plain) = plain_ragged_rows(&text, width) {
+                prop_assert_eq!(plain, parsed_ragged_rows(&text, width));
+            }
+        }
+    }
 }
