@@ -4,7 +4,7 @@
 //! ## Reference
 //! Shaw (2012) eqs. 6 and 7; Bishop, Hill & Mott (1945); Tate (1986).
 
-use crate::error::{ParamError, PhysicsError};
+use crate::error::{ParamError, ParseError, ParseKind, PhysicsError};
 use crate::target::Target;
 
 /// How A0 is obtained.
@@ -33,15 +33,16 @@ impl A0Law {
     /// Parses "bishop", "tate" or a number.
     ///
     /// # Errors
-    /// A message listing the accepted forms.
-    pub fn parse(text: &str) -> Result<Self, String> {
+    /// [`ParseError`] listing the accepted forms.
+    pub fn parse(text: &str) -> Result<Self, ParseError> {
+        let refuse = |message: String| ParseError::new(ParseKind::A0Law, message);
         match text.trim().to_ascii_lowercase().as_str() {
             "bishop" | "spherical" => Ok(A0Law::Bishop),
             "tate" => Ok(A0Law::Tate),
             other => match other.parse::<f64>() {
                 Ok(v) if v.is_finite() && v >= 0.0 => Ok(A0Law::Given(v)),
-                Ok(v) => Err(format!("A0 = {v} must be a finite number >= 0 (dimensionless)")),
-                Err(_) => Err(format!("A0 law '{text}' is not 'bishop', 'tate' or a number")),
+                Ok(v) => Err(refuse(format!("A0 = {v} must be a finite number >= 0 (dimensionless)"))),
+                Err(_) => Err(refuse(format!("A0 law '{text}' is not 'bishop', 'tate' or a number"))),
             },
         }
     }
@@ -140,7 +141,7 @@ mod tests {
         assert_eq!(A0Law::parse("1.2"), Ok(A0Law::Given(1.2)));
         assert_eq!(
             A0Law::parse("-1").unwrap_err(),
-            "A0 = -1 must be a finite number >= 0 (dimensionless)"
+            ParseError::new(ParseKind::A0Law, "A0 = -1 must be a finite number >= 0 (dimensionless)")
         );
         assert!(A0Law::parse("inf").is_err() && A0Law::parse("NaN").is_err());
     }

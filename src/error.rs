@@ -1,7 +1,10 @@
-//! Typed errors of the physics core.
+//! Typed errors.
 //!
-//! Each area has its own error type; the binary turns them into one line each with
-//! `anyhow`. Every message names the quantity, its SI unit and what was expected.
+//! Each area has its own error type ([`ParamError`] and [`PhysicsError`] here
+//! for the physics core, [`ParseError`] for text read from flags and files,
+//! and one in each of `data`, `fit`, `mc`, `report`, `sph` and `io`);
+//! [`Error`] holds any of them. The binary turns them into one line each with
+//! `anyhow`. Every message names the quantity, its unit and what was expected.
 
 use thiserror::Error;
 
@@ -113,4 +116,151 @@ pub enum PhysicsError {
     /// The run would need more memory than penfit allows.
     #[error(transparent)]
     Memory(#[from] MemoryError),
+}
+
+/// What a piece of text was read as.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum ParseKind {
+    /// A number with its unit (`6.4mm`).
+    Quantity,
+    /// A list or range of impact speeds (`0.5:2.5:0.25km/s`).
+    Speeds,
+    /// A b0 law form (`quadratic`, `poly5`).
+    LawForm,
+    /// A nose (`ogive:3`).
+    Nose,
+    /// An A0 law (`bishop`, `tate` or a number).
+    A0Law,
+    /// A fixed value or a distribution (`normal(3.6g, 0.05g)`), or its
+    /// parameters.
+    Distribution,
+    /// A solver's name.
+    Solver,
+}
+
+/// Text that does not say what it should: the message names the text and
+/// what was expected, with units.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[error("{message}")]
+pub struct ParseError {
+    /// What the text was read as.
+    pub kind: ParseKind,
+    /// What is wrong and what was expected.
+    pub message: String,
+}
+
+impl ParseError {
+    /// A refusal of text read as `kind`.
+    pub fn new(kind: ParseKind, message: impl Into<String>) -> Self {
+        ParseError {
+            kind,
+            message: message.into(),
+        }
+    }
+}
+
+/// Any of penfit's errors, by area.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A constructor refused a value.
+    #[error(transparent)]
+    Param(#[from] ParamError),
+    /// A penetration could not be computed.
+    #[error(transparent)]
+    Physics(#[from] PhysicsError),
+    /// A run would need more memory than penfit allows.
+    #[error(transparent)]
+    Memory(#[from] MemoryError),
+    /// Text from a flag or a file did not parse.
+    #[error(transparent)]
+    Parse(#[from] ParseError),
+    /// A scene file or its flags do not make a scene.
+    #[error(transparent)]
+    Scene(#[from] crate::scene_spec::SceneError),
+    /// A target table is not readable.
+    #[error(transparent)]
+    Target(#[from] crate::target::TargetFileError),
+    /// A b0 law of the library is not usable.
+    #[error(transparent)]
+    Law(#[from] crate::b0::LawError),
+    /// A nose profile file is not readable.
+    #[error(transparent)]
+    Profile(#[from] crate::nose::ProfileError),
+    /// A fit failed or was refused.
+    #[error(transparent)]
+    Fit(#[from] crate::fit::FitError),
+    /// A saved fit is not readable or not valid.
+    #[error(transparent)]
+    Artifact(#[from] crate::fit::ArtifactError),
+    /// A held-out validation could not be run.
+    #[error(transparent)]
+    Validation(#[from] crate::fit::validate::ValidationError),
+    /// A Monte Carlo request was refused or failed.
+    #[error(transparent)]
+    Mc(#[from] crate::mc::McError),
+    /// A report could not be built.
+    #[error(transparent)]
+    Report(#[from] crate::report::ReportError),
+    /// An SPH run was refused or failed.
+    #[error(transparent)]
+    Sph(#[from] crate::sph::SphError),
+    /// An output could not be written.
+    #[error(transparent)]
+    Write(#[from] crate::io::WriteError),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A caller can use `?` across areas into one [`Error`], keep each
+    /// area's own message and still match on the area.
+    #[test]
+    fn every_area_converts_into_one_error_with_its_message() {
+        fn chain(step: u8) -> Result<(), Error> {
+            match step {
+                0 => crate::units::parse_quantity("3.6", crate::units::Quantity::Mass).map(|_| ())?,
+                1 => {
+                    crate::Projectile::new(-1.0, 6.4e-3, crate::nose::Nose::Flat(crate::nose::Flat), 0.0).map(|_| ())?
+                }
+                2 => crate::fit::artifact::Artifact::load(std::path::Path::new("/nonexistent/fit.toml")).map(|_| ())?,
+                3 => crate::mc::sobol_depth(&sample_inputs(), 1000.0, 1, 1).map(|_| ())?,
+                _ => crate::fit::pick_target(&crate::data::Dataset::default(), None).map(|_| ())?,
+            }
+            Ok(())
+        }
+        let errors: Vec<Error> = (0..5).map(|k| chain(k).unwrap_err()).collect();
+        assert!(matches!(&errors[0], Error::Parse(p) if p.kind == ParseKind::Quantity));
+        assert_eq!(
+            errors[0].to_string(),
+            "'3.6' has no unit; a mass needs one of: g, mg, kg, t, gr, lb, oz"
+        );
+        assert!(matches!(&errors[1], Error::Param(p) if p.value == -1.0));
+        assert!(matches!(
+            &errors[2],
+            Error::Artifact(crate::fit::ArtifactError::Read { .. })
+        ));
+        assert!(errors[2].to_string().starts_with("/nonexistent/fit.toml: "));
+        assert!(matches!(&errors[3], Error::Mc(crate::mc::McError::Request(_))));
+        assert!(matches!(&errors[4], Error::Fit(crate::fit::FitError::NoShots)));
+        assert_eq!(errors[4].to_string(), "the data hold no shots");
+    }
+
+    fn sample_inputs() -> crate::mc::McInputs {
+        let target = crate::TargetLibrary::shipped().get("aluminium-1").unwrap().clone();
+        let projectile =
+            crate::Projectile::new(3.6e-3, 6.4e-3, crate::nose::Nose::Flat(crate::nose::Flat), 0.0).unwrap();
+        let law = crate::b0::LawLibrary::shipped()
+            .resolve("quartic", Some("aluminium-1"))
+            .unwrap();
+        crate::mc::McInputs::nominal(
+            &target,
+            &projectile,
+            vec![1000.0],
+            crate::A0Law::Bishop,
+            crate::mc::LawDraw::Fixed(law),
+        )
+    }
 }

@@ -41,7 +41,7 @@ pub mod units;
 pub mod warning;
 
 pub use cavity::A0Law;
-pub use error::{ParamError, PhysicsError};
+pub use error::{Error, ParamError, ParseError, ParseKind, PhysicsError};
 pub use projectile::Projectile;
 pub use scene::{Prediction, PreparedScene, Scene};
 pub use solver::{Final, History, Motion, Solver, SolverChoice, Stop};

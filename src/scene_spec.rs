@@ -32,6 +32,7 @@ use thiserror::Error;
 
 use crate::b0::LawLibrary;
 use crate::cavity::A0Law;
+use crate::error::{ParseError, ParseKind};
 use crate::nose::{Interpolation, Nose, Profile};
 use crate::projectile::Projectile;
 use crate::scene::Scene;
@@ -47,12 +48,38 @@ pub struct SceneError {
     pub origin: String,
     /// What was wrong and what was expected.
     pub message: String,
+    /// The part of the scene that no file or flag gave, if that is the fault.
+    pub missing: Option<ScenePart>,
 }
 
-fn err(origin: impl Into<String>, message: impl Into<String>) -> SceneError {
+/// A part a scene needs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum ScenePart {
+    /// The target: a preset or all of its properties.
+    Target,
+    /// The projectile's mass.
+    Mass,
+    /// The projectile's shank diameter.
+    Diameter,
+    /// The impact speed or speeds.
+    Speed,
+    /// The b0 law.
+    B0,
+}
+
+fn err(origin: impl Into<String>, message: impl std::fmt::Display) -> SceneError {
     SceneError {
         origin: origin.into(),
-        message: message.into(),
+        message: message.to_string(),
+        missing: None,
+    }
+}
+
+fn missing(origin: &str, part: ScenePart, message: &str) -> SceneError {
+    SceneError {
+        missing: Some(part),
+        ..err(origin, message)
     }
 }
 
@@ -287,7 +314,7 @@ impl SceneSpec {
                 if v.len() != 3 {
                     return Err("expected [from, to, step]".into());
                 }
-                self.speeds = Some(speed_range(u.to_si(v[0]), u.to_si(v[1]), u.to_si(v[2]))?);
+                self.speeds = Some(speed_range(u.to_si(v[0]), u.to_si(v[1]), u.to_si(v[2])).map_err(|e| e.message)?);
             }
             ("model", "b0") => {
                 self.b0 = Some(
@@ -342,23 +369,26 @@ impl SceneSpec {
                     Target::new("custom", d, e, nu, y).map_err(|e| err(self.target_origin(), e.to_string()))?
                 }
                 _ => {
-                    return Err(err(
+                    return Err(missing(
                         "target",
-                        "missing: give a preset (--target aluminium-1) or all of density, Young's modulus, Poisson's ratio and yield stress",
+                        ScenePart::Target,
+                        "missing: give a preset ([target] preset = \"aluminium-1\") or all of density, Young's modulus, Poisson's ratio and yield stress",
                     ))
                 }
             },
         };
         let mass = self.mass.ok_or_else(|| {
-            err(
+            missing(
                 "projectile",
-                "missing the mass (--mass 3.6g, or mass_g in the scene file)",
+                ScenePart::Mass,
+                "missing the mass ([projectile] mass_g = 3.6)",
             )
         })?;
         let diameter = self.diameter.ok_or_else(|| {
-            err(
+            missing(
                 "projectile",
-                "missing the shank diameter (--diameter 6.4mm, or diameter_mm)",
+                ScenePart::Diameter,
+                "missing the shank diameter ([projectile] diameter_mm = 6.4)",
             )
         })?;
         let nose_text = self.nose.clone().unwrap_or_else(|| "flat".into());
@@ -382,18 +412,20 @@ impl SceneSpec {
         let projectile = Projectile::new(mass, diameter, nose, self.friction.unwrap_or(0.0))
             .map_err(|e| err(self.projectile_origin(), e.to_string()))?;
         let speeds = self.speeds.clone().ok_or_else(|| {
-            err(
+            missing(
                 "impact",
-                "missing the impact speed (--speed 1km/s, --speeds 0.5:2.5:0.25km/s)",
+                ScenePart::Speed,
+                "missing the impact speed ([impact] velocity_km_s = 1, or range_km_s = [0.5, 2.5, 0.25])",
             )
         })?;
         if speeds.is_empty() {
             return Err(err("impact", "no impact speeds given"));
         }
         let law_name = self.b0.clone().ok_or_else(|| {
-            err(
+            missing(
                 "model",
-                "missing the b0 law (--b0 quartic, --b0 1.041, --b0 masri-durban)",
+                ScenePart::B0,
+                "missing the b0 law ([model] b0 = \"quartic\", 1.041 or \"masri-durban\")",
             )
         })?;
         // `fit:NAME` or a path ending in .toml is a saved fit (fits/NAME.toml).
@@ -425,7 +457,7 @@ impl SceneSpec {
             .as_deref()
             .unwrap_or("auto")
             .parse()
-            .map_err(|e: String| err(self.origin("solver", "solver"), e))?;
+            .map_err(|e: ParseError| err(self.origin("solver", "solver"), e))?;
         let mut scene = Scene::new(target, projectile, speeds, b0, a0);
         scene.solver = solver;
         if let Some(t) = self.rel_tol {
@@ -470,17 +502,19 @@ impl SceneSpec {
 /// from, from + step, ... up to `to` (inclusive, allowing for rounding).
 ///
 /// # Errors
-/// A message if the step is not positive or the range is empty or huge.
-pub fn speed_range(from: f64, to: f64, step: f64) -> Result<Vec<f64>, String> {
+/// [`ParseError`] if the step is not positive or the range is empty or huge.
+pub fn speed_range(from: f64, to: f64, step: f64) -> Result<Vec<f64>, ParseError> {
     if !(from.is_finite() && to.is_finite() && step.is_finite() && step > 0.0 && to >= from) {
-        return Err(format!(
-            "speed range {from}:{to}:{step} m/s needs from <= to and a step > 0"
+        return Err(ParseError::new(
+            ParseKind::Speeds,
+            format!("speed range {from}:{to}:{step} m/s needs from <= to and a step > 0"),
         ));
     }
     let n = ((to - from) / step + 1e-9).floor() as usize;
     if n > 1_000_000 {
-        return Err(format!(
-            "speed range {from}:{to}:{step} m/s has more than a million speeds"
+        return Err(ParseError::new(
+            ParseKind::Speeds,
+            format!("speed range {from}:{to}:{step} m/s has more than a million speeds"),
         ));
     }
     Ok((0..=n).map(|i| from + step * i as f64).collect())
@@ -490,8 +524,8 @@ pub fn speed_range(from: f64, to: f64, step: f64) -> Result<Vec<f64>, String> {
 /// applies to every number).
 ///
 /// # Errors
-/// A message naming the expected form and units.
-pub fn parse_speeds(text: &str) -> Result<Vec<f64>, String> {
+/// [`ParseError`] naming the expected form and units.
+pub fn parse_speeds(text: &str) -> Result<Vec<f64>, ParseError> {
     let t = text.trim();
     let unit_at = t.rfind(|c: char| c.is_ascii_digit() || c == '.').map_or(0, |i| i + 1);
     let (numbers, unit) = t.split_at(unit_at);
@@ -499,8 +533,9 @@ pub fn parse_speeds(text: &str) -> Result<Vec<f64>, String> {
     if numbers.contains(':') {
         let parts: Vec<&str> = numbers.split(':').collect();
         if parts.len() != 3 {
-            return Err(format!(
-                "speed range '{text}' must be from:to:step with a unit, e.g. 0.5:2.5:0.25km/s"
+            return Err(ParseError::new(
+                ParseKind::Speeds,
+                format!("speed range '{text}' must be from:to:step with a unit, e.g. 0.5:2.5:0.25km/s"),
             ));
         }
         speed_range(one(parts[0])?, one(parts[1])?, one(parts[2])?)
@@ -519,7 +554,7 @@ mod tests {
         assert_eq!(parse_speeds("0.5,1km/s").unwrap(), vec![500.0, 1000.0]);
         assert_eq!(parse_speeds("0.5:2.5:0.25km/s").unwrap().len(), 9);
         assert!(parse_speeds("0.5:2.5km/s").is_err());
-        assert!(parse_speeds("1").unwrap_err().contains("m/s"));
+        assert!(parse_speeds("1").unwrap_err().message.contains("m/s"));
     }
 
     #[test]

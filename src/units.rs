@@ -5,6 +5,8 @@
 
 use std::fmt;
 
+use crate::error::{ParseError, ParseKind};
+
 /// The physical dimension of a value.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Quantity {
@@ -189,9 +191,10 @@ pub fn split_column(name: &str) -> (&str, Option<Unit>) {
 /// Parses "6.4mm", "1.2 km/s" or "3.6 g" as a value of `quantity`, in SI.
 ///
 /// # Errors
-/// A message naming the expected units when the number or the unit is not
-/// understood, or the unit measures something else.
-pub fn parse_quantity(text: &str, quantity: Quantity) -> Result<f64, String> {
+/// [`ParseError`] naming the expected units when the number or the unit is
+/// not understood, or the unit measures something else.
+pub fn parse_quantity(text: &str, quantity: Quantity) -> Result<f64, ParseError> {
+    let refuse = |message: String| ParseError::new(ParseKind::Quantity, message);
     let t = text.trim();
     let split = t
         .find(|c: char| !(c.is_ascii_digit() || matches!(c, '.' | '-' | '+' | 'e' | 'E')))
@@ -201,23 +204,23 @@ pub fn parse_quantity(text: &str, quantity: Quantity) -> Result<f64, String> {
     let value: f64 = number
         .trim()
         .parse()
-        .map_err(|_| format!("'{text}' is not a number followed by a unit of {quantity}"))?;
+        .map_err(|_| refuse(format!("'{text}' is not a number followed by a unit of {quantity}")))?;
     let unit = unit.trim();
     if unit.is_empty() {
         if quantity == Quantity::Dimensionless {
             return Ok(value);
         }
-        return Err(format!(
+        return Err(refuse(format!(
             "'{text}' has no unit; a {quantity} needs one of: {}",
             symbols(quantity)
-        ));
+        )));
     }
     match lookup(unit) {
         Some(u) if u.quantity == quantity => Ok(u.to_si(value)),
-        _ => Err(format!(
+        _ => Err(refuse(format!(
             "'{unit}' in '{text}' is not a unit of {quantity}; use one of: {}",
             symbols(quantity)
-        )),
+        ))),
     }
 }
 
@@ -265,9 +268,13 @@ mod tests {
         assert_eq!(parse_quantity("3.6g", Quantity::Mass).unwrap(), 3.6e-3);
         assert_eq!(parse_quantity("0.4GPa", Quantity::Pressure).unwrap(), 0.4e9);
         assert_eq!(parse_quantity("2710kg/m3", Quantity::Density).unwrap(), 2710.0);
-        assert!(parse_quantity("6.4", Quantity::Length).unwrap_err().contains("mm"));
+        assert!(parse_quantity("6.4", Quantity::Length)
+            .unwrap_err()
+            .message
+            .contains("mm"));
         assert!(parse_quantity("6.4 kg", Quantity::Length)
             .unwrap_err()
+            .message
             .contains("not a unit of length"));
     }
 }

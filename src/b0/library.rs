@@ -89,6 +89,9 @@ pub enum LawError {
         name: String,
         message: String,
     },
+    /// A law's values are wrong (the law read without its file).
+    #[error("law '{name}': {message}")]
+    Spec { name: String, message: String },
     /// No law of that name.
     #[error("no b0 law named '{name}'{hint}; known laws: {known}")]
     Unknown { name: String, hint: String, known: String },
@@ -98,8 +101,15 @@ impl LawSpec {
     /// The law this spec describes.
     ///
     /// # Errors
-    /// A message saying which key is missing or wrong, with its unit.
-    pub fn to_law(&self) -> Result<NamedLaw, String> {
+    /// [`LawError::Spec`] saying which key is missing or wrong, with its unit.
+    pub fn to_law(&self) -> Result<NamedLaw, LawError> {
+        self.build().map_err(|message| LawError::Spec {
+            name: self.name.clone(),
+            message,
+        })
+    }
+
+    fn build(&self) -> Result<NamedLaw, String> {
         let unit = lookup(&self.velocity_unit)
             .filter(|u| u.quantity == Quantity::Velocity)
             .ok_or_else(|| {
@@ -176,7 +186,7 @@ impl LawLibrary {
         })?;
         let mut laws = Vec::new();
         for spec in parsed.law {
-            let law = spec.to_law().map_err(|message| LawError::Law {
+            let law = spec.build().map_err(|message| LawError::Law {
                 file: file.into(),
                 name: spec.name.clone(),
                 message,
@@ -199,8 +209,7 @@ impl LawLibrary {
     /// [`LawError::Unknown`] listing the known names.
     pub fn resolve(&self, name: &str, target: Option<&str>) -> Result<NamedLaw, LawError> {
         if let Ok(v) = name.trim().parse::<f64>() {
-            let c = Constant::new(v).map_err(|e| LawError::Law {
-                file: "--b0".into(),
+            let c = Constant::new(v).map_err(|e| LawError::Spec {
                 name: name.into(),
                 message: e.to_string(),
             })?;

@@ -246,7 +246,9 @@ impl ShotRow<'_> {
 
     fn nose(&mut self, diameter: Option<f64>) -> Option<Nose> {
         match (self.text("nose"), diameter) {
-            (Some(n), Some(d)) => Nose::parse(&n, d).map_err(|e| self.error("nose", "nose", e)).ok(),
+            (Some(n), Some(d)) => Nose::parse(&n, d)
+                .map_err(|e| self.error("nose", "nose", e.message))
+                .ok(),
             (None, _) if self.has("nose") => {
                 self.error(
                     "missing",

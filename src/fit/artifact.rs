@@ -15,6 +15,49 @@ use crate::data::FileInfo;
 use crate::io::WriteError;
 use crate::target::Target;
 
+/// A saved fit that cannot be read, or holds what it should not.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ArtifactError {
+    /// The file cannot be read.
+    #[error("{}: {message}", file.display())]
+    Read {
+        /// The file.
+        file: PathBuf,
+        /// Why.
+        message: String,
+    },
+    /// The file is not TOML of a saved fit (a key missing, misspelt or of
+    /// the wrong type).
+    #[error("{}: {message}", file.display())]
+    Format {
+        /// The file.
+        file: PathBuf,
+        /// What the TOML reader found, with its line and column.
+        message: String,
+    },
+    /// A key holds a value that is not valid, or the values disagree.
+    #[error("{message}")]
+    Invalid {
+        /// The key and what was expected.
+        message: String,
+    },
+    /// A read file did not pass [`Artifact::check`].
+    #[error("{}: {source}", file.display())]
+    InFile {
+        /// The file.
+        file: PathBuf,
+        /// What is wrong in it.
+        source: Box<ArtifactError>,
+    },
+}
+
+fn invalid(message: impl Into<String>) -> ArtifactError {
+    ArtifactError::Invalid {
+        message: message.into(),
+    }
+}
+
 /// The target an artifact belongs to.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ArtifactTarget {
@@ -237,7 +280,7 @@ impl Artifact {
                         aicc: None,
                         bic: None,
                         loo: None,
-                        error: Some(e.clone()),
+                        error: Some(e.to_string()),
                     },
                 })
                 .collect(),
@@ -258,8 +301,8 @@ impl Artifact {
     /// `a0_label`), scaled by the fitted A0 factor if there is one.
     ///
     /// # Errors
-    /// A message if the fitted A0 factor has no A0 to scale, or the fit has no
-    /// model error.
+    /// [`ArtifactError::Invalid`] if the fitted A0 factor has no A0 to scale,
+    /// or the fit has no model error.
     pub fn calibrated(
         name: &str,
         r: &super::Refit,
@@ -268,13 +311,13 @@ impl Artifact {
         a0: crate::cavity::A0Law,
         a0_label: &str,
         files: &[FileInfo],
-    ) -> Result<Artifact, String> {
+    ) -> Result<Artifact, ArtifactError> {
         let a0_label = match fit.a0_factor {
             Some(f) => {
                 let base = a0
                     .a0(&r.target)
-                    .map_err(|e| e.to_string())?
-                    .ok_or_else(|| format!("target '{}' has no A0 (Y0 = 0)", r.target.name()))?;
+                    .map_err(|e| invalid(e.to_string()))?
+                    .ok_or_else(|| invalid(format!("target '{}' has no A0 (Y0 = 0)", r.target.name())))?;
                 format!("{}", base * f.value)
             }
             None => a0_label.to_string(),
@@ -299,7 +342,7 @@ impl Artifact {
                     aicc: None,
                     bic: None,
                     loo: None,
-                    error: Some(e.clone()),
+                    error: Some(e.to_string()),
                 },
             })
             .collect();
@@ -316,7 +359,7 @@ impl Artifact {
         let reference = fit
             .model_error
             .first()
-            .ok_or_else(|| "the fit has no model error".to_string())?;
+            .ok_or_else(|| invalid("the fit has no model error"))?;
         artifact.model_error = Some(ArtifactModelError {
             form: fit.error_form.label().into(),
             source: reference.source.label().into(),
@@ -339,20 +382,26 @@ impl Artifact {
     /// The model error a prediction band draws.
     ///
     /// # Errors
-    /// A message if its form is not ln-depth or ln-b0, or its tau is not a
-    /// finite number >= 0.
-    pub fn model_error_draw(&self) -> Result<crate::mc::ModelErrorDraw, String> {
+    /// [`ArtifactError::Invalid`] if its form is not ln-depth or ln-b0, or
+    /// its tau is not a finite number >= 0.
+    pub fn model_error_draw(&self) -> Result<crate::mc::ModelErrorDraw, ArtifactError> {
         use crate::mc::ModelErrorDraw;
         let Some(m) = &self.model_error else {
             return Ok(ModelErrorDraw::None);
         };
         if !(m.tau.is_finite() && m.tau >= 0.0) {
-            return Err(format!("model_error.tau = {} must be a finite number >= 0", m.tau));
+            return Err(invalid(format!(
+                "model_error.tau = {} must be a finite number >= 0",
+                m.tau
+            )));
         }
         match m.form.as_str() {
             "ln-depth" => Ok(ModelErrorDraw::LnDepth(m.tau)),
             "ln-b0" => Ok(ModelErrorDraw::LnB0(m.tau)),
-            _ => Err(format!("model_error.form = '{}' is not ln-depth or ln-b0", m.form)),
+            _ => Err(invalid(format!(
+                "model_error.form = '{}' is not ln-depth or ln-b0",
+                m.form
+            ))),
         }
     }
 
@@ -382,11 +431,20 @@ impl Artifact {
     /// Reads an artifact.
     ///
     /// # Errors
-    /// A message naming the file and what is wrong.
-    pub fn load(path: &Path) -> Result<Artifact, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let a: Artifact = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-        a.check().map_err(|e| format!("{}: {e}", path.display()))?;
+    /// [`ArtifactError`] naming the file and what is wrong.
+    pub fn load(path: &Path) -> Result<Artifact, ArtifactError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ArtifactError::Read {
+            file: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        let a: Artifact = toml::from_str(&text).map_err(|e| ArtifactError::Format {
+            file: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        a.check().map_err(|e| ArtifactError::InFile {
+            file: path.to_path_buf(),
+            source: Box::new(e),
+        })?;
         Ok(a)
     }
 
@@ -395,27 +453,27 @@ impl Artifact {
     /// finite b0 >= 0 over its valid range.
     ///
     /// # Errors
-    /// A message naming the key and what was expected.
-    pub fn check(&self) -> Result<(), String> {
+    /// [`ArtifactError::Invalid`] naming the key and what was expected.
+    pub fn check(&self) -> Result<(), ArtifactError> {
         if self.kind != "b0-law" {
-            return Err(format!("kind = '{}'; expected 'b0-law'", self.kind));
+            return Err(invalid(format!("kind = '{}'; expected 'b0-law'", self.kind)));
         }
         if self.velocity_unit != "m/s" {
-            return Err(format!(
+            return Err(invalid(format!(
                 "velocity_unit = '{}'; penfit writes every velocity of a fit in m/s and reads only 'm/s'",
                 self.velocity_unit
-            ));
+            )));
         }
-        let form = self.law_form().map_err(|e| format!("form: {e}"))?;
+        let form = self.law_form().map_err(|e| invalid(format!("form: {e}")))?;
         let p = form.parameters();
         let sized = |key: &str, len: usize| {
             if len == p {
                 Ok(())
             } else {
-                Err(format!(
+                Err(invalid(format!(
                     "{key} has {len} entries; the form '{}' has {p} parameters",
                     self.form
-                ))
+                )))
             }
         };
         sized("parameters", self.parameters.len())?;
@@ -424,15 +482,15 @@ impl Artifact {
         sized("covariance", self.covariance.len())?;
         for (i, row) in self.covariance.iter().enumerate() {
             if row.len() != p {
-                return Err(format!(
+                return Err(invalid(format!(
                     "covariance row {} has {} entries; expected {p}",
                     i + 1,
                     row.len()
-                ));
+                )));
             }
         }
         let finite_all = |key: &str, values: Vec<f64>| match values.into_iter().find(|v| !v.is_finite()) {
-            Some(v) => Err(format!("{key} holds {v}; expected finite numbers")),
+            Some(v) => Err(invalid(format!("{key} holds {v}; expected finite numbers"))),
             None => Ok(()),
         };
         finite_all("parameters", self.parameters.clone())?;
@@ -440,36 +498,39 @@ impl Artifact {
         finite_all("intervals", self.intervals.iter().flatten().copied().collect())?;
         for i in 0..p {
             if self.covariance[i][i] < 0.0 {
-                return Err(format!(
+                return Err(invalid(format!(
                     "covariance[{i}][{i}] = {} is a negative variance",
                     self.covariance[i][i]
-                ));
+                )));
             }
             for j in 0..i {
                 let (a, b) = (self.covariance[i][j], self.covariance[j][i]);
                 if (a - b).abs() > 1e-9 * a.abs().max(b.abs()).max(f64::MIN_POSITIVE) {
-                    return Err(format!(
+                    return Err(invalid(format!(
                         "covariance is not symmetric: [{i}][{j}] = {a}, [{j}][{i}] = {b}"
-                    ));
+                    )));
                 }
             }
         }
         if !(self.level > 0.0 && self.level < 1.0) {
-            return Err(format!("level = {}; expected a confidence level in (0, 1)", self.level));
+            return Err(invalid(format!(
+                "level = {}; expected a confidence level in (0, 1)",
+                self.level
+            )));
         }
         if !(self.center_m_s.is_finite() && self.scale_m_s.is_finite() && self.scale_m_s > 0.0) {
-            return Err(format!(
+            return Err(invalid(format!(
                 "center_m_s = {}, scale_m_s = {}; expected finite numbers, the scale > 0",
                 self.center_m_s, self.scale_m_s
-            ));
+            )));
         }
         let [lo, hi] = self.valid_range_m_s;
         if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo <= hi) {
-            return Err(format!(
+            return Err(invalid(format!(
                 "valid_range_m_s = [{lo}, {hi}]; expected two finite speeds >= 0, low to high"
-            ));
+            )));
         }
-        crate::cavity::A0Law::parse(&self.a0_law).map_err(|e| format!("a0_law: {e}"))?;
+        crate::cavity::A0Law::parse(&self.a0_law).map_err(|e| invalid(format!("a0_law: {e}")))?;
         let law = self.law()?;
         // The law must be usable where it claims to be valid: a tampered or
         // negative coefficient would otherwise make every band NaN.
@@ -482,9 +543,9 @@ impl Artifact {
                 B0Law::MasriDurban(_) => break,
             };
             if !(b0.is_finite() && b0 >= 0.0) {
-                return Err(format!(
+                return Err(invalid(format!(
                     "the law gives b0 = {b0} at {v:.0} m/s, inside its valid range {lo:.0}-{hi:.0} m/s; b0 must be finite and >= 0"
-                ));
+                )));
             }
         }
         self.model_error_draw().map(|_| ())
@@ -494,34 +555,43 @@ impl Artifact {
     /// unless told otherwise.
     ///
     /// # Errors
-    /// A message if `a0_law` is not 'bishop', 'tate' or a number.
-    pub fn a0(&self) -> Result<crate::cavity::A0Law, String> {
-        crate::cavity::A0Law::parse(&self.a0_law).map_err(|e| format!("a0_law: {e}"))
+    /// [`ArtifactError::Invalid`] if `a0_law` is not 'bishop', 'tate' or a
+    /// number.
+    pub fn a0(&self) -> Result<crate::cavity::A0Law, ArtifactError> {
+        crate::cavity::A0Law::parse(&self.a0_law).map_err(|e| invalid(format!("a0_law: {e}")))
     }
 
     /// The form.
     ///
     /// # Errors
-    /// A message if the form is unknown.
-    pub fn law_form(&self) -> Result<LawForm, String> {
-        LawForm::parse(&self.form)
+    /// [`ArtifactError::Invalid`] if the form is unknown.
+    pub fn law_form(&self) -> Result<LawForm, ArtifactError> {
+        LawForm::parse(&self.form).map_err(|e| invalid(e.message))
     }
 
     /// The law with the given parameters (the fitted ones, or a Monte Carlo draw).
     ///
     /// # Errors
-    /// A message if the parameters do not make a valid law.
-    pub fn law_with(&self, parameters: &[f64]) -> Result<B0Law, String> {
+    /// [`ArtifactError::Invalid`] if the parameters are not as many as the
+    /// form has, or do not make a valid law.
+    pub fn law_with(&self, parameters: &[f64]) -> Result<B0Law, ArtifactError> {
         let range = Some((self.valid_range_m_s[0], self.valid_range_m_s[1]));
-        Ok(match self.law_form()? {
-            LawForm::Constant => B0Law::Constant(Constant::new(parameters[0]).map_err(|e| e.to_string())?),
+        let form = self.law_form()?;
+        if parameters.len() != form.parameters() {
+            return Err(invalid(format!(
+                "{} parameters given; the form '{}' has {}",
+                parameters.len(),
+                self.form,
+                form.parameters()
+            )));
+        }
+        let refused = |e: crate::ParamError| invalid(e.to_string());
+        Ok(match form {
+            LawForm::Constant => B0Law::Constant(Constant::new(parameters[0]).map_err(refused)?),
             LawForm::Polynomial(_) => B0Law::Polynomial(
-                Polynomial::centered(parameters.to_vec(), self.center_m_s, self.scale_m_s, range)
-                    .map_err(|e| e.to_string())?,
+                Polynomial::centered(parameters.to_vec(), self.center_m_s, self.scale_m_s, range).map_err(refused)?,
             ),
-            LawForm::Bounded => {
-                B0Law::Bounded(Bounded::new(0.5, parameters[0], parameters[1]).map_err(|e| e.to_string())?)
-            }
+            LawForm::Bounded => B0Law::Bounded(Bounded::new(0.5, parameters[0], parameters[1]).map_err(refused)?),
         })
     }
 
@@ -529,7 +599,7 @@ impl Artifact {
     ///
     /// # Errors
     /// As [`Artifact::law_with`].
-    pub fn law(&self) -> Result<B0Law, String> {
+    pub fn law(&self) -> Result<B0Law, ArtifactError> {
         self.law_with(&self.parameters)
     }
 
@@ -537,7 +607,7 @@ impl Artifact {
     ///
     /// # Errors
     /// As [`Artifact::law_with`].
-    pub fn named_law(&self) -> Result<NamedLaw, String> {
+    pub fn named_law(&self) -> Result<NamedLaw, ArtifactError> {
         Ok(NamedLaw {
             name: self.name.clone(),
             source: format!("penfit {} fit ({}) of {} shots", self.penfit_version, self.form, self.n),

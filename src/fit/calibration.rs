@@ -18,6 +18,7 @@ use statrs::distribution::{Continuous, StudentsT};
 
 use super::depth_law::{fit_core, DepthLawFit, DepthLawOptions, DepthObservation};
 use super::law::LawForm;
+use super::FitError;
 
 /// How the law form is chosen.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -78,7 +79,7 @@ pub struct FormCalibration {
     /// The form.
     pub form: LawForm,
     /// The fit, or why it could not be made.
-    pub fit: Result<DepthLawFit, String>,
+    pub fit: Result<DepthLawFit, FitError>,
     /// Leave-one-out elpd, summed over shots (-inf if a refit failed).
     pub elpd_loo: f64,
     /// Leave-one-out root-mean-square error of ln Lf.
@@ -240,7 +241,7 @@ pub fn calibrate(
             }
             Err(e) => FormCalibration {
                 form,
-                fit: Err(e.to_string()),
+                fit: Err(e),
                 elpd_loo: f64::NEG_INFINITY,
                 rmse_loo: f64::INFINITY,
                 elpd_nose: f64::NEG_INFINITY,
@@ -331,7 +332,7 @@ fn no_form_reason(scored: &[FormCalibration], rule: SelectionRule) -> String {
     let mut reasons: Vec<(String, Vec<String>)> = Vec::new();
     for f in scored {
         let why = match &f.fit {
-            Err(e) => e.clone(),
+            Err(e) => e.to_string(),
             Ok(_) => format!(
                 "its {} score is not finite (leave-one-out needs every source to keep a shot, and every refit to succeed)",
                 rule.label()

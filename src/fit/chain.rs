@@ -4,6 +4,7 @@
 use super::law::{B0Point, LawFit, LawForm};
 use super::select::{compare_laws, Comparison};
 use super::shot::{fit_shot, ShotFit, ShotFitOptions};
+use super::FitError;
 use crate::b0::B0Law;
 use crate::data::Dataset;
 use crate::target::Target;
@@ -38,39 +39,22 @@ pub struct Refit {
 /// and the data hold one target).
 ///
 /// # Errors
-/// A message when the data hold several targets and none was named, or no
-/// shot of the target is in the data.
+/// [`FitError::NoShots`], [`FitError::SeveralTargets`] when the data hold
+/// several targets and none was named, or [`FitError::TargetAbsent`].
 pub fn refit(
     data: &Dataset,
     target_name: Option<&str>,
     options: &ShotFitOptions,
     forms: &[LawForm],
-) -> Result<Refit, String> {
-    let mut names: Vec<&str> = data.shots.iter().map(|s| s.target.name()).collect();
-    names.sort_unstable();
-    names.dedup();
-    let name = match (target_name, names.as_slice()) {
-        (Some(n), _) => n.to_string(),
-        (None, [one]) => one.to_string(),
-        (None, []) => return Err("the data hold no shots".into()),
-        (None, many) => {
-            return Err(format!(
-                "the data hold shots on {} targets ({}); name one of them",
-                many.len(),
-                many.join(", ")
-            ))
-        }
-    };
+) -> Result<Refit, FitError> {
+    let name = pick_target(data, target_name)?;
     let shots: Vec<_> = data
         .shots
         .iter()
         .filter(|s| s.target.name().eq_ignore_ascii_case(&name))
         .collect();
     let Some(first) = shots.first() else {
-        return Err(format!(
-            "no shot in the data is on target '{name}' (targets present: {})",
-            names.join(", ")
-        ));
+        return Err(FitError::NoShots);
     };
     let target = first.target.clone();
     let mut fits = Vec::new();
@@ -98,6 +82,31 @@ pub fn refit(
         points,
         comparison,
     })
+}
+
+/// The target named, as the data spell it, or the data's only one.
+///
+/// # Errors
+/// [`FitError::NoShots`], [`FitError::SeveralTargets`] when none is named
+/// and the data hold several, or [`FitError::TargetAbsent`].
+pub fn pick_target(data: &Dataset, target_name: Option<&str>) -> Result<String, FitError> {
+    let mut names: Vec<&str> = data.shots.iter().map(|s| s.target.name()).collect();
+    names.sort_unstable();
+    names.dedup();
+    let present = || names.iter().map(|n| n.to_string()).collect::<Vec<_>>();
+    match (target_name, names.as_slice()) {
+        (Some(t), _) => names
+            .iter()
+            .find(|n| n.eq_ignore_ascii_case(t))
+            .map(|n| n.to_string())
+            .ok_or_else(|| FitError::TargetAbsent {
+                target: t.to_string(),
+                present: present(),
+            }),
+        (None, [one]) => Ok(one.to_string()),
+        (None, []) => Err(FitError::NoShots),
+        (None, _) => Err(FitError::SeveralTargets { targets: present() }),
+    }
 }
 
 /// A published law against a fitted band, speed by speed.

@@ -43,6 +43,23 @@ pub enum FitError {
         /// Its impact speed (m/s).
         v0: f64,
     },
+    /// The data hold no shots.
+    #[error("the data hold no shots")]
+    NoShots,
+    /// The data hold shots on several targets and none was named.
+    #[error("the data hold shots on {} targets ({}); name one of them", targets.len(), targets.join(", "))]
+    SeveralTargets {
+        /// The targets present.
+        targets: Vec<String>,
+    },
+    /// No shot of the named target is in the data.
+    #[error("no shot in the data is on target '{target}' (targets present: {})", present.join(", "))]
+    TargetAbsent {
+        /// The target named.
+        target: String,
+        /// The targets present.
+        present: Vec<String>,
+    },
     /// The optimiser failed.
     #[error("the optimiser failed: {0}")]
     Optimiser(String),

@@ -17,6 +17,7 @@ use nalgebra::{DMatrix, DVector};
 use super::error::FitError;
 use super::stats::{student_t_quantile, weighted_least_squares};
 use crate::b0::{B0Law, Bounded, Constant, Polynomial};
+use crate::error::{ParseError, ParseKind};
 
 /// A form of b0(v0).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -53,8 +54,8 @@ impl LawForm {
     /// [`MAX_DEGREE`]), bounded.
     ///
     /// # Errors
-    /// A message listing the forms.
-    pub fn parse(text: &str) -> Result<LawForm, String> {
+    /// [`ParseError`] listing the forms.
+    pub fn parse(text: &str) -> Result<LawForm, ParseError> {
         let t = text.trim().to_ascii_lowercase();
         Ok(match t.as_str() {
             "constant" => LawForm::Constant,
@@ -63,20 +64,24 @@ impl LawForm {
             "cubic" => LawForm::Polynomial(3),
             "quartic" => LawForm::Polynomial(4),
             "bounded" => LawForm::Bounded,
-            _ => match t.strip_prefix("poly").and_then(|d| d.parse::<usize>().ok()) {
-                Some(0) => LawForm::Constant,
-                Some(d) if d <= MAX_DEGREE => LawForm::Polynomial(d),
-                Some(d) => {
-                    return Err(format!(
-                        "law form '{text}' has degree {d}; expected a polynomial degree of at most {MAX_DEGREE}"
-                    ))
+            _ => {
+                match t.strip_prefix("poly").and_then(|d| d.parse::<usize>().ok()) {
+                    Some(0) => LawForm::Constant,
+                    Some(d) if d <= MAX_DEGREE => LawForm::Polynomial(d),
+                    Some(d) => return Err(ParseError::new(
+                        ParseKind::LawForm,
+                        format!(
+                            "law form '{text}' has degree {d}; expected a polynomial degree of at most {MAX_DEGREE}"
+                        ),
+                    )),
+                    None => return Err(ParseError::new(
+                        ParseKind::LawForm,
+                        format!(
+                            "law form '{text}' is not constant, linear, quadratic, cubic, quartic, polyN or bounded"
+                        ),
+                    )),
                 }
-                None => {
-                    return Err(format!(
-                        "law form '{text}' is not constant, linear, quadratic, cubic, quartic, polyN or bounded"
-                    ))
-                }
-            },
+            }
         })
     }
 }

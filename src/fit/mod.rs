@@ -27,8 +27,9 @@ mod shot;
 mod stats;
 pub mod validate;
 
+pub use artifact::ArtifactError;
 pub use calibration::{calibrate, Calibration, FormCalibration, SelectionRule};
-pub use chain::{check_against, refit, BandCheck, Refit, DEFAULT_FORMS};
+pub use chain::{check_against, pick_target, refit, BandCheck, Refit, DEFAULT_FORMS};
 pub use depth_law::{
     fit_depth_law, observations, sources_of, Coefficient, DepthLawFit, DepthLawOptions, DepthObservation,
     DepthPrediction, ModelError, ModelErrorForm,

@@ -1,6 +1,7 @@
 //! Choosing among law forms by information criteria and cross-validation.
 
 use super::law::{fit_law, B0Point, LawFit, LawForm};
+use super::FitError;
 
 /// One form's result.
 #[derive(Debug, Clone, PartialEq)]
@@ -8,7 +9,7 @@ pub struct FormScore {
     /// The form.
     pub form: LawForm,
     /// The fit, or why it could not be made.
-    pub fit: Result<LawFit, String>,
+    pub fit: Result<LawFit, FitError>,
 }
 
 /// All forms tried, and the recommendation.
@@ -37,7 +38,7 @@ pub fn compare_laws(points: &[B0Point], forms: &[LawForm], level: f64) -> Compar
         .iter()
         .map(|&form| FormScore {
             form,
-            fit: fit_law(points, form, level).map_err(|e| e.to_string()),
+            fit: fit_law(points, form, level),
         })
         .collect();
     let ok: Vec<(usize, &LawFit)> = scores

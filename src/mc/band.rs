@@ -87,8 +87,9 @@ impl McInputs {
     /// model error of the saved fit is drawn (none for a published law).
     ///
     /// # Errors
-    /// A message if the saved fit's model error is not one penfit draws.
-    pub fn for_band(mut self, kind: BandKind) -> Result<Self, String> {
+    /// [`crate::fit::ArtifactError`] if the saved fit's model error is not
+    /// one penfit draws.
+    pub fn for_band(mut self, kind: BandKind) -> Result<Self, crate::fit::ArtifactError> {
         match kind {
             BandKind::Confidence => {
                 for d in [

@@ -7,6 +7,7 @@ use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 use statrs::distribution::{ContinuousCDF, Normal};
 
+use crate::error::{ParseError, ParseKind};
 use crate::units::{parse_quantity, Quantity};
 
 /// A distribution of one input (SI).
@@ -66,8 +67,8 @@ impl Dist {
     /// Checks the parameters.
     ///
     /// # Errors
-    /// A message naming the bad parameter.
-    pub fn validate(self) -> Result<Self, String> {
+    /// [`ParseError`] naming the bad parameter.
+    pub fn validate(self) -> Result<Self, ParseError> {
         let finite = |xs: &[f64]| xs.iter().all(|x| x.is_finite());
         let ok = match self {
             Dist::Fixed(v) => finite(&[v]),
@@ -82,8 +83,9 @@ impl Dist {
         if ok {
             Ok(self)
         } else {
-            Err(format!(
-                "{self:?}: parameters must be finite, spreads > 0 and low < high (low <= mode <= high)"
+            Err(ParseError::new(
+                ParseKind::Distribution,
+                format!("{self:?}: parameters must be finite, spreads > 0 and low < high (low <= mode <= high)"),
             ))
         }
     }
@@ -216,20 +218,23 @@ impl Dist {
     /// Parses a fixed value or a distribution with units of `quantity`.
     ///
     /// # Errors
-    /// A message naming the expected forms and units.
-    pub fn parse(text: &str, quantity: Quantity) -> Result<Dist, String> {
+    /// [`ParseError`] naming the expected forms and units.
+    pub fn parse(text: &str, quantity: Quantity) -> Result<Dist, ParseError> {
         let t = text.trim();
+        let refuse = |message: String| ParseError::new(ParseKind::Distribution, message);
         let value = |s: &str| parse_quantity(s, quantity);
         let Some((name, rest)) = t.split_once('(') else {
             return value(t).map(Dist::Fixed);
         };
-        let inner = rest.strip_suffix(')').ok_or_else(|| format!("'{text}': missing ')'"))?;
+        let inner = rest
+            .strip_suffix(')')
+            .ok_or_else(|| refuse(format!("'{text}': missing ')'")))?;
         let args: Vec<&str> = inner.split(',').map(str::trim).collect();
         let need = |n: usize| {
             if args.len() == n {
                 Ok(())
             } else {
-                Err(format!("'{text}': {name} takes {n} values, got {}", args.len()))
+                Err(refuse(format!("'{text}': {name} takes {n} values, got {}", args.len())))
             }
         };
         let d = match name.trim().to_ascii_lowercase().as_str() {
@@ -244,7 +249,7 @@ impl Dist {
                 need(2)?;
                 let sigma: f64 = args[1]
                     .parse()
-                    .map_err(|_| format!("'{text}': the lognormal sigma is a plain number (sd of ln x)"))?;
+                    .map_err(|_| refuse(format!("'{text}': the lognormal sigma is a plain number (sd of ln x)")))?;
                 Dist::LogNormal {
                     median: value(args[0])?,
                     sigma,
@@ -275,12 +280,12 @@ impl Dist {
                 }
             }
             other => {
-                return Err(format!(
+                return Err(refuse(format!(
                     "'{other}' is not normal, lognormal, uniform, truncnormal or triangular"
-                ))
+                )))
             }
         };
-        d.validate().map_err(|e| format!("'{text}': {e}"))
+        d.validate().map_err(|e| refuse(format!("'{text}': {e}")))
     }
 }
 

@@ -16,6 +16,7 @@
 
 mod band;
 mod distribution;
+mod error;
 mod kernel;
 mod order;
 mod propagate;
@@ -23,6 +24,7 @@ mod sobol;
 
 pub use band::{BandKind, ModelErrorDraw};
 pub use distribution::Dist;
+pub use error::McError;
 pub use propagate::{propagate, sobol_depth, sobol_memory, Band, BandEdge, LawDraw, McInputs, McOptions, McResult};
 pub use sobol::{sobol, SobolIndex};
 

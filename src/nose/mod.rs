@@ -25,9 +25,9 @@ pub use curve::{integrate_curve, NoseCurve};
 pub use flat::Flat;
 pub use hemisphere::Hemisphere;
 pub use ogive::{Ogive, CLOSED_FORM_MAX_CRH};
-pub use profile::{Interpolation, Profile};
+pub use profile::{Interpolation, Profile, ProfileError};
 
-use crate::error::{non_negative, ParamError, PhysicsError};
+use crate::error::{non_negative, ParamError, ParseError, ParseKind, PhysicsError};
 
 /// How a pair of nose factors was computed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -111,12 +111,14 @@ impl Nose {
     /// Profiles are read from files elsewhere.
     ///
     /// # Errors
-    /// A message listing the accepted forms.
-    pub fn parse(text: &str, diameter: f64) -> Result<Nose, String> {
+    /// [`ParseError`] listing the accepted forms.
+    pub fn parse(text: &str, diameter: f64) -> Result<Nose, ParseError> {
         let t = text.trim();
         let (kind, arg) = t.split_once(':').map_or((t, None), |(k, a)| (k, Some(a)));
-        let need = |what: &str| arg.ok_or_else(|| format!("nose '{t}' needs {what}, e.g. '{kind}:{}'", example(kind)));
-        let param = |e: ParamError| e.to_string();
+        let refuse = |message: String| ParseError::new(ParseKind::Nose, message);
+        let need =
+            |what: &str| arg.ok_or_else(|| refuse(format!("nose '{t}' needs {what}, e.g. '{kind}:{}'", example(kind))));
+        let param = |e: ParamError| refuse(e.to_string());
         match kind.to_ascii_lowercase().as_str() {
             "flat" => Ok(Nose::Flat(Flat)),
             "hemisphere" | "hemispherical" | "spherical" => Ok(Nose::Hemisphere(Hemisphere)),
@@ -126,20 +128,20 @@ impl Nose {
                 // Said in the unit given: "got 100deg", not its radians.
                 Cone::new(angle)
                     .map(Nose::Cone)
-                    .map_err(|_| format!("cone half-angle must be above 0 and at most 90deg, got {}", text.trim()))
+                    .map_err(|_| refuse(format!("cone half-angle must be above 0 and at most 90deg, got {}", text.trim())))
             }
             "ogive" | "ogival" => {
                 let a = need("a calibre-radius-head")?;
-                let crh: f64 = a.trim().parse().map_err(|_| format!("ogive CRH '{a}' is not a number"))?;
+                let crh: f64 = a.trim().parse().map_err(|_| refuse(format!("ogive CRH '{a}' is not a number")))?;
                 Ogive::new(crh).map(Nose::Ogive).map_err(param)
             }
             "ogive-radius" => {
                 let s = crate::units::parse_quantity(need("an ogive radius")?, crate::units::Quantity::Length)?;
                 Ogive::from_radius(s, diameter).map(Nose::Ogive).map_err(param)
             }
-            _ => Err(format!(
+            _ => Err(refuse(format!(
                 "unknown nose '{t}'; use flat, hemisphere, cone:<half-angle>deg, ogive:<CRH>, ogive-radius:<s>mm or a profile file"
-            )),
+            ))),
         }
     }
 }

@@ -17,6 +17,29 @@ use std::path::Path;
 use super::{integrate_curve, NoseCurve, NoseFactors, NoseMethod};
 use crate::error::{ParamError, PhysicsError};
 
+/// A nose profile file that cannot be read, or does not hold a profile.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{}: {}{message}", file.display(), place(*row, column.as_deref()))]
+pub struct ProfileError {
+    /// The file.
+    pub file: std::path::PathBuf,
+    /// The row (1 is the header), when the problem is in one.
+    pub row: Option<usize>,
+    /// The column, when the problem is in one.
+    pub column: Option<String>,
+    /// What is wrong and what was expected.
+    pub message: String,
+}
+
+fn place(row: Option<usize>, column: Option<&str>) -> String {
+    match (row, column) {
+        (Some(r), Some(c)) => format!("row {r}, column '{c}': "),
+        (Some(r), None) => format!("row {r}: "),
+        (None, Some(c)) => format!("column '{c}': "),
+        (None, None) => String::new(),
+    }
+}
+
 /// How the points are joined.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Interpolation {
@@ -131,15 +154,20 @@ impl Profile {
     /// (for example `x_mm,r_mm`).
     ///
     /// # Errors
-    /// A message naming the file, row and column.
-    pub fn from_csv(path: &Path, interpolation: Interpolation) -> Result<Self, String> {
-        let file = path.display();
+    /// [`ProfileError`] naming the file, row and column.
+    pub fn from_csv(path: &Path, interpolation: Interpolation) -> Result<Self, ProfileError> {
+        let refuse = |row: Option<usize>, column: Option<&str>, message: String| ProfileError {
+            file: path.to_path_buf(),
+            row,
+            column: column.map(str::to_string),
+            message,
+        };
         let mut reader = csv::ReaderBuilder::new()
             .trim(csv::Trim::All)
             .from_path(path)
-            .map_err(|e| format!("{file}: {e}"))?;
-        let headers = reader.headers().map_err(|e| format!("{file}: {e}"))?.clone();
-        let column = |base: &str| -> Result<(usize, f64), String> {
+            .map_err(|e| refuse(None, None, e.to_string()))?;
+        let headers = reader.headers().map_err(|e| refuse(None, None, e.to_string()))?.clone();
+        let column = |base: &str| -> Result<(usize, f64), ProfileError> {
             headers
                 .iter()
                 .enumerate()
@@ -148,7 +176,11 @@ impl Profile {
                     _ => None,
                 })
                 .ok_or_else(|| {
-                    format!("{file}: row 1, column '{base}_<unit>': missing; expected a length such as '{base}_mm'")
+                    refuse(
+                        Some(1),
+                        Some(&format!("{base}_<unit>")),
+                        format!("missing; expected a length such as '{base}_mm'"),
+                    )
                 })
         };
         let (cx, fx) = column("x")?;
@@ -156,19 +188,20 @@ impl Profile {
         let mut points = Vec::new();
         for (i, rec) in reader.records().enumerate() {
             let row = i + 2;
-            let rec = rec.map_err(|e| format!("{file}: row {row}: {e}"))?;
-            let get = |c: usize, f: f64| -> Result<f64, String> {
+            let rec = rec.map_err(|e| refuse(Some(row), None, e.to_string()))?;
+            let get = |c: usize, f: f64| -> Result<f64, ProfileError> {
                 let cell = rec.get(c).unwrap_or("");
                 cell.parse::<f64>().map(|v| v * f).map_err(|_| {
-                    format!(
-                        "{file}: row {row}, column '{}': '{cell}' is not a number (expected a length)",
-                        &headers[c]
+                    refuse(
+                        Some(row),
+                        Some(&headers[c]),
+                        format!("'{cell}' is not a number (expected a length)"),
                     )
                 })
             };
             points.push([get(cx, fx)?, get(cr, fr)?]);
         }
-        Profile::new(points, interpolation).map_err(|e| format!("{file}: {e}"))
+        Profile::new(points, interpolation).map_err(|e| refuse(None, None, e.to_string()))
     }
 
     /// The points.

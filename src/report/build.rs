@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use super::sections;
-use super::Report;
+use super::{Report, ReportError};
 use crate::data::{load, Dataset, FileInfo, LoadOptions, Problem};
 use crate::fit::ShotFitOptions;
 
@@ -44,14 +44,12 @@ struct Shipped {
 
 impl Shipped {
     /// Reads the three data sets under `d`.
-    fn load(d: &std::path::Path) -> Result<Self, String> {
+    fn load(d: &std::path::Path) -> Result<Self, ReportError> {
         let lo = LoadOptions::default();
-        fn fail(what: &'static str) -> impl Fn(Vec<Problem>) -> String {
-            move |p| {
-                format!(
-                    "{what}: {}",
-                    p.iter().map(|x| x.to_string()).collect::<Vec<_>>().join("; ")
-                )
+        fn fail(what: &'static str) -> impl Fn(Vec<Problem>) -> ReportError {
+            move |problems| ReportError::Data {
+                what: Some(what),
+                problems,
             }
         }
         let (sph, _) = load(&[d.join("shaw2012/flat_sph_shots.csv")], &lo).map_err(fail("SPH data"))?;
@@ -71,8 +69,9 @@ impl Shipped {
 /// Builds the report. Returns it with the data files read (for provenance).
 ///
 /// # Errors
-/// A message if the shipped data cannot be read or a step of the chain fails.
-pub fn build(options: &ReportOptions) -> Result<(Report, Vec<FileInfo>), String> {
+/// [`ReportError::Data`] if the shipped data cannot be read, or the error
+/// of the step of the chain that fails.
+pub fn build(options: &ReportOptions) -> Result<(Report, Vec<FileInfo>), ReportError> {
     let d = &options.data_dir;
     let Shipped { sph, exp, syn } = Shipped::load(d)?;
     let mut files: Vec<_> = sph.files.iter().chain(&exp.files).chain(&syn.files).cloned().collect();

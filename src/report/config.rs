@@ -14,6 +14,7 @@
 //! speeds_km_s = [0.5, 2.5]   # from, to (default: the data's speeds)
 //! ```
 
+use super::ReportError;
 use crate::nose::Nose;
 use crate::projectile::Projectile;
 use crate::units::{split_column, Quantity};
@@ -55,8 +56,13 @@ impl ReportConfig {
     /// Parses a config; `file` names it in errors.
     ///
     /// # Errors
-    /// A message naming the file, the key and what was expected, with units.
-    pub fn from_toml(text: &str, file: &str) -> Result<Self, String> {
+    /// [`ReportError::Config`] naming the file, the key and what was
+    /// expected, with units.
+    pub fn from_toml(text: &str, file: &str) -> Result<Self, ReportError> {
+        Self::parse(text, file).map_err(|message| ReportError::Config { message })
+    }
+
+    fn parse(text: &str, file: &str) -> Result<Self, String> {
         let doc: toml::Table = text.parse().map_err(|e: toml::de::Error| format!("{file}: {e}"))?;
         let mut c = ReportConfig::default();
         for (key, value) in &doc {
@@ -97,9 +103,11 @@ impl ReportConfig {
     ///
     /// # Errors
     /// As [`ReportConfig::from_toml`], or the file cannot be read.
-    pub fn from_file(path: &std::path::Path) -> Result<Self, String> {
+    pub fn from_file(path: &std::path::Path) -> Result<Self, ReportError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{file}: {e}"))?;
+        let text = std::fs::read_to_string(path).map_err(|e| ReportError::Config {
+            message: format!("{file}: {e}"),
+        })?;
         Self::from_toml(&text, &file)
     }
 }
@@ -240,7 +248,8 @@ mod tests {
             ),
         ] {
             let e = ReportConfig::from_toml(text, "r.toml").unwrap_err();
-            assert!(e.contains(want), "{text}: {e}");
+            assert!(matches!(e, ReportError::Config { .. }), "{text}: {e:?}");
+            assert!(e.to_string().contains(want), "{text}: {e}");
         }
     }
 }

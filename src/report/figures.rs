@@ -8,6 +8,7 @@ use crate::b0::NamedLaw;
 use crate::cavity::A0Law;
 use crate::nose::{Flat, Nose};
 use crate::projectile::Projectile;
+use crate::report::ReportError;
 use crate::scene::{PreparedScene, Scene};
 
 /// The colours of the series, in order.
@@ -19,13 +20,13 @@ pub(crate) fn grid(from: f64, to: f64, n: usize) -> Vec<f64> {
 }
 
 /// Shaw's Table 3 projectile: 3.6 g, 6.4 mm, flat nose, no friction.
-pub(crate) fn flat_projectile() -> Result<Projectile, String> {
-    Projectile::new(3.6e-3, 6.4e-3, Nose::Flat(Flat), 0.0).map_err(|e| e.to_string())
+pub(crate) fn flat_projectile() -> Result<Projectile, ReportError> {
+    Ok(Projectile::new(3.6e-3, 6.4e-3, Nose::Flat(Flat), 0.0)?)
 }
 
 /// The final depth (mm) against speed (km/s) of the flat projectile into
 /// `target` under `law`, at nominal inputs.
-pub(crate) fn lf_curve(target: &crate::Target, law: &NamedLaw, speeds: &[f64]) -> Result<Vec<(f64, f64)>, String> {
+pub(crate) fn lf_curve(target: &crate::Target, law: &NamedLaw, speeds: &[f64]) -> Result<Vec<(f64, f64)>, ReportError> {
     let s = PreparedScene::new(Scene::new(
         target.clone(),
         flat_projectile()?,
@@ -155,7 +156,7 @@ pub(crate) fn fitted_motion(
     shot: &crate::data::Shot,
     b0: f64,
     a0: A0Law,
-) -> Result<crate::solver::ClosedFormMotion, String> {
+) -> Result<crate::solver::ClosedFormMotion, ReportError> {
     let scene = PreparedScene::new(Scene::new(
         shot.target.clone(),
         shot.projectile.clone(),
@@ -186,7 +187,7 @@ pub(crate) fn prediction_and_confidence(
     artifact: &crate::fit::artifact::Artifact,
     samples: usize,
     seed: u64,
-) -> Result<[crate::mc::McResult; 2], String> {
+) -> Result<[crate::mc::McResult; 2], ReportError> {
     use crate::mc::{propagate, BandKind, LawDraw, McInputs, McOptions};
     let run = |kind: BandKind| {
         let inputs = McInputs::nominal(

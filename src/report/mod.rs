@@ -8,6 +8,7 @@
 mod build;
 pub mod config;
 mod crater;
+mod error;
 mod figures;
 mod sections;
 pub mod svg;
@@ -17,6 +18,7 @@ mod write;
 pub use build::{build, ReportOptions};
 pub use config::ReportConfig;
 pub use crater::crater_chart;
+pub use error::ReportError;
 pub use user::build_for_data;
 pub use write::{to_html, to_markdown};
 

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use super::config::ReportConfig;
 use super::sections::{provenance, speed, user_bands, user_coverage, user_histories, user_laws};
-use super::Report;
+use super::{Report, ReportError};
 use crate::cavity::A0Law;
 use crate::data::{load, Dataset, FileInfo, LoadOptions, Shot};
 use crate::fit::artifact::Artifact;
@@ -17,16 +17,17 @@ use crate::fit::{calibrate, observations, refit, DepthLawOptions, SelectionRule,
 /// name as the data spell it.
 ///
 /// # Errors
-/// A message when the files do not load (every problem, with file, row and
-/// column), the target is not in them, or a step of the chain fails.
+/// [`ReportError::Data`] when the files do not load (every problem, with
+/// file, row and column), [`ReportError::Fit`] when the target is not in
+/// them, or the error of the step of the chain that fails.
 pub fn build_for_data(
     paths: &[PathBuf],
     target: Option<&str>,
     config: &ReportConfig,
-) -> Result<(Report, Vec<FileInfo>, String), String> {
-    let (set, problems) = load(paths, &LoadOptions::default())
-        .map_err(|p| p.iter().map(|x| x.to_string()).collect::<Vec<_>>().join("\n"))?;
-    let target = pick_target(&set, target)?;
+) -> Result<(Report, Vec<FileInfo>, String), ReportError> {
+    let (set, problems) =
+        load(paths, &LoadOptions::default()).map_err(|problems| ReportError::Data { what: None, problems })?;
+    let target = crate::fit::pick_target(&set, target)?;
     let shots: Vec<&Shot> = set
         .shots
         .iter()
@@ -87,30 +88,4 @@ pub fn build_for_data(
         }
     }
     Ok((report, set.files, target))
-}
-
-/// The target named (as the data spell it), or the data's only one.
-fn pick_target(set: &Dataset, target: Option<&str>) -> Result<String, String> {
-    let mut names: Vec<&str> = set.shots.iter().map(|s| s.target.name()).collect();
-    names.sort_unstable();
-    names.dedup();
-    match (target, names.as_slice()) {
-        (Some(t), _) => names
-            .iter()
-            .find(|n| n.eq_ignore_ascii_case(t))
-            .map(|n| n.to_string())
-            .ok_or_else(|| {
-                format!(
-                    "no shot in the data is on target '{t}' (targets present: {})",
-                    names.join(", ")
-                )
-            }),
-        (None, [one]) => Ok(one.to_string()),
-        (None, []) => Err("the data hold no shots".into()),
-        (None, many) => Err(format!(
-            "the data hold shots on {} targets ({}); name one of them",
-            many.len(),
-            many.join(", ")
-        )),
-    }
 }

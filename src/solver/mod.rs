@@ -62,14 +62,17 @@ pub enum SolverChoice {
 }
 
 impl FromStr for SolverChoice {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = crate::error::ParseError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s.trim().to_ascii_lowercase().as_str() {
             "auto" => Ok(SolverChoice::Auto),
             "closed-form" | "closed" | "closed_form" => Ok(SolverChoice::Force(Solver::ClosedForm)),
             "quadrature" | "quad" => Ok(SolverChoice::Force(Solver::Quadrature)),
             "ode" => Ok(SolverChoice::Force(Solver::Ode)),
-            _ => Err(format!("solver '{s}' is not one of auto, closed-form, quadrature, ode")),
+            _ => Err(crate::error::ParseError::new(
+                crate::error::ParseKind::Solver,
+                format!("solver '{s}' is not one of auto, closed-form, quadrature, ode"),
+            )),
         }
     }
 }

@@ -163,7 +163,8 @@ pub fn run(command: Command) -> Result<u8> {
                 let (target, law) = t
                     .split_once('=')
                     .ok_or_else(|| anyhow!("--truth '{t}' must be TARGET=LAW"))?;
-                pairs.push((targets.get(target)?.clone(), laws.resolve(law, Some(target))?));
+                let law = laws.resolve(law, Some(target)).map_err(|e| anyhow!("--truth: {e}"))?;
+                pairs.push((targets.get(target)?.clone(), law));
             }
             let projectile = Projectile::new(3.6e-3, 6.4e-3, Nose::Flat(penfit::nose::Flat), 0.0)?;
             let spec = SynthSpec {

@@ -389,7 +389,10 @@ fn law(args: &LawArgs, data: &Dataset) -> Result<(Refit, String, Option<PathBuf>
     }
     let opts = options(&args.common)?;
     let forms = forms(args)?;
-    let r = refit(data, args.target.as_deref(), &opts, &forms).map_err(|e| anyhow::anyhow!("--target: {e}"))?;
+    let r = refit(data, args.target.as_deref(), &opts, &forms).map_err(|e| match e {
+        penfit::fit::FitError::NoShots => anyhow::anyhow!("{e}"),
+        e => anyhow::anyhow!("--target: {e}"),
+    })?;
     let (depth_opts, rule) = depth_options(&args.depth, opts.level, SelectionRule::DEFAULT)?;
     let shots: Vec<_> = data
         .shots

@@ -104,8 +104,12 @@ pub fn build(args: &Args) -> Result<(McInputs, McOptions)> {
     };
     let diameter = dist("diameter", &args.diameter, Quantity::Length)?;
     let law = match artifact_path(&args.b0, &args.fits) {
-        Some(p) => LawDraw::Artifact(Box::new(Artifact::load(&p).map_err(anyhow::Error::msg)?)),
-        None => LawDraw::Fixed(LawLibrary::shipped().resolve(&args.b0, Some(target.name()))?),
+        Some(p) => LawDraw::Artifact(Box::new(Artifact::load(&p)?)),
+        None => LawDraw::Fixed(
+            LawLibrary::shipped()
+                .resolve(&args.b0, Some(target.name()))
+                .map_err(|e| anyhow::anyhow!("--b0: {e}"))?,
+        ),
     };
     let inputs = McInputs {
         speeds: parse_speeds(&args.speeds).map_err(|e| anyhow!("--speeds: {e}"))?,

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use penfit::b0::{B0AtShot, LawLibrary};
-use penfit::scene_spec::{parse_speeds, SceneSpec};
+use penfit::scene_spec::{parse_speeds, SceneError, ScenePart, SceneSpec};
 use penfit::units::{parse_quantity, Quantity};
 use penfit::{Prediction, PreparedScene, Stop, TargetLibrary};
 use serde_json::json;
@@ -201,8 +201,21 @@ fn scene_of(args: &Args) -> Result<(PreparedScene, Option<PathBuf>)> {
         .b0
         .as_deref()
         .and_then(|name| penfit::fit::artifact::artifact_path(name, std::path::Path::new("fits")));
-    let scene = PreparedScene::new(spec.build(&targets, &laws)?)?;
+    let scene = PreparedScene::new(spec.build(&targets, &laws).map_err(with_flag_hint)?)?;
     Ok((scene, saved_fit))
+}
+
+/// A scene error for a part no file or flag gave, with the flags that give it.
+fn with_flag_hint(e: SceneError) -> anyhow::Error {
+    let flags = match e.missing {
+        Some(ScenePart::Target) => "--target aluminium-1",
+        Some(ScenePart::Mass) => "--mass 3.6g",
+        Some(ScenePart::Diameter) => "--diameter 6.4mm",
+        Some(ScenePart::Speed) => "--speed 1km/s or --speeds 0.5:2.5:0.25km/s",
+        Some(ScenePart::B0) => "--b0 quartic, --b0 1.041 or --b0 masri-durban",
+        _ => return e.into(),
+    };
+    anyhow::anyhow!("{e}; pass {flags}")
 }
 
 /// The predictions as one JSON document on stdout.

@@ -4,7 +4,8 @@
 use std::path::PathBuf;
 
 use anyhow::{anyhow, bail, Result};
-use penfit::report::{build, build_for_data, to_html, to_markdown, Report, ReportConfig, ReportOptions};
+use penfit::fit::FitError;
+use penfit::report::{build, build_for_data, to_html, to_markdown, Report, ReportConfig, ReportError, ReportOptions};
 
 #[derive(clap::Args)]
 #[command(
@@ -99,12 +100,9 @@ fn user_report(args: &Args) -> Result<(Report, String)> {
     if args.seed != defaults.seed {
         config.seed = args.seed;
     }
-    let (report, _, target) = build_for_data(&args.files, args.target.as_deref(), &config).map_err(|e| {
-        if e.starts_with("no shot in the data is on target") || e.contains("targets (") {
-            anyhow!("--target: {e}")
-        } else {
-            anyhow!("{e}")
-        }
+    let (report, _, target) = build_for_data(&args.files, args.target.as_deref(), &config).map_err(|e| match e {
+        ReportError::Fit(FitError::TargetAbsent { .. } | FitError::SeveralTargets { .. }) => anyhow!("--target: {e}"),
+        e => anyhow!("{e}"),
     })?;
     penfit::io::check_file_stem("the target's name", &target).map_err(crate::write_error)?;
     Ok((report, target))

@@ -16,6 +16,7 @@ mod stats;
 #[cfg(test)]
 mod tests;
 
+use super::McError;
 use super::{Dist, ModelErrorDraw};
 use crate::b0::NamedLaw;
 use crate::cavity::A0Law;

@@ -27,7 +27,7 @@ pub(super) struct Prepared {
     pub(super) fixed_factors: Option<(f64, f64)>,
 }
 
-pub(super) fn prepare(inputs: &McInputs) -> Result<Prepared, String> {
+pub(super) fn prepare(inputs: &McInputs) -> Result<Prepared, McError> {
     let (law, theta, covariance) = match &inputs.law {
         LawDraw::Fixed(named) => match &named.law {
             B0Law::Constant(c) => (FastLaw::Constant, vec![c.value()], None),
@@ -61,16 +61,12 @@ pub(super) fn prepare(inputs: &McInputs) -> Result<Prepared, String> {
         }
     };
     let chol = match &covariance {
-        Some(c) => Some(
-            nalgebra::Cholesky::new(c.clone())
-                .ok_or("the artifact's covariance is not positive definite, so its coefficients cannot be drawn")?
-                .l(),
-        ),
+        Some(c) => Some(nalgebra::Cholesky::new(c.clone()).ok_or(McError::Covariance)?.l()),
         None => None,
     };
     let fixed_factors = match inputs.friction {
         Dist::Fixed(mu) => {
-            let f = inputs.nose.factors(mu).map_err(|e| e.to_string())?;
+            let f = inputs.nose.factors(mu)?;
             Some((f.ka, f.kb))
         }
         _ => None,

@@ -9,17 +9,18 @@ use super::*;
 /// Runs the propagation. `progress(done, total)` is called as chunks finish.
 ///
 /// # Errors
-/// A message if an input distribution is invalid, the law cannot be prepared,
-/// or no speed or percentile is given.
+/// [`McError`] if an input distribution is invalid, the law cannot be
+/// prepared, no speed is given, a percentile or the precision is out of
+/// range, or the samples would not fit in memory.
 pub fn propagate(
     inputs: &McInputs,
     options: &McOptions,
     progress: &(dyn Fn(usize, usize) + Sync),
-) -> Result<McResult, String> {
+) -> Result<McResult, McError> {
     check_request(inputs, options)?;
     let g = inputs.speeds.len();
     let mut samples = options.samples.max(CHUNK);
-    memory(g, samples.div_ceil(CHUNK) * CHUNK).map_err(|e| e.to_string())?;
+    memory(g, samples.div_ceil(CHUNK) * CHUNK)?;
     let prep = prepare(inputs)?;
     let mut notes = Vec::new();
     // The output columns, one per grid speed, chunk after chunk (NaN where a
@@ -69,19 +70,21 @@ pub fn propagate(
 /// Refuses a request that cannot give bands: no speeds, a percentile outside
 /// (0, 100), an invalid distribution or a precision that is not a positive
 /// length.
-fn check_request(inputs: &McInputs, options: &McOptions) -> Result<(), String> {
+fn check_request(inputs: &McInputs, options: &McOptions) -> Result<(), McError> {
     if inputs.speeds.is_empty() {
-        return Err("no impact speeds to propagate at".into());
+        return Err(McError::Request("no impact speeds to propagate at".into()));
     }
     if let Some(p) = options.percentiles.iter().find(|p| !(**p > 0.0 && **p < 100.0)) {
-        return Err(format!("percentile {p} must be between 0 and 100"));
+        return Err(McError::Request(format!("percentile {p} must be between 0 and 100")));
     }
-    for (name, d) in inputs.dists() {
-        d.validate().map_err(|e| format!("{name}: {e}"))?;
+    for (input, d) in inputs.dists() {
+        d.validate().map_err(|source| McError::Input { input, source })?;
     }
     if let Some(p) = options.precision {
         if !(p.is_finite() && p > 0.0) {
-            return Err(format!("the precision must be a positive length (m), got {p}"));
+            return Err(McError::Request(format!(
+                "the precision must be a positive length (m), got {p}"
+            )));
         }
     }
     Ok(())

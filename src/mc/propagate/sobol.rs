@@ -28,13 +28,13 @@ pub fn sobol_depth(
     v: f64,
     n: usize,
     seed: u64,
-) -> Result<Vec<(&'static str, crate::mc::SobolIndex)>, String> {
+) -> Result<Vec<(&'static str, crate::mc::SobolIndex)>, McError> {
     if n < 2 {
-        return Err(format!(
+        return Err(McError::Request(format!(
             "Sobol indices from {n} base sample(s): at least 2 are needed for an index and its error (a few thousand for two digits)"
-        ));
+        )));
     }
-    sobol_memory(n).map_err(|e| e.to_string())?;
+    sobol_memory(n)?;
     let prep = prepare(inputs)?;
     let dists = inputs.dists();
     let bad = std::sync::atomic::AtomicBool::new(false);
@@ -52,7 +52,7 @@ pub fn sobol_depth(
     };
     let idx = crate::mc::sobol(f, &dists.map(|(_, d)| d), n, seed);
     if bad.load(Ordering::Relaxed) {
-        return Err(format!("at v0 = {v} m/s some draws fall outside the model's domain (or never stop); narrow the input distributions"));
+        return Err(McError::Domain { speed: v });
     }
     Ok(dists.iter().map(|(name, _)| *name).zip(idx).collect())
 }

@@ -8,6 +8,7 @@ use crate::data::Dataset;
 use crate::fit::validate::{validate, GroupBy, Validation, LEVELS};
 use crate::fit::{observations, DepthLawOptions, DEFAULT_FORMS};
 use crate::report::svg::{Chart, Series};
+use crate::report::ReportError;
 use crate::report::{Section, Table};
 use crate::scene::{PreparedScene, Scene};
 
@@ -78,7 +79,7 @@ pub(crate) fn pit_chart(v: &Validation) -> Chart {
 }
 
 /// RMSE (mm) of the paper's model (Shaw's quartic b0, Bishop A0) on `exp`.
-fn paper_rmse(exp: &Dataset) -> Result<f64, String> {
+fn paper_rmse(exp: &Dataset) -> Result<f64, ReportError> {
     let quartic = LawLibrary::shipped()
         .resolve("quartic", Some("aluminium-1"))
         .map_err(|e| e.to_string())?;
@@ -108,7 +109,7 @@ fn paper_rmse(exp: &Dataset) -> Result<f64, String> {
 ///
 /// # Errors
 /// A message when a validation cannot be made.
-pub fn section(exp: &Dataset) -> Result<Section, String> {
+pub fn section(exp: &Dataset) -> Result<Section, ReportError> {
     let shots: Vec<_> = exp.shots.iter().collect();
     let (obs, _) = observations(&shots, &[], A0Law::Bishop);
     let options = DepthLawOptions::default();

@@ -1,6 +1,7 @@
 //! Depth-time fits with their residuals, on the synthetic data whose truth is
 //! known (data/synthetic).
 
+use crate::report::ReportError;
 use std::path::Path;
 
 use crate::cavity::A0Law;
@@ -16,7 +17,7 @@ const COLORS: [&str; 3] = ["#1f77b4", "#d62728", "#2ca02c"];
 ///
 /// # Errors
 /// A message when a shot is missing or cannot be fitted.
-pub fn section(data: &Path, syn: &Dataset, opts: &ShotFitOptions) -> Result<Section, String> {
+pub fn section(data: &Path, syn: &Dataset, opts: &ShotFitOptions) -> Result<Section, ReportError> {
     let mut fit_series = Vec::new();
     let mut resid_series = Vec::new();
     let mut fit_rows = Table {

@@ -9,6 +9,7 @@ use crate::fit::{calibrate, observations, refit, DepthLawOptions, SelectionRule,
 use crate::projectile::Projectile;
 use crate::report::figures::{mc_band, prediction_and_confidence};
 use crate::report::svg::{Chart, Series};
+use crate::report::ReportError;
 use crate::report::Section;
 use crate::scene::{PreparedScene, Scene};
 
@@ -16,7 +17,7 @@ use crate::scene::{PreparedScene, Scene};
 ///
 /// # Errors
 /// A message when no law can be calibrated or a propagation fails.
-pub fn section(exp: &Dataset, samples: usize, seed: u64) -> Result<Section, String> {
+pub fn section(exp: &Dataset, samples: usize, seed: u64) -> Result<Section, ReportError> {
     let shots: Vec<_> = exp.shots.iter().collect();
     let (obs, _) = observations(&shots, &[], A0Law::Bishop);
     let cal = calibrate(

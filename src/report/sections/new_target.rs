@@ -2,6 +2,7 @@
 //! penfit's own SPH shots (data/sph/, made by `penfit sph sweep`), per shot and
 //! then across speeds, as `penfit refit` does it.
 
+use crate::report::ReportError;
 use std::path::Path;
 
 use crate::cavity::A0Law;
@@ -21,7 +22,7 @@ use crate::sph::snapshot::FinalState;
 /// # Errors
 /// A message when the files cannot be loaded, a snapshot that is there cannot
 /// be read, or no law can be fitted.
-pub fn section(data: &Path, stem: &str, target: &str, how: &str) -> Result<(Section, Vec<FileInfo>), String> {
+pub fn section(data: &Path, stem: &str, target: &str, how: &str) -> Result<(Section, Vec<FileInfo>), ReportError> {
     let files = [
         data.join(format!("sph/{stem}_shots.csv")),
         data.join(format!("sph/{stem}_histories.csv")),
@@ -156,7 +157,7 @@ pub fn section(data: &Path, stem: &str, target: &str, how: &str) -> Result<(Sect
 }
 
 /// The crater chart (SVG) of `shot` from its snapshot at `path`.
-fn crater(shot: &Shot, path: &Path, target: &str) -> Result<String, String> {
+fn crater(shot: &Shot, path: &Path, target: &str) -> Result<String, ReportError> {
     let state = FinalState::read_csv(path).map_err(|p| {
         let problem = p.to_string();
         format!("SPH snapshot of {target}: {}", problem.trim_start_matches("error: "))

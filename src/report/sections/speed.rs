@@ -2,6 +2,7 @@
 //! is known (constant b0: the closed form is exact to rounding), and of Monte
 //! Carlo band edges against exact quantiles (normal v0 into a monotone model).
 
+use crate::report::ReportError;
 use std::time::Instant;
 
 use crate::b0::LawLibrary;
@@ -35,7 +36,7 @@ pub(crate) fn measure(
     scene: &PreparedScene,
     v0: f64,
     law: &crate::b0::NamedLaw,
-) -> Result<(Vec<Point>, Vec<Point>), String> {
+) -> Result<(Vec<Point>, Vec<Point>), ReportError> {
     let (motion, _, _) = scene.motion(v0).map_err(|e| e.to_string())?;
     let exact = motion
         .solve(SolverChoice::Auto, 1e-10)
@@ -125,7 +126,7 @@ pub(crate) fn table(points: &[Point]) -> Table {
 ///
 /// # Errors
 /// A message if the scene cannot be prepared or a solver fails.
-pub(crate) fn section(sph: &Dataset) -> Result<Section, String> {
+pub(crate) fn section(sph: &Dataset) -> Result<Section, ReportError> {
     let target = sph.shots[0].target.clone();
     let law = LawLibrary::shipped()
         .resolve("forrestal1988", None)

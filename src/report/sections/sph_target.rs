@@ -12,6 +12,7 @@ use crate::report::figures::{
     band_series, comparison_table, flat_projectile, grid, lf_curve, mc_series, per_shot_points, COLORS,
 };
 use crate::report::svg::{Chart, Series};
+use crate::report::ReportError;
 use crate::report::{ReportOptions, Section, Table};
 
 /// What one target gives the report.
@@ -30,7 +31,11 @@ pub(crate) struct TargetSections {
 ///
 /// # Errors
 /// A message if no law can be fitted or a step of the chain fails.
-pub(crate) fn sections(sph: &Dataset, target_name: &str, options: &ReportOptions) -> Result<TargetSections, String> {
+pub(crate) fn sections(
+    sph: &Dataset,
+    target_name: &str,
+    options: &ReportOptions,
+) -> Result<TargetSections, ReportError> {
     let r = refit(sph, Some(target_name), &ShotFitOptions::default(), &DEFAULT_FORMS)?;
     let best = r
         .comparison
@@ -59,7 +64,7 @@ fn fitted(r: &Refit, form: LawForm) -> Option<&LawFit> {
 
 /// The b0 section: the chosen form's band, the other fitted forms, Shaw's
 /// quartic and linear laws and the per-shot points; the comparison table.
-fn b0_section(sph: &Dataset, target_name: &str, r: &Refit, best: &LawFit) -> Result<Section, String> {
+fn b0_section(sph: &Dataset, target_name: &str, r: &Refit, best: &LawFit) -> Result<Section, ReportError> {
     let laws = LawLibrary::shipped();
     let speeds = grid(500.0, 2500.0, 40);
     let mut series = vec![band_series(best, &speeds, COLORS[0])];
@@ -149,7 +154,13 @@ fn bounded_law(r: &Refit, target_name: &str) -> Option<(String, NamedLaw)> {
 
 /// The Monte Carlo of the chosen law with the shot-to-shot inputs of the
 /// SPH set: v0 ~ N(grid, 10 m/s), m ~ N(3.6 g, 0.01 g), Y0 lognormal (3%).
-fn bands(sph: &Dataset, name: &str, r: &Refit, best: &LawFit, options: &ReportOptions) -> Result<McResult, String> {
+fn bands(
+    sph: &Dataset,
+    name: &str,
+    r: &Refit,
+    best: &LawFit,
+    options: &ReportOptions,
+) -> Result<McResult, ReportError> {
     let artifact = Artifact::new(
         &format!("{name}-b0"),
         best,
@@ -181,12 +192,12 @@ fn bands(sph: &Dataset, name: &str, r: &Refit, best: &LawFit, options: &ReportOp
         seed: options.seed,
         ..Default::default()
     };
-    propagate(&inputs, &options, &|_, _| {})
+    Ok(propagate(&inputs, &options, &|_, _| {})?)
 }
 
 /// The bands section: the Monte Carlo band, the printed models at nominal
 /// inputs and the SPH depths on one chart, and a table of the band edges.
-fn bands_section(sph: &Dataset, target_name: &str, r: &Refit, mc: &McResult) -> Result<Section, String> {
+fn bands_section(sph: &Dataset, target_name: &str, r: &Refit, mc: &McResult) -> Result<Section, ReportError> {
     let laws = LawLibrary::shipped();
     let target = &r.target;
     let speeds = grid(500.0, 2500.0, 40);

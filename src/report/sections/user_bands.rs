@@ -9,11 +9,12 @@ use crate::projectile::Projectile;
 use crate::report::config::{BandProjectile, ReportConfig};
 use crate::report::figures::{grid, mc_band, prediction_and_confidence};
 use crate::report::svg::{Chart, Series};
+use crate::report::ReportError;
 use crate::report::Section;
 
 /// The band projectiles: the config's, else one per nose and diameter in
 /// the shots, at their mean mass and friction.
-fn projectiles(config: &ReportConfig, shots: &[&Shot]) -> Result<Vec<BandProjectile>, String> {
+fn projectiles(config: &ReportConfig, shots: &[&Shot]) -> Result<Vec<BandProjectile>, ReportError> {
     if !config.projectiles.is_empty() {
         return Ok(config.projectiles.clone());
     }
@@ -63,7 +64,7 @@ pub(crate) fn section(
     shots: &[&Shot],
     obs: &[DepthObservation],
     config: &ReportConfig,
-) -> Result<Section, String> {
+) -> Result<Section, ReportError> {
     let heading = "Final depth with confidence and prediction bands".to_string();
     let (Some(artifact), Some(fit)) = (artifact, cal.best()) else {
         return Ok(Section {

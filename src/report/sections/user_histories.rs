@@ -5,6 +5,7 @@ use crate::data::Shot;
 use crate::fit::{Refit, ShotFitOptions};
 use crate::report::figures::{fitted_motion, COLORS};
 use crate::report::svg::{Chart, Series};
+use crate::report::ReportError;
 use crate::report::Section;
 
 /// Shots per chart: more lines than this cannot be told apart.
@@ -14,7 +15,7 @@ const PER_CHART: usize = 6;
 const MAX_CHARTS: usize = 4;
 
 /// The section: every shot of `shots` that has a history and a fit in `r`.
-pub(crate) fn section(r: &Refit, shots: &[&Shot], options: &ShotFitOptions) -> Result<Section, String> {
+pub(crate) fn section(r: &Refit, shots: &[&Shot], options: &ShotFitOptions) -> Result<Section, ReportError> {
     let heading = "Depth-time fits and their residuals".to_string();
     let fitted: Vec<(&Shot, f64)> = shots
         .iter()
