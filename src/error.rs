@@ -97,13 +97,30 @@ pub enum PhysicsError {
     Param(#[from] ParamError),
     /// The resistive force is not positive somewhere in [0, v0].
     #[error("the resistive force is {force} N at v = {velocity} m/s; the model needs a positive force over [0, v0]")]
-    NonPositiveForce { velocity: f64, force: f64 },
+    NonPositiveForce {
+        /// The speed (m/s).
+        velocity: f64,
+        /// The force there (N).
+        force: f64,
+    },
     /// The chosen solver cannot treat this law.
     #[error("the {solver} solver cannot be used here: {reason}")]
-    SolverUnsuitable { solver: &'static str, reason: String },
+    SolverUnsuitable {
+        /// The solver asked for.
+        solver: &'static str,
+        /// Why it cannot treat the law.
+        reason: String,
+    },
     /// The b0 law gives an unusable value at this speed.
     #[error("the b0 law '{law}' gives b0 = {b0} at v0 = {velocity} m/s; b0 must be finite and >= 0")]
-    BadB0 { law: String, velocity: f64, b0: f64 },
+    BadB0 {
+        /// The law's name.
+        law: String,
+        /// The impact speed (m/s).
+        velocity: f64,
+        /// The b0 it gives.
+        b0: f64,
+    },
     /// A history of a projectile that never stops needs an end time.
     #[error("the projectile never stops (no strength term): give an end time for the history")]
     NeedsEndTime,

@@ -19,6 +19,7 @@
 //! assert!((p.result.stop.depth().unwrap() * 1e3 - 20.9).abs() < 0.15);
 //! ```
 
+#![warn(missing_docs)]
 pub mod b0;
 pub mod cavity;
 pub mod data;

@@ -100,18 +100,32 @@ impl Target {
 pub enum TargetFileError {
     /// The file could not be opened or parsed as CSV.
     #[error("{file}: {message}")]
-    Read { file: String, message: String },
+    Read {
+        /// The file.
+        file: String,
+        /// What is wrong and what was expected.
+        message: String,
+    },
     /// A cell was wrong.
     #[error("{file}: row {row}, column '{column}': {message}")]
     Cell {
+        /// The file.
         file: String,
+        /// The row (1 is the header).
         row: usize,
+        /// The column.
         column: String,
+        /// What is wrong and what was expected.
         message: String,
     },
     /// No preset has this name.
     #[error("no target named '{name}'; known targets: {known}")]
-    Unknown { name: String, known: String },
+    Unknown {
+        /// The name asked for.
+        name: String,
+        /// The known names, comma-separated.
+        known: String,
+    },
 }
 
 /// A set of named targets.

@@ -81,20 +81,40 @@ pub struct NamedLaw {
 pub enum LawError {
     /// Not valid TOML or not the expected keys.
     #[error("{file}: {message}")]
-    Parse { file: String, message: String },
+    Parse {
+        /// The file.
+        file: String,
+        /// What is wrong and what was expected.
+        message: String,
+    },
     /// A law's values are wrong.
     #[error("{file}: law '{name}': {message}")]
     Law {
+        /// The file.
         file: String,
+        /// The law's name.
         name: String,
+        /// What is wrong and what was expected.
         message: String,
     },
     /// A law's values are wrong (the law read without its file).
     #[error("law '{name}': {message}")]
-    Spec { name: String, message: String },
+    Spec {
+        /// The law's name.
+        name: String,
+        /// What is wrong and what was expected.
+        message: String,
+    },
     /// No law of that name.
     #[error("no b0 law named '{name}'{hint}; known laws: {known}")]
-    Unknown { name: String, hint: String, known: String },
+    Unknown {
+        /// The name asked for.
+        name: String,
+        /// The target asked for (" for target 'aluminium-1'"), or empty.
+        hint: String,
+        /// The known names, comma-separated.
+        known: String,
+    },
 }
 
 impl LawSpec {

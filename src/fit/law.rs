@@ -64,24 +64,26 @@ impl LawForm {
             "cubic" => LawForm::Polynomial(3),
             "quartic" => LawForm::Polynomial(4),
             "bounded" => LawForm::Bounded,
-            _ => {
-                match t.strip_prefix("poly").and_then(|d| d.parse::<usize>().ok()) {
-                    Some(0) => LawForm::Constant,
-                    Some(d) if d <= MAX_DEGREE => LawForm::Polynomial(d),
-                    Some(d) => return Err(ParseError::new(
+            _ => match t.strip_prefix("poly").and_then(|d| d.parse::<usize>().ok()) {
+                Some(0) => LawForm::Constant,
+                Some(d) if d <= MAX_DEGREE => LawForm::Polynomial(d),
+                Some(d) => {
+                    return Err(ParseError::new(
                         ParseKind::LawForm,
                         format!(
                             "law form '{text}' has degree {d}; expected a polynomial degree of at most {MAX_DEGREE}"
                         ),
-                    )),
-                    None => return Err(ParseError::new(
+                    ))
+                }
+                None => {
+                    return Err(ParseError::new(
                         ParseKind::LawForm,
                         format!(
                             "law form '{text}' is not constant, linear, quadratic, cubic, quartic, polyN or bounded"
                         ),
-                    )),
+                    ))
                 }
-            }
+            },
         })
     }
 }

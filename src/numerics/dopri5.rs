@@ -75,13 +75,24 @@ impl Default for Dopri5Options {
 pub enum Dopri5Error {
     /// The right-hand side returned NaN or an infinity.
     #[error("the ODE right-hand side is not finite at t = {t}")]
-    NonFinite { t: f64 },
+    NonFinite {
+        /// The time (s) where it is not finite.
+        t: f64,
+    },
     /// The step budget ran out before the end time or the event.
     #[error("the ODE integrator used its budget of {steps} steps before reaching the end (t = {t})")]
-    TooManySteps { steps: usize, t: f64 },
+    TooManySteps {
+        /// The budget.
+        steps: usize,
+        /// The time (s) reached.
+        t: f64,
+    },
     /// The step became too small to make progress.
     #[error("the ODE step size underflowed at t = {t}")]
-    StepUnderflow { t: f64 },
+    StepUnderflow {
+        /// The time (s) reached.
+        t: f64,
+    },
 }
 
 /// One accepted step with its dense-output coefficients.

@@ -46,12 +46,18 @@ const WG: [f64; 4] = [
 pub enum QuadratureError {
     /// The integrand returned NaN or an infinity.
     #[error("the integrand is not finite at x = {x}")]
-    NonFinite { x: f64 },
+    NonFinite {
+        /// The abscissa where it is not finite.
+        x: f64,
+    },
     /// The tolerance was not met within the interval budget.
     #[error("quadrature did not reach the tolerance {tolerance:e} in {intervals} intervals (estimate {estimate:e})")]
     NotConverged {
+        /// The relative tolerance asked for.
         tolerance: f64,
+        /// The interval budget.
         intervals: usize,
+        /// The last estimate of the integral.
         estimate: f64,
     },
 }

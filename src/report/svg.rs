@@ -9,24 +9,37 @@ use std::fmt::Write as _;
 pub enum Series {
     /// A polyline.
     Line {
+        /// The legend's name.
         name: String,
+        /// An SVG colour.
         color: &'static str,
+        /// The vertices (x, y).
         points: Vec<(f64, f64)>,
+        /// Drawn dashed.
         dashed: bool,
     },
     /// Markers, optionally with vertical error bars (low, high).
     Points {
+        /// The legend's name.
         name: String,
+        /// An SVG colour.
         color: &'static str,
+        /// The markers (x, y).
         points: Vec<(f64, f64)>,
+        /// Each marker's error bar (low, high), if any.
         errors: Option<Vec<(f64, f64)>>,
     },
     /// A filled band between two curves over the same x.
     Band {
+        /// The legend's name.
         name: String,
+        /// An SVG colour.
         color: &'static str,
+        /// The abscissae.
         x: Vec<f64>,
+        /// The lower curve at each x.
         low: Vec<f64>,
+        /// The upper curve at each x.
         high: Vec<f64>,
     },
 }
