@@ -129,11 +129,138 @@ fn a_report_on_the_users_data_refuses_what_it_cannot_make_before_writing() {
         assert!(!out_dir.exists(), "{extra:?}: wrote output");
     }
     let out = penfit().args(["report", "--target", "aluminium-1"]).output().unwrap();
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--target and --config are for a report on your own FILES"));
+    assert!(String::from_utf8_lossy(&out.stderr)
+        .contains("--target, --targets and --config are for a report on your own FILES"));
 }
 
 /// SHA-256 of `bytes` in hex.
 fn sha256_hex(bytes: &[u8]) -> String {
     use sha2::Digest;
     sha2::Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// The config of the imperial report: one projectile in grains and inches
+/// with a scattered mass, a speed scatter, and two published laws.
+const IMPERIAL_CONFIG: &str = r#"seed = 11
+compare = ["forrestal1988", "masri-durban"]
+
+[scatter]
+v0_scatter = "normal(0ft/s, 30ft/s)"
+yield_stress = "normal(58ksi, 1.5ksi)"
+
+[[projectile]]
+name = "55.6 gr flat"
+mass = "normal(55.556gr, 0.3gr)"
+diameter_in = 0.25197
+nose = "flat"
+speeds_ft_s = [1800, 7500]
+"#;
+
+/// Every shot's b0 and its standard error, and the calibrated law, as fitted
+/// from `files` on my-alloy.
+fn fits(files: &[std::path::PathBuf], targets: &Path) -> (Vec<(String, f64, f64)>, Vec<f64>, f64) {
+    use penfit::fit::{calibrate, observations, refit, DepthLawOptions, SelectionRule, ShotFitOptions, DEFAULT_FORMS};
+    let mut options = penfit::data::LoadOptions::default();
+    options
+        .targets
+        .extend(penfit::TargetLibrary::from_file(targets).unwrap());
+    let (set, problems) = penfit::data::load(files, &options).unwrap();
+    assert!(problems.iter().all(|p| p.severity != penfit::data::Severity::Error));
+    let r = refit(&set, Some("my-alloy"), &ShotFitOptions::default(), &DEFAULT_FORMS).unwrap();
+    assert!(r.failures.is_empty(), "{:?}", r.failures);
+    let shots: Vec<_> = set.shots.iter().collect();
+    let (obs, _) = observations(&shots, &r.shots, penfit::A0Law::Bishop);
+    let cal = calibrate(
+        &obs,
+        &DEFAULT_FORMS,
+        &DepthLawOptions::default(),
+        SelectionRule::DEFAULT,
+    );
+    let best = cal.best().unwrap();
+    let per_shot = r
+        .shots
+        .iter()
+        .map(|f| (f.shot_id.clone(), f.b0.value, f.b0.se))
+        .collect();
+    (per_shot, best.fit.theta.clone(), best.model_error[0].tau)
+}
+
+#[test]
+fn the_same_shots_in_si_and_in_imperial_units_give_the_same_fits() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = common::own_target_data(dir.path());
+    let (si, si_law, si_tau) = fits(&data.si, &data.targets_si);
+    let (imperial, imperial_law, imperial_tau) = fits(&data.imperial, &data.targets_imperial);
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs());
+    assert_eq!(si.len(), 9);
+    for ((id, b0, se), (id2, b0_2, se_2)) in si.iter().zip(&imperial) {
+        assert_eq!(id, id2);
+        assert!(
+            close(*b0, *b0_2) && close(*se, *se_2),
+            "{id}: {b0} {se} against {b0_2} {se_2}"
+        );
+    }
+    assert_eq!(si_law.len(), imperial_law.len());
+    for (a, b) in si_law.iter().zip(&imperial_law) {
+        assert!(close(*a, *b), "law {si_law:?} against {imperial_law:?}");
+    }
+    assert!(close(si_tau, imperial_tau) || (si_tau - imperial_tau).abs() < 1e-12);
+}
+
+#[test]
+fn a_report_on_a_target_of_its_own_in_imperial_units() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = common::own_target_data(dir.path());
+    let config = dir.path().join("report.toml");
+    std::fs::write(&config, IMPERIAL_CONFIG).unwrap();
+    let out_dir = dir.path().join("reports");
+    let targets = data.targets_imperial.to_str().unwrap();
+    let out = report(
+        &data.imperial,
+        &out_dir,
+        &["--targets", targets, "--config", config.to_str().unwrap()],
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let md = std::fs::read_to_string(out_dir.join("my-alloy-report.md")).unwrap();
+    assert!(
+        md.contains("9 shots on my-alloy from 2 file(s): 5 with a depth-time history, 9 with a measured final depth.")
+    );
+    // The histories section draws exactly the shots that have one.
+    let histories = md
+        .split("## Depth-time fits")
+        .nth(1)
+        .unwrap()
+        .split("\n## ")
+        .next()
+        .unwrap();
+    assert!(histories.contains("5 histories"), "{histories}");
+    // The bands: the config's projectile and scatter, the compared laws.
+    let bands = md
+        .split("## Final depth with")
+        .nth(1)
+        .unwrap()
+        .split("\n## ")
+        .next()
+        .unwrap();
+    assert!(bands.contains("55.6 gr flat: drawn in the prediction band: mass = normal(55.556gr, 0.3gr)."));
+    assert!(bands.contains("v0_scatter = normal(0ft/s, 30ft/s); yield_stress = normal(58ksi, 1.5ksi)"));
+    for model in [
+        "(calibrated here, in-sample) | 9 |",
+        "| forrestal1988 | 9 |",
+        "| masri-durban | 9 |",
+    ] {
+        assert!(bands.contains(model), "{model} not in\n{bands}");
+    }
+    // One nose: holding a nose out cannot be done, and the report says so.
+    assert!(md.contains("Not held out one nose at a time: the data hold one nose (flat)."));
+    let svg = std::fs::read_to_string(out_dir.join("plots/my-alloy-lf-bands-1.svg")).unwrap();
+    assert!(svg.contains("forrestal1988") && svg.contains("masri-durban") && svg.contains("95% prediction band"));
+
+    // Without the histories, the depth-time section says why it is absent.
+    let out_dir = dir.path().join("reports-no-histories");
+    let out = report(&data.imperial[..1], &out_dir, &["--targets", targets]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let md = std::fs::read_to_string(out_dir.join("my-alloy-report.md")).unwrap();
+    assert!(md.contains("Not made: no shot of the data has a fitted depth-time history."));
+    assert!(md.contains("No published model is compared"));
 }

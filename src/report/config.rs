@@ -4,17 +4,27 @@
 //! ```toml
 //! samples = 16384        # Monte Carlo samples per speed
 //! seed = 20120322
+//! compare = ["forrestal1988", "masri-durban"]   # published b0 laws (default: none)
+//!
+//! [scatter]              # drawn in the prediction band, as `penfit mc` takes
+//! v0_scatter = "normal(0m/s, 10m/s)"    # them (default: none); also density,
+//! yield_stress = "normal(276MPa, 10MPa)" # youngs_modulus, poisson_ratio
 //!
 //! [[projectile]]         # one band plot per projectile (default: each
 //! name = "flat 3.6 g"    # nose and diameter in the data, at its mean mass)
-//! mass_g = 3.6
-//! diameter_mm = 6.4
+//! mass_g = 3.6           # or mass = "normal(3.6g, 0.02g)"
+//! diameter_mm = 6.4      # or diameter = "..."
 //! nose = "flat"
-//! friction = 0.0
+//! friction = 0.0         # or friction = "uniform(0, 0.1)"
 //! speeds_km_s = [0.5, 2.5]   # from, to (default: the data's speeds)
 //! ```
+//!
+//! The prediction band's model error is calibrated on the user's shots, so it
+//! already holds their scatter; `[scatter]` and a projectile's distributions
+//! are for inputs that vary more than they did in those shots.
 
 use super::ReportError;
+use crate::mc::{Dist, McInputs};
 use crate::nose::Nose;
 use crate::projectile::Projectile;
 use crate::units::{split_column, Quantity};
@@ -28,6 +38,69 @@ pub struct BandProjectile {
     pub projectile: Projectile,
     /// From and to (m/s); None: the data's speed range.
     pub speeds: Option<(f64, f64)>,
+    /// Its mass (kg), diameter (m) and friction as the prediction band
+    /// draws them; fixed at the projectile's unless a distribution is given.
+    pub mass: Dist,
+    /// Its diameter (m), drawn.
+    pub diameter: Dist,
+    /// Its friction, drawn.
+    pub friction: Dist,
+    /// The distributions given, as written (`mass = normal(3.6g, 0.02g)`).
+    pub given: Vec<String>,
+}
+
+impl BandProjectile {
+    /// A projectile with no scatter of its own.
+    pub fn fixed(name: String, projectile: Projectile, speeds: Option<(f64, f64)>) -> Self {
+        BandProjectile {
+            name,
+            mass: Dist::Fixed(projectile.mass()),
+            diameter: Dist::Fixed(projectile.diameter()),
+            friction: Dist::Fixed(projectile.friction()),
+            projectile,
+            speeds,
+            given: Vec::new(),
+        }
+    }
+}
+
+/// The scatter of the impact speed and the target's properties that the
+/// prediction bands draw (`mc` syntax); None keeps a property at the
+/// target's value.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct InputScatter {
+    /// Added to each grid speed (m/s); None for none.
+    pub v0: Option<Dist>,
+    /// rho_t (kg/m^3).
+    pub density: Option<Dist>,
+    /// E (Pa).
+    pub youngs_modulus: Option<Dist>,
+    /// nu.
+    pub poisson_ratio: Option<Dist>,
+    /// Y0 (Pa).
+    pub yield_stress: Option<Dist>,
+    /// The distributions given, as written (`v0_scatter = normal(0m/s, 10m/s)`).
+    pub given: Vec<String>,
+}
+
+impl InputScatter {
+    /// Sets the drawn inputs of `inputs`: this scatter and `projectile`'s.
+    pub fn apply(&self, projectile: &BandProjectile, inputs: &mut McInputs) {
+        inputs.mass = projectile.mass;
+        inputs.diameter = projectile.diameter;
+        inputs.friction = projectile.friction;
+        for (slot, d) in [
+            (&mut inputs.v0_scatter, self.v0),
+            (&mut inputs.density, self.density),
+            (&mut inputs.youngs_modulus, self.youngs_modulus),
+            (&mut inputs.poisson_ratio, self.poisson_ratio),
+            (&mut inputs.yield_stress, self.yield_stress),
+        ] {
+            if let Some(d) = d {
+                *slot = d;
+            }
+        }
+    }
 }
 
 /// What a report on the user's data draws, and how.
@@ -40,6 +113,11 @@ pub struct ReportConfig {
     /// The projectiles of the band plots; empty: each nose and diameter in
     /// the data, at its shots' mean mass.
     pub projectiles: Vec<BandProjectile>,
+    /// The scatter of v0 and the target's properties in the prediction bands.
+    pub scatter: InputScatter,
+    /// Published b0 laws to compare with the calibrated law (names in the
+    /// law library, e.g. "forrestal1988").
+    pub compare: Vec<String>,
 }
 
 impl Default for ReportConfig {
@@ -48,6 +126,8 @@ impl Default for ReportConfig {
             samples: 16384,
             seed: 20120322,
             projectiles: Vec::new(),
+            scatter: InputScatter::default(),
+            compare: Vec::new(),
         }
     }
 }
@@ -93,7 +173,31 @@ impl ReportConfig {
                         c.projectiles.push(projectile(table, &origin)?);
                     }
                 }
-                _ => return Err(at("unknown key; expected samples, seed or [[projectile]]".into())),
+                "compare" => {
+                    let list = value
+                        .as_array()
+                        .ok_or_else(|| at("expected a list of law names".into()))?;
+                    for name in list {
+                        let name = name
+                            .as_str()
+                            .ok_or_else(|| at("expected a list of law names (strings)".into()))?;
+                        crate::b0::LawLibrary::shipped()
+                            .resolve(name, None)
+                            .map_err(|e| at(e.to_string()))?;
+                        c.compare.push(name.to_string());
+                    }
+                }
+                "scatter" => {
+                    let table = value
+                        .as_table()
+                        .ok_or_else(|| at("expected a [scatter] table".into()))?;
+                    c.scatter = scatter(table, &format!("{file}: [scatter]"))?;
+                }
+                _ => {
+                    return Err(at(
+                        "unknown key; expected samples, seed, compare, [scatter] or [[projectile]]".into(),
+                    ))
+                }
             }
         }
         Ok(c)
@@ -135,11 +239,45 @@ fn number(value: &toml::Value) -> Result<f64, String> {
         .ok_or_else(|| "expected a number".to_string())
 }
 
-fn projectile(t: &toml::Table, origin: &str) -> Result<BandProjectile, String> {
-    let (mut mass, mut diameter, mut speeds) = (None, None, None);
-    let (mut name, mut nose, mut friction) = (None, "flat".to_string(), 0.0);
+/// A distribution written as text under a bare key (`mass = "normal(3.6g,
+/// 0.02g)"`), recorded as written in `given`.
+fn distribution(value: &toml::Value, key: &str, q: Quantity, given: &mut Vec<String>) -> Option<Result<Dist, String>> {
+    let text = value.as_str()?;
+    given.push(format!("{key} = {text}"));
+    Some(Dist::parse(text, q).map_err(|e| e.to_string()))
+}
+
+fn scatter(t: &toml::Table, origin: &str) -> Result<InputScatter, String> {
+    let mut s = InputScatter::default();
     for (key, value) in t {
         let at = |m: String| format!("{origin} key '{key}': {m}");
+        let (slot, q) = match key.as_str() {
+            "v0_scatter" => (&mut s.v0, Quantity::Velocity),
+            "density" => (&mut s.density, Quantity::Density),
+            "youngs_modulus" => (&mut s.youngs_modulus, Quantity::Pressure),
+            "poisson_ratio" => (&mut s.poisson_ratio, Quantity::Dimensionless),
+            "yield_stress" => (&mut s.yield_stress, Quantity::Pressure),
+            _ => {
+                return Err(at(
+                    "unknown key; expected v0_scatter, density, youngs_modulus, poisson_ratio or yield_stress".into(),
+                ))
+            }
+        };
+        let d = distribution(value, key, q, &mut s.given)
+            .ok_or_else(|| at(format!("expected a distribution as text, e.g. {key} = \"normal(...)\"")))?
+            .map_err(at)?;
+        *slot = Some(d);
+    }
+    Ok(s)
+}
+
+fn projectile(t: &toml::Table, origin: &str) -> Result<BandProjectile, String> {
+    let (mut mass, mut diameter, mut speeds) = (None, None, None);
+    let (mut name, mut nose, mut friction) = (None, "flat".to_string(), Dist::Fixed(0.0));
+    let mut given = Vec::new();
+    for (key, value) in t {
+        let at = |m: String| format!("{origin} key '{key}': {m}");
+        let as_dist = |q: Quantity, given: &mut Vec<String>| distribution(value, key, q, given).map(|d| d.map_err(at));
         match split_column(key).0 {
             "name" => {
                 name = Some(
@@ -156,10 +294,23 @@ fn projectile(t: &toml::Table, origin: &str) -> Result<BandProjectile, String> {
                     .to_string()
             }
             "friction" => {
-                friction = number(value).map_err(at)?;
+                friction = match as_dist(Quantity::Dimensionless, &mut given) {
+                    Some(d) => d?,
+                    None => Dist::Fixed(number(value).map_err(at)?),
+                };
             }
-            "mass" => mass = Some(quantity(value, key, Quantity::Mass).map_err(at)?),
-            "diameter" => diameter = Some(quantity(value, key, Quantity::Length).map_err(at)?),
+            "mass" => {
+                mass = Some(match (key.as_str(), as_dist(Quantity::Mass, &mut given)) {
+                    ("mass", Some(d)) => d?,
+                    _ => Dist::Fixed(quantity(value, key, Quantity::Mass).map_err(at)?),
+                })
+            }
+            "diameter" => {
+                diameter = Some(match (key.as_str(), as_dist(Quantity::Length, &mut given)) {
+                    ("diameter", Some(d)) => d?,
+                    _ => Dist::Fixed(quantity(value, key, Quantity::Length).map_err(at)?),
+                })
+            }
             "speeds" => {
                 let list = value.as_array().ok_or_else(|| at("expected [from, to]".into()))?;
                 let v: Vec<f64> = list
@@ -179,10 +330,11 @@ fn projectile(t: &toml::Table, origin: &str) -> Result<BandProjectile, String> {
             }
         }
     }
-    let mass = mass.ok_or_else(|| format!("{origin}: missing mass_<unit> (mass_g = 3.6)"))?;
-    let diameter = diameter.ok_or_else(|| format!("{origin}: missing diameter_<unit> (diameter_mm = 6.4)"))?;
+    let mass_dist = mass.ok_or_else(|| format!("{origin}: missing mass_<unit> (mass_g = 3.6)"))?;
+    let diameter_dist = diameter.ok_or_else(|| format!("{origin}: missing diameter_<unit> (diameter_mm = 6.4)"))?;
+    let (mass, diameter) = (mass_dist.mean(), diameter_dist.mean());
     let nose = Nose::parse(&nose, diameter).map_err(|e| format!("{origin} key 'nose': {e}"))?;
-    let projectile = Projectile::new(mass, diameter, nose, friction).map_err(|e| format!("{origin}: {e}"))?;
+    let projectile = Projectile::new(mass, diameter, nose, friction.mean()).map_err(|e| format!("{origin}: {e}"))?;
     let name = name.unwrap_or_else(|| {
         format!(
             "{} {:.1} g, {:.1} mm",
@@ -195,6 +347,10 @@ fn projectile(t: &toml::Table, origin: &str) -> Result<BandProjectile, String> {
         name,
         projectile,
         speeds,
+        mass: mass_dist,
+        diameter: diameter_dist,
+        friction,
+        given,
     })
 }
 
@@ -216,6 +372,64 @@ mod tests {
         let (lo, hi) = p.speeds.unwrap();
         assert!((lo - 609.6).abs() < 1e-9 && (hi - 1005.84).abs() < 1e-9);
         assert_eq!(ReportConfig::from_toml("", "r.toml").unwrap(), ReportConfig::default());
+    }
+
+    #[test]
+    fn a_config_reads_distributions_in_mc_syntax_and_laws_to_compare() {
+        let c = ReportConfig::from_toml(
+            "compare = [\"forrestal1988\"]\n[scatter]\nv0_scatter = \"normal(0ft/s, 30ft/s)\"\nyield_stress = \"uniform(55ksi, 60ksi)\"\n[[projectile]]\nmass = \"normal(55gr, 0.5gr)\"\ndiameter_mm = 5.7\nfriction = \"uniform(0, 0.1)\"\n",
+            "r.toml",
+        )
+        .unwrap();
+        assert_eq!(c.compare, ["forrestal1988"]);
+        let gr = 0.453_592_37 / 7000.0;
+        assert_eq!(
+            c.scatter.v0,
+            Some(Dist::Normal {
+                mean: 0.0,
+                sd: 30.0 * 0.3048
+            })
+        );
+        let ksi = 0.453_592_37 * 9.806_65 * 1e3 / (0.0254 * 0.0254);
+        let Some(Dist::Uniform { low, high }) = c.scatter.yield_stress else {
+            panic!("{:?}", c.scatter.yield_stress)
+        };
+        assert!((low / (55.0 * ksi) - 1.0).abs() < 1e-15 && (high / (60.0 * ksi) - 1.0).abs() < 1e-15);
+        assert_eq!(
+            (c.scatter.density, c.scatter.youngs_modulus, c.scatter.poisson_ratio),
+            (None, None, None)
+        );
+        let p = &c.projectiles[0];
+        let Dist::Normal { mean, sd } = p.mass else {
+            panic!("{:?}", p.mass)
+        };
+        assert!((mean / (55.0 * gr) - 1.0).abs() < 1e-15 && (sd / (0.5 * gr) - 1.0).abs() < 1e-15);
+        assert!(
+            (p.projectile.mass() / (55.0 * gr) - 1.0).abs() < 1e-15,
+            "the nominal mass is the mean"
+        );
+        assert_eq!(p.diameter, Dist::Fixed(5.7e-3));
+        assert_eq!(p.friction, Dist::Uniform { low: 0.0, high: 0.1 });
+        assert!((p.projectile.friction() - 0.05).abs() < 1e-15);
+        // In the order of the keys (a TOML table is read sorted).
+        assert_eq!(p.given, ["friction = uniform(0, 0.1)", "mass = normal(55gr, 0.5gr)"]);
+        // The drawn inputs: the projectile's and the scatter's; the rest fixed.
+        let target = crate::TargetLibrary::shipped().get("aluminium-1").unwrap().clone();
+        let law = crate::b0::LawLibrary::shipped().resolve("forrestal1988", None).unwrap();
+        let mut inputs = McInputs::nominal(
+            &target,
+            &p.projectile,
+            vec![1000.0],
+            crate::A0Law::Bishop,
+            crate::mc::LawDraw::Fixed(law),
+        );
+        c.scatter.apply(p, &mut inputs);
+        assert_eq!(
+            (inputs.mass, inputs.friction, inputs.v0_scatter),
+            (p.mass, p.friction, c.scatter.v0.unwrap())
+        );
+        assert_eq!(inputs.yield_stress, c.scatter.yield_stress.unwrap());
+        assert_eq!(inputs.density, Dist::Fixed(target.density()));
     }
 
     #[test]
@@ -245,6 +459,23 @@ mod tests {
             (
                 "[[projectile]]\nmass_g = 3.6\ndiameter_mm = 6.4\nnose = \"cone:95deg\"",
                 "key 'nose': cone half-angle",
+            ),
+            (
+                "[scatter]\nv0 = \"normal(0m/s, 1m/s)\"",
+                "r.toml: [scatter] key 'v0': unknown key",
+            ),
+            (
+                "[scatter]\nyield_stress = 3",
+                "[scatter] key 'yield_stress': expected a distribution as text",
+            ),
+            (
+                "[scatter]\nyield_stress = \"normal(0.3GPa, 0.01g)\"",
+                "[scatter] key 'yield_stress': 'g' in '0.01g' is not a unit of pressure",
+            ),
+            ("compare = [\"nope\"]", "r.toml: key 'compare': no b0 law named 'nope'"),
+            (
+                "[[projectile]]\nmass = \"normal(3.6g, -1g)\"\ndiameter_mm = 6.4",
+                "[[projectile]] 1 key 'mass': 'normal(3.6g, -1g)'",
             ),
         ] {
             let e = ReportConfig::from_toml(text, "r.toml").unwrap_err();

@@ -179,25 +179,28 @@ pub(crate) fn fitted_motion(
 }
 
 /// The Monte Carlo prediction and confidence bands (in that order) of
-/// `projectile` into `target` at `speeds`, with the saved fit's law.
+/// `projectile` into `target` at `speeds`, with the saved fit's law, from
+/// `samples` draws per speed with `seed`. `scatter` sets the inputs the
+/// prediction band draws (the confidence band fixes them at their means).
 pub(crate) fn prediction_and_confidence(
     target: &crate::Target,
     projectile: &Projectile,
     speeds: &[f64],
     artifact: &crate::fit::artifact::Artifact,
-    samples: usize,
-    seed: u64,
+    (samples, seed): (usize, u64),
+    scatter: &dyn Fn(&mut crate::mc::McInputs),
 ) -> Result<[crate::mc::McResult; 2], ReportError> {
     use crate::mc::{propagate, BandKind, LawDraw, McInputs, McOptions};
     let run = |kind: BandKind| {
-        let inputs = McInputs::nominal(
+        let mut inputs = McInputs::nominal(
             target,
             projectile,
             speeds.to_vec(),
             A0Law::Bishop,
             LawDraw::Artifact(Box::new(artifact.clone())),
-        )
-        .for_band(kind)?;
+        );
+        scatter(&mut inputs);
+        let inputs = inputs.for_band(kind)?;
         let options = McOptions {
             samples,
             seed,

@@ -13,7 +13,8 @@ use crate::fit::artifact::Artifact;
 use crate::fit::{calibrate, observations, refit, DepthLawOptions, SelectionRule, ShotFitOptions, DEFAULT_FORMS};
 
 /// Builds the report on the shots of `target` in `paths` (the only target
-/// in the data when None). Returns it with the files read and the target's
+/// in the data when None), read with `load_options` (the target presets the
+/// files may name). Returns it with the files read and the target's
 /// name as the data spell it.
 ///
 /// # Errors
@@ -24,9 +25,9 @@ pub fn build_for_data(
     paths: &[PathBuf],
     target: Option<&str>,
     config: &ReportConfig,
+    load_options: &LoadOptions,
 ) -> Result<(Report, Vec<FileInfo>, String), ReportError> {
-    let (set, problems) =
-        load(paths, &LoadOptions::default()).map_err(|problems| ReportError::Data { what: None, problems })?;
+    let (set, problems) = load(paths, load_options).map_err(|problems| ReportError::Data { what: None, problems })?;
     let target = crate::fit::pick_target(&set, target)?;
     let shots: Vec<&Shot> = set
         .shots

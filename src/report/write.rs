@@ -65,17 +65,11 @@ pub fn to_markdown(r: &Report) -> (String, Vec<(String, String)>) {
             files.push((format!("{name}.svg"), svg.clone()));
         }
         for t in &sec.tables {
-            let _ = writeln!(s, "| {} |", t.header.join(" | "));
+            let cell = |c: &String| c.replace('|', "\\|");
+            let _ = writeln!(s, "| {} |", t.header.iter().map(cell).collect::<Vec<_>>().join(" | "));
             let _ = writeln!(s, "|{}|", t.header.iter().map(|_| "---").collect::<Vec<_>>().join("|"));
             for row in &t.rows {
-                let _ = writeln!(
-                    s,
-                    "| {} |",
-                    row.iter()
-                        .map(|c| c.replace('|', "\\|"))
-                        .collect::<Vec<_>>()
-                        .join(" | ")
-                );
+                let _ = writeln!(s, "| {} |", row.iter().map(cell).collect::<Vec<_>>().join(" | "));
             }
             s.push('\n');
         }

@@ -13,7 +13,7 @@ use penfit::report::{build, build_for_data, to_html, to_markdown, Report, Report
 CSV or Parquet), the same report on them: per-shot b0, the law forms calibrated on final depths, \
 confidence and prediction bands on Lf, depth-time fits, held-out coverage, speed against error and \
 provenance, written to OUT/TARGET-report.html and .md. The config (TOML, units in the key names) \
-names the band projectiles and speeds, the samples and the seed; see docs/cli.md."
+names the band projectiles and speeds, the input scatter, the published laws to compare, the samples and the seed; see docs/cli.md."
 )]
 pub struct Args {
     /// Shot and history tables of your own (CSV or Parquet).
@@ -21,9 +21,13 @@ pub struct Args {
     /// The target to report on (needed when the files hold several).
     #[arg(long)]
     target: Option<String>,
-    /// Report config (TOML): band projectiles, speeds, samples, seed.
+    /// Report config (TOML): band projectiles, speeds, input scatter,
+    /// published laws to compare, samples, seed.
     #[arg(long)]
     config: Option<PathBuf>,
+    /// Extra target presets (CSV) that FILES may name.
+    #[arg(long)]
+    targets: Option<PathBuf>,
     /// Folder of the shipped data.
     #[arg(long, default_value = "data")]
     data: PathBuf,
@@ -44,8 +48,8 @@ pub fn run(args: Args) -> Result<()> {
     }
     let start = std::time::Instant::now();
     let (report, stem) = if args.files.is_empty() {
-        if args.target.is_some() || args.config.is_some() {
-            bail!("--target and --config are for a report on your own FILES; the shipped-data report takes neither");
+        if args.target.is_some() || args.config.is_some() || args.targets.is_some() {
+            bail!("--target, --targets and --config are for a report on your own FILES; the shipped-data report takes none of them");
         }
         let options = ReportOptions {
             data_dir: args.data.clone(),
@@ -100,10 +104,19 @@ fn user_report(args: &Args) -> Result<(Report, String)> {
     if args.seed != defaults.seed {
         config.seed = args.seed;
     }
-    let (report, _, target) = build_for_data(&args.files, args.target.as_deref(), &config).map_err(|e| match e {
-        ReportError::Fit(FitError::TargetAbsent { .. } | FitError::SeveralTargets { .. }) => anyhow!("--target: {e}"),
-        e => anyhow!("{e}"),
-    })?;
+    let mut load_options = penfit::data::LoadOptions::default();
+    if let Some(p) = &args.targets {
+        load_options
+            .targets
+            .extend(penfit::TargetLibrary::from_file(p).map_err(|e| anyhow!("--targets: {e}"))?);
+    }
+    let (report, _, target) =
+        build_for_data(&args.files, args.target.as_deref(), &config, &load_options).map_err(|e| match e {
+            ReportError::Fit(FitError::TargetAbsent { .. } | FitError::SeveralTargets { .. }) => {
+                anyhow!("--target: {e}")
+            }
+            e => anyhow!("{e}"),
+        })?;
     penfit::io::check_file_stem("the target's name", &target).map_err(crate::write_error)?;
     Ok((report, target))
 }

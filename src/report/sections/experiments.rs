@@ -68,7 +68,7 @@ pub fn section(exp: &Dataset, samples: usize, seed: u64) -> Result<Section, Repo
         )
         .map_err(|e| e.to_string())?;
         let speeds = crate::report::figures::grid(400.0, 1500.0, 22);
-        let runs = prediction_and_confidence(&first.target, &projectile, &speeds, &artifact, samples, seed)?;
+        let runs = prediction_and_confidence(&first.target, &projectile, &speeds, &artifact, (samples, seed), &|_| {})?;
         let qs = PreparedScene::new(Scene::new(
             first.target.clone(),
             projectile,

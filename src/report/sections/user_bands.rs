@@ -2,12 +2,15 @@
 //! of Lf from the law calibrated on the final depths, for each projectile of
 //! the config (or each nose and diameter in the data), with the shots on top.
 
+use crate::b0::NamedLaw;
 use crate::data::Shot;
 use crate::fit::artifact::Artifact;
 use crate::fit::{Calibration, DepthLawFit, DepthObservation};
+use crate::mc::McInputs;
 use crate::projectile::Projectile;
 use crate::report::config::{BandProjectile, ReportConfig};
-use crate::report::figures::{grid, mc_band, prediction_and_confidence};
+use crate::report::figures::{grid, mc_band, prediction_and_confidence, COLORS};
+use crate::report::sections::comparison::{table, Model};
 use crate::report::svg::{Chart, Series};
 use crate::report::ReportError;
 use crate::report::Section;
@@ -39,11 +42,11 @@ fn projectiles(config: &ReportConfig, shots: &[&Shot]) -> Result<Vec<BandProject
             let first = &g[0].projectile;
             let projectile =
                 Projectile::new(mass, first.diameter(), first.nose().clone(), friction).map_err(|e| e.to_string())?;
-            Ok(BandProjectile {
-                name: format!("{key}, {:.2} g (the shots' mean)", mass * 1e3),
+            Ok(BandProjectile::fixed(
+                format!("{key}, {:.2} g (the shots' mean)", mass * 1e3),
                 projectile,
-                speeds: None,
-            })
+                None,
+            ))
         })
         .collect()
 }
@@ -77,6 +80,13 @@ pub(crate) fn section(
         });
     };
     let tau = fit.model_error.first().map_or(0.0, |m| m.tau);
+    let laws = crate::b0::LawLibrary::shipped();
+    let compared = config
+        .compare
+        .iter()
+        .map(|name| laws.resolve(name, None))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| e.to_string())?;
     let mut text = vec![format!(
         "From the {} law calibrated on the final depths, with a model error of {:.3} in ln Lf (about {:.0}% of the depth, one standard deviation). Dark: the 95% confidence band (the mean law: its coefficients only). Light: the 95% prediction band (the next shot: coefficients and model error). Monte Carlo, {} samples per speed, seed {}; the shots used to calibrate the law are drawn on top, so the counts are in-sample (the coverage section holds shots out).",
         fit.law.form.label(),
@@ -85,6 +95,12 @@ pub(crate) fn section(
         config.samples,
         config.seed
     )];
+    if !config.scatter.given.is_empty() {
+        text.push(format!(
+            "Drawn in every prediction band: {}. The model error already holds the scatter of the shots it was calibrated on; these are inputs that vary more.",
+            config.scatter.given.join("; ")
+        ));
+    }
     let target = shots.first().map(|s| s.target.clone()).ok_or("no shots")?;
     let (lo, hi) = shots
         .iter()
@@ -94,9 +110,55 @@ pub(crate) fn section(
     for (i, bp) in projectiles(config, shots)?.iter().enumerate() {
         let (from, to) = bp.speeds.unwrap_or((lo, hi.max(lo + 1.0)));
         let speeds = grid(from, to, 20);
-        let runs = prediction_and_confidence(&target, &bp.projectile, &speeds, artifact, config.samples, config.seed)?;
+        let scatter = |inputs: &mut McInputs| config.scatter.apply(bp, inputs);
+        let runs = prediction_and_confidence(
+            &target,
+            &bp.projectile,
+            &speeds,
+            artifact,
+            (config.samples, config.seed),
+            &scatter,
+        )?;
         let own: Vec<&&Shot> = shots.iter().filter(|s| fired_with(s, &bp.projectile)).collect();
         text.push(counts(&bp.name, fit, &own, obs));
+        if !bp.given.is_empty() {
+            text.push(format!(
+                "{}: drawn in the prediction band: {}.",
+                bp.name,
+                bp.given.join("; ")
+            ));
+        }
+        let mut series = vec![
+            mc_band(&runs[0], "95% prediction band", "#aec7e8"),
+            mc_band(&runs[1], "95% confidence band", "#1f77b4"),
+            Series::Line {
+                name: "median".into(),
+                color: "#1f77b4",
+                points: runs[1]
+                    .bands
+                    .iter()
+                    .map(|b| (b.v0 / 1e3, b.depth[1].value * 1e3))
+                    .collect(),
+                dashed: false,
+            },
+        ];
+        for (k, law) in compared.iter().enumerate() {
+            series.push(Series::Line {
+                name: law.name.clone(),
+                color: COLORS[(k + 1) % COLORS.len()],
+                points: lf_curve_of(&target, &bp.projectile, law, &speeds)?,
+                dashed: true,
+            });
+        }
+        series.push(Series::Points {
+            name: "shots".into(),
+            color: "#000000",
+            points: own
+                .iter()
+                .filter_map(|s| s.final_depth_seen().map(|d| (s.impact_velocity / 1e3, d * 1e3)))
+                .collect(),
+            errors: None,
+        });
         let chart = Chart {
             title: format!("Final depth, {}", bp.name),
             x_label: "impact speed v0 (km/s)".into(),
@@ -104,37 +166,21 @@ pub(crate) fn section(
             log_x: false,
             log_y: false,
             equal_aspect: false,
-            series: vec![
-                mc_band(&runs[0], "95% prediction band", "#aec7e8"),
-                mc_band(&runs[1], "95% confidence band", "#1f77b4"),
-                Series::Line {
-                    name: "median".into(),
-                    color: "#1f77b4",
-                    points: runs[1]
-                        .bands
-                        .iter()
-                        .map(|b| (b.v0 / 1e3, b.depth[1].value * 1e3))
-                        .collect(),
-                    dashed: false,
-                },
-                Series::Points {
-                    name: "shots".into(),
-                    color: "#000000",
-                    points: own
-                        .iter()
-                        .filter_map(|s| s.final_depth_seen().map(|d| (s.impact_velocity / 1e3, d * 1e3)))
-                        .collect(),
-                    errors: None,
-                },
-            ],
+            series,
         };
         plots.push((format!("lf-bands-{}", i + 1), chart.render()));
     }
+    let tables = if compared.is_empty() {
+        text.push("No published model is compared (name b0 laws in the config: compare = [\"forrestal1988\"]).".into());
+        vec![]
+    } else {
+        vec![comparison_table(artifact, &compared, shots, &target)?]
+    };
     Ok(Section {
         heading,
         text,
         plots,
-        tables: vec![],
+        tables,
     })
 }
 
@@ -165,4 +211,57 @@ fn counts(name: &str, fit: &DepthLawFit, own: &[&&Shot], obs: &[DepthObservation
         observed.len(),
         inside(false)
     )
+}
+
+/// Lf (mm) against v0 (km/s) of `projectile` into `target` under `law`, at
+/// nominal inputs.
+fn lf_curve_of(
+    target: &crate::Target,
+    projectile: &Projectile,
+    law: &NamedLaw,
+    speeds: &[f64],
+) -> Result<Vec<(f64, f64)>, ReportError> {
+    let scene = crate::scene::PreparedScene::new(crate::scene::Scene::new(
+        target.clone(),
+        projectile.clone(),
+        vec![],
+        law.clone(),
+        crate::A0Law::Bishop,
+    ))?;
+    Ok(speeds
+        .iter()
+        .filter_map(|&v| {
+            let p = scene.predict(v).ok()?;
+            p.result.stop.depth().map(|d| (v / 1e3, d * 1e3))
+        })
+        .collect())
+}
+
+/// Bias, RMSE and maximum error of the calibrated law (in-sample) and of
+/// each compared law on the shots with a final depth, each at its own speed
+/// and projectile.
+fn comparison_table(
+    artifact: &Artifact,
+    compared: &[NamedLaw],
+    shots: &[&Shot],
+    target: &crate::Target,
+) -> Result<crate::report::Table, ReportError> {
+    let own = artifact.named_law()?;
+    let mut models = vec![Model {
+        name: format!("{} (calibrated here, in-sample)", own.name),
+        law_for: Box::new(move |_: &str| Some(own.clone())),
+    }];
+    for law in compared {
+        let law = law.clone();
+        models.push(Model {
+            name: law.name.clone(),
+            law_for: Box::new(move |_: &str| Some(law.clone())),
+        });
+    }
+    let data = crate::data::Dataset {
+        shots: shots.iter().map(|s| (*s).clone()).collect(),
+        files: vec![],
+    };
+    let ids = data.shots.iter().map(|s| s.id.clone()).collect();
+    Ok(table(&[(target.name().to_string(), &data, ids)], &models))
 }

@@ -21,6 +21,15 @@ pub(crate) fn section(obs: &[DepthObservation], files: &str) -> Section {
         ("one shot at a time", GroupBy::Shot, obs.len() >= 4),
     ] {
         if !enough {
+            if !obs.is_empty() {
+                text.push(match by {
+                    GroupBy::Nose => format!("Not held out {label}: the data hold one nose ({}).", noses.join(", ")),
+                    _ => format!(
+                        "Not held out {label}: that needs four shots with final depths, and the data hold {}.",
+                        obs.len()
+                    ),
+                });
+            }
             continue;
         }
         match validate(obs, by, &DEFAULT_FORMS, &options, by.matching_rule()) {
