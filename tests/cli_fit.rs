@@ -268,6 +268,16 @@ fn validate_prints_json_with_its_scores() {
     // and its RMSE is at or below the paper's model's 5.96 mm.
     assert_eq!(v["rule"], "loo-nose");
     assert!((v["rmse_mm"].as_f64().unwrap() - 5.79).abs() < 0.01, "{}", v["rmse_mm"]);
+    let out = common::penfit()
+        .arg("validate")
+        .arg(common::repo("data/forrestal1988/shots.csv"))
+        .args(["--folds", "3", "--json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let folds: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!((folds["by"].as_str(), folds["n"].as_u64()), (Some("fold"), Some(21)));
+    assert_eq!(folds["folds"].as_array().map(Vec::len), Some(3));
     for key in ["median_relative_half_width", "interval_score", "bias_mm", "rmse_mm"] {
         assert!(v[key].as_f64().unwrap().is_finite(), "{key}");
     }
@@ -280,6 +290,12 @@ fn validate_prints_json_with_its_scores() {
             "--model-error 'ln-speed' is not ln-depth or ln-b0",
         ),
         ("--held-source", "oracle", "--held-source 'oracle' is not sph"),
+        (
+            "--folds",
+            "1",
+            "--folds 1: expected from 2 to the number of shots with final depths (21)",
+        ),
+        ("--folds", "22", "--folds 22: expected from 2"),
     ] {
         let out = common::penfit()
             .arg("validate")

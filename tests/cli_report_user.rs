@@ -129,8 +129,7 @@ fn a_report_on_the_users_data_refuses_what_it_cannot_make_before_writing() {
         assert!(!out_dir.exists(), "{extra:?}: wrote output");
     }
     let out = penfit().args(["report", "--target", "aluminium-1"]).output().unwrap();
-    assert!(String::from_utf8_lossy(&out.stderr)
-        .contains("--target, --targets and --config are for a report on your own FILES"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--target and --targets are for a report on your own FILES"));
 }
 
 /// SHA-256 of `bytes` in hex.
@@ -263,4 +262,52 @@ fn a_report_on_a_target_of_its_own_in_imperial_units() {
     let md = std::fs::read_to_string(out_dir.join("my-alloy-report.md")).unwrap();
     assert!(md.contains("Not made: no shot of the data has a fitted depth-time history."));
     assert!(md.contains("No published model is compared"));
+}
+
+/// With many shots, holding each out in turn would refit the chain once per
+/// shot: the report holds out ten folds instead, says so, and the page stays
+/// small (the histories are drawn in at most four charts, each thinned).
+#[test]
+fn a_report_on_many_shots_holds_out_ten_folds_and_stays_small() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = penfit()
+        .args([
+            "data",
+            "synth",
+            "--seed",
+            "7",
+            "--speeds",
+            "0.5:2.46:0.04km/s",
+            "--samples",
+            "200",
+        ])
+        .args(["--truth", "aluminium-1=quartic-0.4gpa", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let files = vec![
+        dir.path().join("synthetic_shots.csv"),
+        dir.path().join("synthetic_histories.csv"),
+    ];
+    let out_dir = dir.path().join("reports");
+    let out = report(&files, &out_dir, &[]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let md = std::fs::read_to_string(out_dir.join("aluminium-1-report.md")).unwrap();
+    assert!(md.contains("50 shots on aluminium-1"));
+    assert!(
+        md.contains("Held out ten folds of shots, every tenth by speed"),
+        "folds"
+    );
+    assert!(md.contains(" of 50 fall inside") && md.contains("--folds 10`"));
+    assert!(!md.contains("Held out one shot at a time"));
+    assert_eq!(
+        md.matches("](plots/aluminium-1-histories-").count(),
+        4,
+        "at most four history charts"
+    );
+    let html = std::fs::metadata(out_dir.join("aluminium-1-report.html"))
+        .unwrap()
+        .len();
+    assert!(html < 1_000_000, "{html} bytes");
 }

@@ -167,11 +167,9 @@ fn no_file_a_reader_meets_narrates_development() {
 
 #[test]
 fn a_fresh_report_does_not_narrate_development() {
-    let options = penfit::report::ReportOptions {
-        data_dir: Path::new(env!("CARGO_MANIFEST_DIR")).join("data"),
-        samples: 4096,
-        ..Default::default()
-    };
+    let mut options =
+        penfit::report::ReportOptions::shipped(Path::new(env!("CARGO_MANIFEST_DIR")).join("data")).unwrap();
+    options.config.samples = 4096;
     let (report, _) = penfit::report::build(&options).unwrap();
     let (markdown, _) = penfit::report::to_markdown(&report);
     let html = penfit::report::to_html(&report);

@@ -154,3 +154,49 @@ fn with_the_sph_shots_as_a_second_source_the_rmse_meets_the_papers_model() {
     // against the measured ones is 5.97 mm.
     assert!(v.rmse_mm <= 5.97 && (v.rmse_mm - 5.92).abs() < 0.01, "{}", v.rmse_mm);
 }
+
+/// Three folds of the 21 experiments: every shot is held out once, each fold
+/// spans the speeds (every third shot by speed), and the scores are those of
+/// its held-out predictions.
+#[test]
+fn folds_hold_every_shot_out_once_across_the_speeds() {
+    let obs = forrestal();
+    let v = penfit::fit::validate::validate_in_folds(
+        &obs,
+        3,
+        &DEFAULT_FORMS,
+        &DepthLawOptions::default(),
+        SelectionRule::Loo,
+    )
+    .unwrap();
+    assert_eq!((v.by.as_str(), v.n, v.folds.len()), ("fold", 21, 3));
+    let mut ids: Vec<&str> = v.shots.iter().map(|s| s.shot_id.as_str()).collect();
+    ids.sort_unstable();
+    let mut all: Vec<&str> = obs.iter().map(|o| o.shot_id.as_str()).collect();
+    all.sort_unstable();
+    assert_eq!(ids, all, "each shot held out exactly once");
+    // In order of speed, equal speeds in the data's order.
+    let mut by_speed: Vec<(usize, &penfit::fit::DepthObservation)> = obs.iter().enumerate().collect();
+    by_speed.sort_by(|a, b| a.1.v0.total_cmp(&b.1.v0).then(a.0.cmp(&b.0)));
+    for (rank, (_, o)) in by_speed.iter().enumerate() {
+        let held = v.shots.iter().find(|s| s.shot_id == o.shot_id).unwrap();
+        assert_eq!(held.group, format!("fold {}", rank % 3 + 1), "{}", o.shot_id);
+    }
+    for f in &v.folds {
+        assert_eq!(f.shots, 7, "{}", f.group);
+    }
+    let inside = v
+        .shots
+        .iter()
+        .filter(|s| (s.bands_mm[2][0]..=s.bands_mm[2][1]).contains(&s.observed_mm))
+        .count();
+    assert_eq!(v.coverage["0.95"], inside as f64 / 21.0);
+    assert!(penfit::fit::validate::validate_in_folds(
+        &obs[..1],
+        3,
+        &DEFAULT_FORMS,
+        &DepthLawOptions::default(),
+        SelectionRule::Loo
+    )
+    .is_err());
+}

@@ -141,11 +141,10 @@ pub struct Validation {
 impl Validation {
     /// The same scores over one group's held-out shots (a nose's, say).
     pub fn for_group(&self, group: &str) -> Validation {
-        let by = GroupBy::parse(&self.by).unwrap_or(GroupBy::Shot);
         let rule = SelectionRule::parse(&self.rule).unwrap_or(SelectionRule::DEFAULT);
         let shots = self.shots.iter().filter(|s| s.group == group).cloned().collect();
         let folds = self.folds.iter().filter(|f| f.group == group).cloned().collect();
-        scores(by, rule, shots, folds)
+        scores(&self.by, rule, shots, folds)
     }
 }
 
@@ -206,46 +205,86 @@ pub fn validate_held(
     rule: SelectionRule,
     held_source: Option<crate::data::Source>,
 ) -> Result<Validation, ValidationError> {
-    let mut groups: Vec<String> = Vec::new();
-    for o in obs.iter().filter(|o| held_source.is_none_or(|s| o.source == s)) {
-        let k = by.key(o);
-        if !groups.contains(&k) {
-            groups.push(k);
+    let held: Vec<Option<String>> = obs
+        .iter()
+        .map(|o| held_source.is_none_or(|s| o.source == s).then(|| by.key(o)))
+        .collect();
+    let (shots, folds) = held_out(obs, &held, by.label(), forms, options, rule)?;
+    Ok(scores(by.label(), rule, shots, folds))
+}
+
+/// Validation holding out `k` folds of shots in turn: the shots in order of
+/// impact speed, every k-th in the same fold ("fold 1" ... "fold k"), so
+/// each fold spans the speeds. Each fold's chain is as in [`validate`];
+/// with many shots it costs k refits of the chain where leaving one shot
+/// out at a time costs one per shot.
+///
+/// # Errors
+/// As [`validate`].
+pub fn validate_in_folds(
+    obs: &[DepthObservation],
+    k: usize,
+    forms: &[LawForm],
+    options: &DepthLawOptions,
+    rule: SelectionRule,
+) -> Result<Validation, ValidationError> {
+    let mut order: Vec<usize> = (0..obs.len()).collect();
+    order.sort_by(|&a, &b| obs[a].v0.total_cmp(&obs[b].v0).then(a.cmp(&b)));
+    let mut held = vec![None; obs.len()];
+    for (rank, &i) in order.iter().enumerate() {
+        held[i] = Some(format!("fold {}", rank % k.max(1) + 1));
+    }
+    let (shots, folds) = held_out(obs, &held, "fold", forms, options, rule)?;
+    Ok(scores("fold", rule, shots, folds))
+}
+
+/// The held-out predictions and the folds: each group of `held` (None:
+/// never held out) held out in turn, the chain refitted on the rest. The
+/// folds run in parallel, on every core.
+fn held_out(
+    obs: &[DepthObservation],
+    held: &[Option<String>],
+    by: &'static str,
+    forms: &[LawForm],
+    options: &DepthLawOptions,
+    rule: SelectionRule,
+) -> Result<(Vec<HeldOut>, Vec<Fold>), ValidationError> {
+    let mut groups: Vec<&str> = Vec::new();
+    for g in held.iter().flatten() {
+        if !groups.contains(&g.as_str()) {
+            groups.push(g);
         }
     }
     if groups.len() < 2 {
         return Err(ValidationError::TooFewGroups {
-            by: by.label(),
+            by,
             groups: groups.len(),
         });
     }
-    let mut shots = Vec::new();
-    let mut folds = Vec::new();
-    for g in &groups {
-        let (held, rest): (Vec<DepthObservation>, Vec<DepthObservation>) = obs
-            .iter()
-            .cloned()
-            .partition(|o| &by.key(o) == g && held_source.is_none_or(|s| o.source == s));
+    let one = |g: &str| -> Result<(Vec<HeldOut>, Fold), ValidationError> {
+        let (held, rest): (Vec<_>, Vec<_>) = obs.iter().zip(held).partition(|(_, h)| h.as_deref() == Some(g));
+        let rest: Vec<DepthObservation> = rest.into_iter().map(|(o, _)| o.clone()).collect();
         let cal = calibrate(&rest, forms, options, rule);
         let fail = |reason: String| ValidationError::Fold {
-            by: by.label(),
-            group: g.clone(),
+            by,
+            group: g.to_string(),
             reason,
         };
         let fit = cal.best().ok_or_else(|| fail(cal.reason.clone()))?;
-        folds.push(Fold {
-            group: g.clone(),
+        let fold = Fold {
+            group: g.to_string(),
             shots: held.len(),
             form: fit.law.form.label(),
             tau: fit.model_error.first().map_or(0.0, |m| m.tau),
-        });
-        for o in &held {
+        };
+        let mut shots = Vec::new();
+        for (o, _) in held {
             let p = fit
                 .predict(o)
                 .ok_or_else(|| fail(format!("the law gives no valid b0 at {:.0} m/s", o.v0)))?;
             shots.push(HeldOut {
                 shot_id: o.shot_id.clone(),
-                group: g.clone(),
+                group: g.to_string(),
                 v0_m_s: o.v0,
                 observed_mm: o.depth * 1e3,
                 predicted_mm: p.median * 1e3,
@@ -260,11 +299,25 @@ pub fn validate_held(
                 form: fit.law.form.label(),
             });
         }
+        Ok((shots, fold))
+    };
+    let results = crate::threads::pull(
+        groups.len(),
+        crate::threads::available(),
+        || (),
+        |i, _| one(groups[i]),
+        |_| {},
+    );
+    let (mut shots, mut folds) = (Vec::new(), Vec::new());
+    for r in results {
+        let (s, f) = r?;
+        shots.extend(s);
+        folds.push(f);
     }
-    Ok(scores(by, rule, shots, folds))
+    Ok((shots, folds))
 }
 
-fn scores(by: GroupBy, rule: SelectionRule, shots: Vec<HeldOut>, folds: Vec<Fold>) -> Validation {
+fn scores(by: &str, rule: SelectionRule, shots: Vec<HeldOut>, folds: Vec<Fold>) -> Validation {
     let n = shots.len();
     let nf = n.max(1) as f64;
     let coverage = LEVELS
@@ -307,7 +360,7 @@ fn scores(by: GroupBy, rule: SelectionRule, shots: Vec<HeldOut>, folds: Vec<Fold
         pit_histogram[((s.pit * 10.0).floor() as usize).min(9)] += 1;
     }
     Validation {
-        by: by.label().into(),
+        by: by.into(),
         rule: rule.label().into(),
         n,
         coverage,

@@ -181,6 +181,38 @@ impl Dist {
         }
     }
 
+    /// The distribution of `k x` for x drawn from this one (`k` > 0): a
+    /// multiplier's distribution scaled to a nominal value. A lognormal
+    /// keeps its sigma.
+    pub fn scaled(self, k: f64) -> Dist {
+        match self {
+            Dist::Fixed(v) => Dist::Fixed(k * v),
+            Dist::Normal { mean, sd } => Dist::Normal {
+                mean: k * mean,
+                sd: k * sd,
+            },
+            Dist::LogNormal { median, sigma } => Dist::LogNormal {
+                median: k * median,
+                sigma,
+            },
+            Dist::Uniform { low, high } => Dist::Uniform {
+                low: k * low,
+                high: k * high,
+            },
+            Dist::TruncatedNormal { mean, sd, low, high } => Dist::TruncatedNormal {
+                mean: k * mean,
+                sd: k * sd,
+                low: k * low,
+                high: k * high,
+            },
+            Dist::Triangular { low, mode, high } => Dist::Triangular {
+                low: k * low,
+                mode: k * mode,
+                high: k * high,
+            },
+        }
+    }
+
     /// The mean (the nominal value of the delta method).
     pub fn mean(&self) -> f64 {
         match *self {

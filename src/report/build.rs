@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use super::sections;
-use super::{Report, ReportError};
+use super::{Report, ReportConfig, ReportError};
 use crate::data::{load, Dataset, FileInfo, LoadOptions, Problem};
 use crate::fit::ShotFitOptions;
 
@@ -13,19 +13,31 @@ use crate::fit::ShotFitOptions;
 pub struct ReportOptions {
     /// The folder holding shaw2012/, forrestal1988/ and synthetic/.
     pub data_dir: PathBuf,
-    /// Monte Carlo seed.
-    pub seed: u64,
-    /// Monte Carlo samples per speed.
-    pub samples: usize,
+    /// The SPH bands' projectile, speeds and input scatter (its first
+    /// `[[projectile]]`; the flat 3.6 g, 6.4 mm projectile at 0.5-2.5 km/s
+    /// with no scatter if it has none), the samples and the seed.
+    pub config: ReportConfig,
 }
 
 impl Default for ReportOptions {
     fn default() -> Self {
         ReportOptions {
             data_dir: PathBuf::from("data"),
-            seed: 20120322,
-            samples: 16384,
+            config: ReportConfig::default(),
         }
+    }
+}
+
+impl ReportOptions {
+    /// The shipped report: the data under `data_dir`, with the config in
+    /// `data_dir/report.toml`.
+    ///
+    /// # Errors
+    /// [`ReportError::Config`] if that file cannot be read or is not a
+    /// valid config.
+    pub fn shipped(data_dir: PathBuf) -> Result<Self, ReportError> {
+        let config = ReportConfig::from_file(&data_dir.join("report.toml"))?;
+        Ok(ReportOptions { data_dir, config })
     }
 }
 
@@ -88,9 +100,11 @@ pub fn build(options: &ReportOptions) -> Result<(Report, Vec<FileInfo>), ReportE
         bounded_laws.extend(t.bounded);
         notes.extend(t.notes);
     }
-    report
-        .sections
-        .push(sections::experiments::section(&exp, options.samples, options.seed)?);
+    report.sections.push(sections::experiments::section(
+        &exp,
+        options.config.samples,
+        options.config.seed,
+    )?);
     report.sections.push(sections::calibration::section(&exp)?);
     let (copper, copper_files) = sections::new_target::section(d, "copper-ofhc", "copper-ofhc", COPPER_HOW)?;
     files.extend(copper_files);
@@ -104,8 +118,8 @@ pub fn build(options: &ReportOptions) -> Result<(Report, Vec<FileInfo>), ReportE
     report.sections.push(sections::speed::section(&sph)?);
     report.sections.push(sections::provenance::section(
         &files,
-        options.seed,
-        options.samples,
+        options.config.seed,
+        options.config.samples,
         notes,
     ));
     Ok((report, files))

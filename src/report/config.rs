@@ -38,6 +38,9 @@ pub struct BandProjectile {
     pub projectile: Projectile,
     /// From and to (m/s); None: the data's speed range.
     pub speeds: Option<(f64, f64)>,
+    /// How many speeds of that range the bands are computed at (21 unless
+    /// `speed_points` says otherwise).
+    pub points: usize,
     /// Its mass (kg), diameter (m) and friction as the prediction band
     /// draws them; fixed at the projectile's unless a distribution is given.
     pub mass: Dist,
@@ -49,6 +52,9 @@ pub struct BandProjectile {
     pub given: Vec<String>,
 }
 
+/// The speeds of a band plot unless the config says otherwise.
+const DEFAULT_POINTS: usize = 21;
+
 impl BandProjectile {
     /// A projectile with no scatter of its own.
     pub fn fixed(name: String, projectile: Projectile, speeds: Option<(f64, f64)>) -> Self {
@@ -59,26 +65,46 @@ impl BandProjectile {
             friction: Dist::Fixed(projectile.friction()),
             projectile,
             speeds,
+            points: DEFAULT_POINTS,
             given: Vec::new(),
         }
     }
 }
 
+/// The scatter of one of the target's properties.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PropertyScatter {
+    /// The property's own distribution, in SI (`yield_stress = "normal(276MPa, 10MPa)"`).
+    Value(Dist),
+    /// A multiplier of the target's value (`yield_stress_factor =
+    /// "lognormal(1, 0.03)"`), for a report over several targets.
+    Factor(Dist),
+}
+
+impl PropertyScatter {
+    /// The distribution about a target whose value is `nominal`.
+    pub fn about(&self, nominal: f64) -> Dist {
+        match *self {
+            PropertyScatter::Value(d) => d,
+            PropertyScatter::Factor(f) => f.scaled(nominal),
+        }
+    }
+}
+
 /// The scatter of the impact speed and the target's properties that the
-/// prediction bands draw (`mc` syntax); None keeps a property at the
-/// target's value.
+/// bands draw (`mc` syntax); None keeps a property at the target's value.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct InputScatter {
     /// Added to each grid speed (m/s); None for none.
     pub v0: Option<Dist>,
     /// rho_t (kg/m^3).
-    pub density: Option<Dist>,
+    pub density: Option<PropertyScatter>,
     /// E (Pa).
-    pub youngs_modulus: Option<Dist>,
+    pub youngs_modulus: Option<PropertyScatter>,
     /// nu.
-    pub poisson_ratio: Option<Dist>,
+    pub poisson_ratio: Option<PropertyScatter>,
     /// Y0 (Pa).
-    pub yield_stress: Option<Dist>,
+    pub yield_stress: Option<PropertyScatter>,
     /// The distributions given, as written (`v0_scatter = normal(0m/s, 10m/s)`).
     pub given: Vec<String>,
 }
@@ -89,15 +115,17 @@ impl InputScatter {
         inputs.mass = projectile.mass;
         inputs.diameter = projectile.diameter;
         inputs.friction = projectile.friction;
+        if let Some(v0) = self.v0 {
+            inputs.v0_scatter = v0;
+        }
         for (slot, d) in [
-            (&mut inputs.v0_scatter, self.v0),
             (&mut inputs.density, self.density),
             (&mut inputs.youngs_modulus, self.youngs_modulus),
             (&mut inputs.poisson_ratio, self.poisson_ratio),
             (&mut inputs.yield_stress, self.yield_stress),
         ] {
             if let Some(d) = d {
-                *slot = d;
+                *slot = d.about(slot.mean());
             }
         }
     }
@@ -251,28 +279,49 @@ fn scatter(t: &toml::Table, origin: &str) -> Result<InputScatter, String> {
     let mut s = InputScatter::default();
     for (key, value) in t {
         let at = |m: String| format!("{origin} key '{key}': {m}");
-        let (slot, q) = match key.as_str() {
-            "v0_scatter" => (&mut s.v0, Quantity::Velocity),
+        let (base, factor) = match key.strip_suffix("_factor") {
+            Some(base) => (base, true),
+            None => (key.as_str(), false),
+        };
+        let (slot, q) = match base {
+            "v0_scatter" if !factor => {
+                let d = distribution(value, key, Quantity::Velocity, &mut s.given)
+                    .ok_or_else(|| at("expected a distribution as text, e.g. v0_scatter = \"normal(0m/s, 10m/s)\"".into()))?
+                    .map_err(at)?;
+                s.v0 = Some(d);
+                continue;
+            }
             "density" => (&mut s.density, Quantity::Density),
             "youngs_modulus" => (&mut s.youngs_modulus, Quantity::Pressure),
             "poisson_ratio" => (&mut s.poisson_ratio, Quantity::Dimensionless),
             "yield_stress" => (&mut s.yield_stress, Quantity::Pressure),
             _ => {
                 return Err(at(
-                    "unknown key; expected v0_scatter, density, youngs_modulus, poisson_ratio or yield_stress".into(),
+                    "unknown key; expected v0_scatter, or density, youngs_modulus, poisson_ratio or yield_stress (each also as <name>_factor, a multiplier of the target's value)".into(),
                 ))
             }
         };
+        let q = if factor { Quantity::Dimensionless } else { q };
         let d = distribution(value, key, q, &mut s.given)
             .ok_or_else(|| at(format!("expected a distribution as text, e.g. {key} = \"normal(...)\"")))?
             .map_err(at)?;
-        *slot = Some(d);
+        *slot = Some(if factor {
+            if d.mean() <= 0.0 {
+                return Err(at(format!(
+                    "a factor multiplies the target's value: expected a mean > 0, got {}",
+                    d.mean()
+                )));
+            }
+            PropertyScatter::Factor(d)
+        } else {
+            PropertyScatter::Value(d)
+        });
     }
     Ok(s)
 }
 
 fn projectile(t: &toml::Table, origin: &str) -> Result<BandProjectile, String> {
-    let (mut mass, mut diameter, mut speeds) = (None, None, None);
+    let (mut mass, mut diameter, mut speeds, mut points) = (None, None, None, DEFAULT_POINTS);
     let (mut name, mut nose, mut friction) = (None, "flat".to_string(), Dist::Fixed(0.0));
     let mut given = Vec::new();
     for (key, value) in t {
@@ -323,9 +372,16 @@ fn projectile(t: &toml::Table, origin: &str) -> Result<BandProjectile, String> {
                     _ => return Err(at("expected [from, to] with from < to".into())),
                 }
             }
+            "speed_points" => {
+                points = value
+                    .as_integer()
+                    .filter(|n| (2..=1000).contains(n))
+                    .ok_or_else(|| at("expected a whole number of speeds from 2 to 1000".into()))?
+                    as usize
+            }
             _ => {
                 return Err(at(
-                    "unknown key; expected name, mass_<unit>, diameter_<unit>, nose, friction or speeds_<unit>".into(),
+                    "unknown key; expected name, mass_<unit>, diameter_<unit>, nose, friction, speeds_<unit> or speed_points".into(),
                 ))
             }
         }
@@ -347,6 +403,7 @@ fn projectile(t: &toml::Table, origin: &str) -> Result<BandProjectile, String> {
         name,
         projectile,
         speeds,
+        points,
         mass: mass_dist,
         diameter: diameter_dist,
         friction,
@@ -391,7 +448,7 @@ mod tests {
             })
         );
         let ksi = 0.453_592_37 * 9.806_65 * 1e3 / (0.0254 * 0.0254);
-        let Some(Dist::Uniform { low, high }) = c.scatter.yield_stress else {
+        let Some(PropertyScatter::Value(Dist::Uniform { low, high })) = c.scatter.yield_stress else {
             panic!("{:?}", c.scatter.yield_stress)
         };
         assert!((low / (55.0 * ksi) - 1.0).abs() < 1e-15 && (high / (60.0 * ksi) - 1.0).abs() < 1e-15);
@@ -428,7 +485,7 @@ mod tests {
             (inputs.mass, inputs.friction, inputs.v0_scatter),
             (p.mass, p.friction, c.scatter.v0.unwrap())
         );
-        assert_eq!(inputs.yield_stress, c.scatter.yield_stress.unwrap());
+        assert_eq!(inputs.yield_stress, Dist::Uniform { low, high });
         assert_eq!(inputs.density, Dist::Fixed(target.density()));
     }
 

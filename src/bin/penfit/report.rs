@@ -48,14 +48,17 @@ pub fn run(args: Args) -> Result<()> {
     }
     let start = std::time::Instant::now();
     let (report, stem) = if args.files.is_empty() {
-        if args.target.is_some() || args.config.is_some() || args.targets.is_some() {
-            bail!("--target, --targets and --config are for a report on your own FILES; the shipped-data report takes none of them");
+        if args.target.is_some() || args.targets.is_some() {
+            bail!("--target and --targets are for a report on your own FILES; the shipped-data report takes neither");
         }
-        let options = ReportOptions {
-            data_dir: args.data.clone(),
-            seed: args.seed,
-            samples: args.samples,
+        let mut options = match &args.config {
+            Some(p) => ReportOptions {
+                data_dir: args.data.clone(),
+                config: ReportConfig::from_file(p).map_err(|e| anyhow!("--config: {e}"))?,
+            },
+            None => ReportOptions::shipped(args.data.clone()).map_err(|e| anyhow!("--data: {e}"))?,
         };
+        with_flags(&mut options.config, &args);
         (build(&options).map_err(|e| anyhow!("{e}"))?.0, "penfit".to_string())
     } else {
         user_report(&args)?
@@ -89,21 +92,26 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
-/// The report on the user's FILES, and the stem of its file names (the
-/// target). The config's samples and seed give way to the flags when those
-/// differ from their defaults.
-fn user_report(args: &Args) -> Result<(Report, String)> {
-    let mut config = match &args.config {
-        Some(p) => ReportConfig::from_file(p).map_err(|e| anyhow!("--config: {e}"))?,
-        None => ReportConfig::default(),
-    };
-    let defaults = ReportOptions::default();
+/// The config's samples and seed give way to the flags when those differ
+/// from their defaults.
+fn with_flags(config: &mut ReportConfig, args: &Args) {
+    let defaults = ReportConfig::default();
     if args.samples != defaults.samples {
         config.samples = args.samples;
     }
     if args.seed != defaults.seed {
         config.seed = args.seed;
     }
+}
+
+/// The report on the user's FILES, and the stem of its file names (the
+/// target).
+fn user_report(args: &Args) -> Result<(Report, String)> {
+    let mut config = match &args.config {
+        Some(p) => ReportConfig::from_file(p).map_err(|e| anyhow!("--config: {e}"))?,
+        None => ReportConfig::default(),
+    };
+    with_flags(&mut config, args);
     let mut load_options = penfit::data::LoadOptions::default();
     if let Some(p) = &args.targets {
         load_options

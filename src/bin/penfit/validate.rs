@@ -3,9 +3,9 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use anyhow::{anyhow, Result};
+use anyhow::{anyhow, bail, Result};
 use penfit::data::Source;
-use penfit::fit::validate::{validate_held, GroupBy, Validation, LEVELS};
+use penfit::fit::validate::{validate_held, validate_in_folds, GroupBy, Validation, LEVELS};
 
 use crate::fit::{depth_observations, depth_options, parse_forms, read_files, DepthArgs};
 
@@ -17,6 +17,11 @@ pub struct Args {
     /// Hold out one group at a time: shot, nose, source or target.
     #[arg(long, default_value = "shot")]
     by: String,
+    /// Hold out K folds of shots in turn instead (the shots in order of
+    /// speed, every K-th in the same fold): K refits of the chain, where
+    /// --by shot makes one per shot.
+    #[arg(long, conflicts_with_all = ["by", "held_source"])]
+    folds: Option<usize>,
     /// Hold out only groups of this source (sph or experiment); the other
     /// sources' shots always stay in the training data.
     #[arg(long)]
@@ -108,7 +113,14 @@ pub fn run(args: Args) -> Result<()> {
     for (id, why) in &skipped {
         eprintln!("not used: {id}: {why}");
     }
-    let v = validate_held(&obs, by, &forms, &options, rule, held)?;
+    let v = match args.folds {
+        Some(k) if k < 2 || k > obs.len() => bail!(
+            "--folds {k}: expected from 2 to the number of shots with final depths ({})",
+            obs.len()
+        ),
+        Some(k) => validate_in_folds(&obs, k, &forms, &options, rule)?,
+        None => validate_held(&obs, by, &forms, &options, rule, held)?,
+    };
     if args.json {
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {

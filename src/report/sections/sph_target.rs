@@ -7,13 +7,14 @@ use crate::cavity::A0Law;
 use crate::data::Dataset;
 use crate::fit::artifact::Artifact;
 use crate::fit::{refit, LawFit, LawForm, Refit, ShotFitOptions, DEFAULT_FORMS};
-use crate::mc::{propagate, Dist, LawDraw, McInputs, McOptions, McResult};
+use crate::mc::{propagate, LawDraw, McInputs, McOptions, McResult};
+use crate::report::config::BandProjectile;
 use crate::report::figures::{
     band_series, comparison_table, flat_projectile, grid, lf_curve, mc_series, per_shot_points, COLORS,
 };
 use crate::report::svg::{Chart, Series};
 use crate::report::ReportError;
-use crate::report::{ReportOptions, Section, Table};
+use crate::report::{ReportConfig, ReportOptions, Section, Table};
 
 /// What one target gives the report.
 pub(crate) struct TargetSections {
@@ -47,7 +48,7 @@ pub(crate) fn sections(
     let notes = mc.notes.iter().map(|n| format!("{target_name}: {n}")).collect();
     Ok(TargetSections {
         b0,
-        bands: bands_section(sph, target_name, &r, &mc)?,
+        bands: bands_section(sph, target_name, &r, &mc, &options.config)?,
         bounded: bounded_law(&r, target_name),
         notes,
     })
@@ -152,8 +153,22 @@ fn bounded_law(r: &Refit, target_name: &str) -> Option<(String, NamedLaw)> {
     ))
 }
 
-/// The Monte Carlo of the chosen law with the shot-to-shot inputs of the
-/// SPH set: v0 ~ N(grid, 10 m/s), m ~ N(3.6 g, 0.01 g), Y0 lognormal (3%).
+/// The band projectile of the config (its first), or the flat 3.6 g,
+/// 6.4 mm projectile with no scatter.
+fn band_projectile(config: &ReportConfig) -> Result<BandProjectile, ReportError> {
+    match config.projectiles.first() {
+        Some(bp) => Ok(bp.clone()),
+        None => Ok(BandProjectile::fixed(
+            "flat nose 3.6 g, 6.4 mm".into(),
+            flat_projectile()?,
+            None,
+        )),
+    }
+}
+
+/// The Monte Carlo of the chosen law with the config's projectile and
+/// input scatter (data/report.toml: v0 ~ N(grid, 10 m/s), m ~ N(3.6 g,
+/// 0.01 g), Y0 lognormal (3%)).
 fn bands(
     sph: &Dataset,
     name: &str,
@@ -170,26 +185,20 @@ fn bands(
         "bishop",
         &sph.files,
     );
-    let target = &r.target;
+    let config = &options.config;
+    let bp = band_projectile(config)?;
+    let (from, to) = bp.speeds.unwrap_or((500.0, 2500.0));
     let mut inputs = McInputs::nominal(
-        target,
-        &flat_projectile()?,
-        grid(500.0, 2500.0, 16),
+        &r.target,
+        &bp.projectile,
+        grid(from, to, bp.points - 1),
         A0Law::Bishop,
         LawDraw::Artifact(Box::new(artifact)),
     );
-    inputs.v0_scatter = Dist::Normal { mean: 0.0, sd: 10.0 };
-    inputs.mass = Dist::Normal {
-        mean: 3.6e-3,
-        sd: 0.01e-3,
-    };
-    inputs.yield_stress = Dist::LogNormal {
-        median: target.yield_stress(),
-        sigma: 0.03,
-    };
+    config.scatter.apply(&bp, &mut inputs);
     let options = McOptions {
-        samples: options.samples,
-        seed: options.seed,
+        samples: config.samples,
+        seed: config.seed,
         ..Default::default()
     };
     Ok(propagate(&inputs, &options, &|_, _| {})?)
@@ -197,7 +206,20 @@ fn bands(
 
 /// The bands section: the Monte Carlo band, the printed models at nominal
 /// inputs and the SPH depths on one chart, and a table of the band edges.
-fn bands_section(sph: &Dataset, target_name: &str, r: &Refit, mc: &McResult) -> Result<Section, ReportError> {
+fn bands_section(
+    sph: &Dataset,
+    target_name: &str,
+    r: &Refit,
+    mc: &McResult,
+    config: &ReportConfig,
+) -> Result<Section, ReportError> {
+    let bp = band_projectile(config)?;
+    let drawn: Vec<String> = config.scatter.given.iter().chain(&bp.given).cloned().collect();
+    let drawn = if drawn.is_empty() {
+        "no input scatter".to_string()
+    } else {
+        format!("the inputs drawn as the report config says: {}", drawn.join("; "))
+    };
     let laws = LawLibrary::shipped();
     let target = &r.target;
     let speeds = grid(500.0, 2500.0, 40);
@@ -224,7 +246,7 @@ fn bands_section(sph: &Dataset, target_name: &str, r: &Refit, mc: &McResult) -> 
         points: shots,
     });
     let chart = Chart {
-        title: format!("Final depth against impact speed, {target_name}, flat nose 3.6 g"),
+        title: format!("Final depth against impact speed, {target_name}, {}", bp.name),
         x_label: "impact speed v0 (km/s)".into(),
         y_label: "final depth Lf (mm)".into(),
         log_x: false,
@@ -235,7 +257,7 @@ fn bands_section(sph: &Dataset, target_name: &str, r: &Refit, mc: &McResult) -> 
     Ok(Section {
         heading: format!("Confidence bands (the mean law) on the final depth, {target_name}"),
         text: vec![format!(
-            "Confidence bands for the mean law, not for the next shot: Monte Carlo, {} samples per speed, seed {}: the chosen law's coefficients drawn jointly from their covariance; v0 ~ N(grid, 10 m/s); m ~ N(3.6 g, 0.01 g); Y0 lognormal, median {} GPa, sigma 3%. Each band edge is given +- its Monte Carlo standard error. Dashed: the constant (1.041), Shaw's quartic and the Masri-Durban models at nominal inputs.",
+            "Confidence bands for the mean law, not for the next shot: Monte Carlo, {} samples per speed, seed {}: the chosen law's coefficients drawn jointly from their covariance; {drawn} (this target's Y0 is {} GPa). Each band edge is given +- its Monte Carlo standard error. Dashed: the constant (1.041), Shaw's quartic and the Masri-Durban models at nominal inputs.",
             mc.samples,
             mc.seed,
             target.yield_stress() / 1e9

@@ -109,7 +109,7 @@ pub(crate) fn section(
     let mut plots = Vec::new();
     for (i, bp) in projectiles(config, shots)?.iter().enumerate() {
         let (from, to) = bp.speeds.unwrap_or((lo, hi.max(lo + 1.0)));
-        let speeds = grid(from, to, 20);
+        let speeds = grid(from, to, bp.points - 1);
         let scatter = |inputs: &mut McInputs| config.scatter.apply(bp, inputs);
         let runs = prediction_and_confidence(
             &target,
