@@ -94,6 +94,13 @@ impl Unit {
     pub fn from_si(&self, value: f64) -> f64 {
         value * self.div / self.mul
     }
+    /// Whether it is SI or a decimal multiple of it (km/s, g, MPa), not a
+    /// customary unit (ft/s, gr, ksi) or an angle in degrees.
+    pub fn is_metric(&self) -> bool {
+        let exponent = (self.mul / self.div).log10();
+        (exponent - exponent.round()).abs() < 1e-9
+    }
+
     /// The SI value of one of this unit.
     pub fn factor(&self) -> f64 {
         self.mul / self.div
@@ -246,6 +253,18 @@ pub fn compact(v: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn metric_units_are_told_from_customary_ones() {
+        for u in [
+            "m/s", "km/s", "g", "kg", "mg", "mm", "um", "GPa", "MPa", "Pa", "g/cm^3", "kg/m^3", "us", "t",
+        ] {
+            assert!(lookup(u).unwrap().is_metric(), "{u}");
+        }
+        for u in ["ft/s", "gr", "lb", "oz", "in", "ft", "psi", "ksi", "lb/in^3", "deg"] {
+            assert!(!lookup(u).unwrap().is_metric(), "{u}");
+        }
+    }
 
     #[test]
     fn column_names_carry_their_units() {

@@ -76,6 +76,7 @@ fn a_report_on_the_users_own_data_has_every_section_the_data_allow() {
     // and seed, and every input file's hash.
     assert_eq!(md.matches("| syn-aluminium-1-v").count(), 2 * 5, "data and b0 tables");
     assert!(md.contains("Constant against velocity-dependent"));
+    assert!(!md.contains("as given"), "metric units need no second column");
     assert!(md.contains("95% confidence band") && md.contains("95% prediction band"));
     assert!(md.contains("55 gr flat: no shot in the data was fired with this projectile"));
     assert!(md.contains("Monte Carlo seed 5; 2048 samples per speed"));
@@ -224,6 +225,18 @@ fn a_report_on_a_target_of_its_own_in_imperial_units() {
     assert!(
         md.contains("9 shots on my-alloy from 2 file(s): 5 with a depth-time history, 9 with a measured final depth.")
     );
+    // SI, and beside it the unit the shots table gave where that is not metric.
+    let header = md.lines().find(|l| l.starts_with("| shot | source |")).unwrap();
+    for column in [
+        "mass (g) | mass (gr, as given)",
+        "D0 (mm) | D0 (in, as given)",
+        "v0 (km/s) | v0 (ft/s, as given)",
+        "Lf (mm) | Lf (in, as given)",
+    ] {
+        assert!(header.contains(column), "{column} not in {header}");
+    }
+    let first = md.lines().find(|l| l.contains("| syn-aluminium-1-v0600 |")).unwrap();
+    assert!(first.contains("| 0.600 | 1968.5 |"), "600 m/s is 1968.5 ft/s: {first}");
     // The histories section draws exactly the shots that have one.
     let histories = md
         .split("## Depth-time fits")
@@ -266,7 +279,7 @@ fn a_report_on_a_target_of_its_own_in_imperial_units() {
 
 /// With many shots, holding each out in turn would refit the chain once per
 /// shot: the report holds out ten folds instead, says so, and the page stays
-/// small (the histories are drawn in at most four charts, each thinned).
+/// small (every history drawn, six to a chart, the fits and residuals thinned).
 #[test]
 fn a_report_on_many_shots_holds_out_ten_folds_and_stays_small() {
     let dir = tempfile::tempdir().unwrap();
@@ -301,13 +314,12 @@ fn a_report_on_many_shots_holds_out_ten_folds_and_stays_small() {
     );
     assert!(md.contains(" of 50 fall inside") && md.contains("--folds 10`"));
     assert!(!md.contains("Held out one shot at a time"));
-    assert_eq!(
-        md.matches("](plots/aluminium-1-histories-").count(),
-        4,
-        "at most four history charts"
-    );
+    // Every history is drawn, six to a chart.
+    assert_eq!(md.matches("](plots/aluminium-1-histories-").count(), 9);
+    assert!(md.contains("50 histories") && !md.contains("are drawn;"));
+    // A quarter of the 5 MB allowed for 200 shots.
     let html = std::fs::metadata(out_dir.join("aluminium-1-report.html"))
         .unwrap()
         .len();
-    assert!(html < 1_000_000, "{html} bytes");
+    assert!(html < 1_250_000, "{html} bytes");
 }

@@ -75,6 +75,11 @@ pub fn check<P: AsRef<Path>>(paths: &[P], options: &LoadOptions) -> CheckReport 
                 sha256: hex(&Sha256::digest(&bytes)),
                 kind: table.kind,
                 rows: table.rows,
+                columns: {
+                    let mut c: Vec<String> = table.columns.values().map(|(name, _)| name.clone()).collect();
+                    c.sort();
+                    c
+                },
             });
             tables.push(table);
         }

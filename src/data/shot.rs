@@ -137,6 +137,19 @@ pub struct FileInfo {
     pub kind: super::TableKind,
     /// Data rows.
     pub rows: usize,
+    /// The columns read, as the file names them (units included), sorted.
+    pub columns: Vec<String>,
+}
+
+impl FileInfo {
+    /// The unit a column of this file gave `base` in (`impact_velocity` ->
+    /// ft/s for `impact_velocity_ft_s`), if the file has it.
+    pub fn unit_of(&self, base: &str) -> Option<crate::units::Unit> {
+        self.columns.iter().find_map(|c| match crate::units::split_column(c) {
+            (b, Some(u)) if b == base => Some(u),
+            _ => None,
+        })
+    }
 }
 
 /// Shots grouped from one or more files.

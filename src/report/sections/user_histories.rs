@@ -12,7 +12,10 @@ use crate::report::Section;
 const PER_CHART: usize = 6;
 
 /// At most this many charts; the table of the b0 section lists every shot.
-const MAX_CHARTS: usize = 4;
+const MAX_CHARTS: usize = 40;
+
+/// The most points of a history's fitted line and residuals drawn.
+const MAX_POINTS: usize = 100;
 
 /// The section: every shot of `shots` that has a history and a fit in `r`.
 pub(crate) fn section(r: &Refit, shots: &[&Shot], options: &ShotFitOptions) -> Result<Section, ReportError> {
@@ -52,10 +55,20 @@ pub(crate) fn section(r: &Refit, shots: &[&Shot], options: &ShotFitOptions) -> R
                     .collect(),
                 errors: None,
             });
+            // The fit's line and the residuals at most every hundredth
+            // sample (and the last): the page stays small with many shots.
+            let fine = (h.len() / MAX_POINTS).max(1);
+            let thinned = |k: usize| k % fine == 0 || k + 1 == h.len();
             fits.push(Series::Line {
                 name: format!("fit, b0 = {b0:.4}"),
                 color,
-                points: h.time.iter().map(|&t| (t * 1e6, motion.state(t).0 * 1e3)).collect(),
+                points: h
+                    .time
+                    .iter()
+                    .enumerate()
+                    .filter(|(k, _)| thinned(*k))
+                    .map(|(_, &t)| (t * 1e6, motion.state(t).0 * 1e3))
+                    .collect(),
                 dashed: false,
             });
             residuals.push(Series::Points {
@@ -65,7 +78,9 @@ pub(crate) fn section(r: &Refit, shots: &[&Shot], options: &ShotFitOptions) -> R
                     .time
                     .iter()
                     .zip(&h.depth)
-                    .map(|(&t, &d)| (t * 1e6, (d - motion.state(t).0) * 1e3))
+                    .enumerate()
+                    .filter(|(k, _)| thinned(*k))
+                    .map(|(_, (&t, &d))| (t * 1e6, (d - motion.state(t).0) * 1e3))
                     .collect(),
                 errors: None,
             });

@@ -8,34 +8,62 @@ use crate::report::figures::{band_series, grid, per_shot_points};
 use crate::report::svg::{Chart, Series};
 use crate::report::{Section, Table};
 
-/// The data section: what the files hold for `target`.
+/// The quantities of the data table: (column base, heading, the unit the
+/// table prints, the value in SI).
+type Quantity<'a> = (
+    &'static str,
+    &'static str,
+    &'static str,
+    &'a dyn Fn(&Shot) -> Option<f64>,
+);
+
+/// The data section: what the files hold for `target`. Masses, diameters,
+/// speeds and depths are printed in g, mm and km/s, and again in the unit
+/// of the shots table's column where that is not metric (gr, in, ft/s).
 pub(crate) fn data_section(set: &Dataset, shots: &[&Shot], target: &str) -> Section {
-    let mut t = Table {
-        header: [
-            "shot",
-            "source",
-            "nose",
-            "mass (g)",
-            "D0 (mm)",
-            "v0 (km/s)",
-            "Lf (mm)",
-            "history samples",
-        ]
-        .map(String::from)
-        .to_vec(),
-        rows: vec![],
+    let mass = |s: &Shot| Some(s.projectile.mass());
+    let diameter = |s: &Shot| Some(s.projectile.diameter());
+    let speed = |s: &Shot| Some(s.impact_velocity);
+    let depth = |s: &Shot| s.final_depth.map(|o| o.value);
+    let quantities: [Quantity; 4] = [
+        ("mass", "mass", "g", &mass),
+        ("diameter", "D0", "mm", &diameter),
+        ("impact_velocity", "v0", "km/s", &speed),
+        ("final_depth", "Lf", "mm", &depth),
+    ];
+    let table_file = set.files.iter().find(|f| f.kind == crate::data::TableKind::Shots);
+    let given = |base: &str, shown: &str| {
+        table_file
+            .and_then(|f| f.unit_of(base))
+            .filter(|u| u.symbol != shown && !u.is_metric())
     };
+    let mut header = vec!["shot".to_string(), "source".into(), "nose".into()];
+    for (base, name, unit, _) in &quantities {
+        header.push(format!("{name} ({unit})"));
+        if let Some(u) = given(base, unit) {
+            header.push(format!("{name} ({}, as given)", u.symbol));
+        }
+    }
+    header.push("history samples".into());
+    let mut t = Table { header, rows: vec![] };
     for s in shots {
-        t.rows.push(vec![
+        let mut row = vec![
             s.id.clone(),
             s.source.label().to_string(),
             s.projectile.nose().describe(),
-            format!("{:.3}", s.projectile.mass() * 1e3),
-            format!("{:.2}", s.projectile.diameter() * 1e3),
-            format!("{:.3}", s.impact_velocity / 1e3),
-            s.final_depth.map_or("-".into(), |o| format!("{:.2}", o.value * 1e3)),
-            s.history.as_ref().map_or("-".into(), |h| h.len().to_string()),
-        ]);
+        ];
+        for (base, _, unit, value) in &quantities {
+            let shown = crate::units::lookup(unit).map_or(1.0, |u| u.from_si(1.0));
+            let decimals = if matches!(*unit, "km/s" | "g") { 3 } else { 2 };
+            row.push(value(s).map_or("-".into(), |v| format!("{:.*}", decimals, v * shown)));
+            if let Some(u) = given(base, unit) {
+                row.push(value(s).map_or("-".into(), |v| {
+                    format!("{}", crate::units::compact(round_to(u.from_si(v), 6)))
+                }));
+            }
+        }
+        row.push(s.history.as_ref().map_or("-".into(), |h| h.len().to_string()));
+        t.rows.push(row);
     }
     let histories = shots.iter().filter(|s| s.history.is_some()).count();
     let others = set.shots.len() - shots.len();
@@ -174,4 +202,14 @@ fn constant_against_laws(cal: &Calibration) -> Option<String> {
             cal.chosen.map_or(f64::NAN, |k| cal.forms[k].elpd_loo)
         ),
     })
+}
+
+/// `v` to `digits` significant digits (for a value given in another unit and
+/// converted back, which carries the conversion's last-digit noise).
+fn round_to(v: f64, digits: i32) -> f64 {
+    if v == 0.0 || !v.is_finite() {
+        return v;
+    }
+    let scale = 10f64.powi(digits - 1 - v.abs().log10().floor() as i32);
+    (v * scale).round() / scale
 }
