@@ -57,9 +57,7 @@ pub(crate) fn data_section(set: &Dataset, shots: &[&Shot], target: &str) -> Sect
             let decimals = if matches!(*unit, "km/s" | "g") { 3 } else { 2 };
             row.push(value(s).map_or("-".into(), |v| format!("{:.*}", decimals, v * shown)));
             if let Some(u) = given(base, unit) {
-                row.push(value(s).map_or("-".into(), |v| {
-                    format!("{}", crate::units::compact(round_to(u.from_si(v), 6)))
-                }));
+                row.push(value(s).map_or("-".into(), |v| crate::units::compact(round_to(u.from_si(v), 6))));
             }
         }
         row.push(s.history.as_ref().map_or("-".into(), |h| h.len().to_string()));
