@@ -219,3 +219,32 @@ fn an_unreachable_depth_is_left_out_of_the_law_with_a_warning() {
         .iter()
         .any(|w| w.contains("s50") && w.contains("no b0 >= 0")));
 }
+
+/// A depth implied by a history fit is the closed form at the fitted b0, and
+/// its standard deviation is that b0's standard error carried through
+/// dLf/db0 (the delta method), checked against a central difference.
+#[test]
+fn a_history_fits_depth_carries_its_b0_standard_error() {
+    use penfit::fit::{fit_shot, DepthObservation, ShotFitOptions};
+    let files = [
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/synthetic/synthetic_shots.csv"),
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/synthetic/synthetic_histories.csv"),
+    ];
+    let (data, _) = penfit::data::load(&files, &penfit::data::LoadOptions::default()).unwrap();
+    for shot in data.shots.iter().step_by(5) {
+        let fit = fit_shot(shot, &ShotFitOptions::default()).unwrap();
+        let o = DepthObservation::from_history_fit(shot, &fit, penfit::A0Law::Bishop).unwrap();
+        let (b0, se) = (fit.b0.value, fit.b0.se);
+        let lf = |b: f64| o.ln_depth_and_slope(b, 0.0).0.exp();
+        assert!((o.depth / lf(b0) - 1.0).abs() < 1e-12, "{}", shot.id);
+        let h = 1e-5 * b0;
+        let carried = (lf(b0 + h) - lf(b0 - h)) / (2.0 * h) * se;
+        assert!(se > 0.0 && o.depth_sd > 0.0, "{}", shot.id);
+        assert!(
+            (o.depth_sd / carried.abs() - 1.0).abs() < 1e-6,
+            "{}: sd {} against {carried}",
+            shot.id,
+            o.depth_sd
+        );
+    }
+}

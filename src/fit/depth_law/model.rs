@@ -184,3 +184,50 @@ fn refit_polynomial(v: &[f64], b: &[f64], center: f64, scale: f64) -> Vec<f64> {
         .solve(&y)
         .map_or_else(|| vec![0.0; n], |c| c.iter().copied().collect())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fit::selection_study::synthetic_observation;
+
+    /// Every column of the Jacobian row (the law's coefficients, the ln A0
+    /// factor and the shot's b0 offset) against a central difference of ln Lf.
+    #[test]
+    fn every_jacobian_column_matches_a_central_difference() {
+        let o = synthetic_observation("s".into(), 1300.0, 1.05);
+        let ln_work_ratio = o.ln_work_ratio();
+        for (form, law) in [
+            (LawForm::Polynomial(2), vec![1.1, -0.08, 0.03]),
+            (LawForm::Constant, vec![0.9]),
+            (LawForm::Bounded, vec![1.2, 900.0]),
+        ] {
+            let layout = Layout {
+                form,
+                center: 1500.0,
+                scale: 1000.0,
+                fit_a0: true,
+                error_form: ModelErrorForm::LnDepth,
+            };
+            let mut theta = law.clone();
+            theta.extend([0.12, -0.07]); // ln A0 factor, then one offset
+            let mut row = vec![0.0; theta.len()];
+            let (mu, scale) = layout.row(&theta, &o, ln_work_ratio, Some(0), &mut row).unwrap();
+            assert_eq!(scale, 1.0);
+            let mut scratch = vec![0.0; theta.len()];
+            for j in 0..theta.len() {
+                let h = 1e-6 * theta[j].abs().max(1e-3);
+                let at = |d: f64, scratch: &mut Vec<f64>| {
+                    let mut t = theta.clone();
+                    t[j] += d;
+                    layout.row(&t, &o, ln_work_ratio, Some(0), scratch).unwrap().0
+                };
+                let fd = (at(h, &mut scratch) - at(-h, &mut scratch)) / (2.0 * h);
+                assert!(
+                    (row[j] - fd).abs() <= 1e-6 * fd.abs().max(1e-3),
+                    "{form:?} column {j}: analytic {} against {fd} (ln Lf {mu})",
+                    row[j]
+                );
+            }
+        }
+    }
+}

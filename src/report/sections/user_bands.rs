@@ -128,46 +128,7 @@ pub(crate) fn section(
                 bp.given.join("; ")
             ));
         }
-        let mut series = vec![
-            mc_band(&runs[0], "95% prediction band", "#aec7e8"),
-            mc_band(&runs[1], "95% confidence band", "#1f77b4"),
-            Series::Line {
-                name: "median".into(),
-                color: "#1f77b4",
-                points: runs[1]
-                    .bands
-                    .iter()
-                    .map(|b| (b.v0 / 1e3, b.depth[1].value * 1e3))
-                    .collect(),
-                dashed: false,
-            },
-        ];
-        for (k, law) in compared.iter().enumerate() {
-            series.push(Series::Line {
-                name: law.name.clone(),
-                color: COLORS[(k + 1) % COLORS.len()],
-                points: lf_curve_of(&target, &bp.projectile, law, &speeds)?,
-                dashed: true,
-            });
-        }
-        series.push(Series::Points {
-            name: "shots".into(),
-            color: "#000000",
-            points: own
-                .iter()
-                .filter_map(|s| s.final_depth_seen().map(|d| (s.impact_velocity / 1e3, d * 1e3)))
-                .collect(),
-            errors: None,
-        });
-        let chart = Chart {
-            title: format!("Final depth, {}", bp.name),
-            x_label: "impact speed v0 (km/s)".into(),
-            y_label: "final depth Lf (mm)".into(),
-            log_x: false,
-            log_y: false,
-            equal_aspect: false,
-            series,
-        };
+        let chart = band_chart(bp, &runs, &compared, &target, &speeds, &own)?;
         plots.push((format!("lf-bands-{}", i + 1), chart.render()));
     }
     let tables = if compared.is_empty() {
@@ -264,4 +225,56 @@ fn comparison_table(
     };
     let ids = data.shots.iter().map(|s| s.id.clone()).collect();
     Ok(table(&[(target.name().to_string(), &data, ids)], &models))
+}
+
+/// The band plot of one projectile: both bands, the median, each compared
+/// law at nominal inputs (dashed) and the shots fired with it.
+fn band_chart(
+    bp: &BandProjectile,
+    runs: &[crate::mc::McResult; 2],
+    compared: &[NamedLaw],
+    target: &crate::Target,
+    speeds: &[f64],
+    own: &[&&Shot],
+) -> Result<Chart, ReportError> {
+    let mut series = vec![
+        mc_band(&runs[0], "95% prediction band", "#aec7e8"),
+        mc_band(&runs[1], "95% confidence band", "#1f77b4"),
+        Series::Line {
+            name: "median".into(),
+            color: "#1f77b4",
+            points: runs[1]
+                .bands
+                .iter()
+                .map(|b| (b.v0 / 1e3, b.depth[1].value * 1e3))
+                .collect(),
+            dashed: false,
+        },
+    ];
+    for (k, law) in compared.iter().enumerate() {
+        series.push(Series::Line {
+            name: law.name.clone(),
+            color: COLORS[(k + 1) % COLORS.len()],
+            points: lf_curve_of(target, &bp.projectile, law, speeds)?,
+            dashed: true,
+        });
+    }
+    series.push(Series::Points {
+        name: "shots".into(),
+        color: "#000000",
+        points: own
+            .iter()
+            .filter_map(|s| s.final_depth_seen().map(|d| (s.impact_velocity / 1e3, d * 1e3)))
+            .collect(),
+        errors: None,
+    });
+    Ok(Chart {
+        title: format!("Final depth, {}", bp.name),
+        x_label: "impact speed v0 (km/s)".into(),
+        y_label: "final depth Lf (mm)".into(),
+        log_x: false,
+        log_y: false,
+        equal_aspect: false,
+        series,
+    })
 }
