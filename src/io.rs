@@ -106,6 +106,16 @@ pub fn check_output(path: &Path, overwrite: bool) -> Result<(), WriteError> {
 /// (whatever `overwrite` says), [`WriteError::Io`] when the write fails; the
 /// target is then untouched.
 pub fn atomic_write(path: &Path, bytes: &[u8], overwrite: bool) -> Result<(), WriteError> {
+    atomic_write_with(path, overwrite, |f| f.write_all(bytes))
+}
+
+/// As [`atomic_write`], the temporary file's content written by `fill`: the
+/// seam where a test makes a write fail part-way.
+fn atomic_write_with(
+    path: &Path,
+    overwrite: bool,
+    fill: impl FnOnce(&mut std::fs::File) -> std::io::Result<()>,
+) -> Result<(), WriteError> {
     if let Ok(meta) = std::fs::metadata(path) {
         // Renaming over a folder, a device or a pipe would replace it with a
         // file: only regular files are ever replaced.
@@ -131,7 +141,7 @@ pub fn atomic_write(path: &Path, bytes: &[u8], overwrite: bool) -> Result<(), Wr
     let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
     let result = (|| -> std::io::Result<()> {
         let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
+        fill(&mut f)?;
         f.sync_all()?;
         std::fs::rename(&tmp, path)
     })();
@@ -142,6 +152,66 @@ pub fn atomic_write(path: &Path, bytes: &[u8], overwrite: bool) -> Result<(), Wr
             message: e.to_string(),
         }
     })
+}
+
+#[cfg(test)]
+mod fault_tests {
+    use super::*;
+
+    fn leftovers(dir: &Path) -> Vec<String> {
+        std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.contains(".tmp-"))
+            .collect()
+    }
+
+    /// A write that fails half-way (a full disk, a lost mount) leaves the old
+    /// file as it was and no temporary file behind; the error names the
+    /// target.
+    #[test]
+    fn the_old_file_survives_a_write_that_fails_half_way() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("fit.toml");
+        std::fs::write(&path, b"old contents\n").unwrap();
+        let e = atomic_write_with(&path, true, |f| {
+            f.write_all(b"new cont")?;
+            Err(std::io::Error::other("no space left on device"))
+        })
+        .unwrap_err();
+        assert!(matches!(&e, WriteError::Io { path: p, .. } if p == &path), "{e:?}");
+        assert!(e.to_string().contains("no space left on device"), "{e}");
+        assert_eq!(std::fs::read(&path).unwrap(), b"old contents\n");
+        assert!(leftovers(dir.path()).is_empty(), "{:?}", leftovers(dir.path()));
+        // Where there was no file, none appears.
+        let fresh = dir.path().join("fresh.toml");
+        assert!(atomic_write_with(&fresh, false, |_| Err(std::io::Error::other("fails"))).is_err());
+        assert!(!fresh.exists() && leftovers(dir.path()).is_empty());
+        // A write that completes replaces the file whole.
+        atomic_write(&path, b"new contents\n", true).unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"new contents\n");
+        assert!(leftovers(dir.path()).is_empty());
+    }
+
+    /// Until the rename, readers see the old file: the new content is only
+    /// ever in the temporary file.
+    #[test]
+    fn the_target_keeps_its_old_content_until_the_rename() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("out.csv");
+        std::fs::write(&path, b"a,b\n1,2\n").unwrap();
+        atomic_write_with(&path, true, |f| {
+            f.write_all(b"a,b\n3,")?;
+            assert_eq!(
+                std::fs::read(&path)?,
+                b"a,b\n1,2\n",
+                "mid-write, the target is the old file"
+            );
+            f.write_all(b"4\n")
+        })
+        .unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"a,b\n3,4\n");
+    }
 }
 
 #[cfg(test)]
