@@ -173,3 +173,45 @@ fn a_broken_snapshot_stops_the_report_naming_its_row_and_column_and_writes_nothi
         "nothing written"
     );
 }
+
+/// The shipped report reads data/report.toml: a data folder without it, or
+/// with a config penfit cannot read, stops the report before it writes.
+#[test]
+fn the_shipped_report_needs_its_config_and_refuses_a_bad_one() {
+    let data = tempfile::tempdir().unwrap();
+    copy_tree(&repo("data"), data.path());
+    let config = data.path().join("report.toml");
+    let run = || {
+        let out_dir = tempfile::tempdir().unwrap();
+        let out = penfit()
+            .arg("report")
+            .arg("--data")
+            .arg(data.path())
+            .arg("--out")
+            .arg(out_dir.path())
+            .args(["--samples", "1024"])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2));
+        assert!(
+            std::fs::read_dir(out_dir.path()).unwrap().next().is_none(),
+            "nothing written"
+        );
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    std::fs::write(&config, "[scatter]\nyield_stress_factor = \"lognormal(-1, 0.03)\"\n").unwrap();
+    let err = run();
+    assert!(
+        err.contains("report.toml: [scatter] key 'yield_stress_factor': 'lognormal(-1, 0.03)': ")
+            && err.contains("spreads > 0")
+            && !err.contains("has no report.toml"),
+        "{err}"
+    );
+    std::fs::remove_file(&config).unwrap();
+    let err = run();
+    assert!(
+        err.contains("--data: ")
+            && err.contains("has no report.toml; expected the shipped data folder, whose report.toml configures the report (or pass --config FILE)"),
+        "{err}"
+    );
+}

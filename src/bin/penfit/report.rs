@@ -56,6 +56,10 @@ pub fn run(args: Args) -> Result<()> {
                 data_dir: args.data.clone(),
                 config: ReportConfig::from_file(p).map_err(|e| anyhow!("--config: {e}"))?,
             },
+            None if !args.data.join("report.toml").is_file() => bail!(
+                "--data: {} has no report.toml; expected the shipped data folder, whose report.toml configures the report (or pass --config FILE)",
+                args.data.display()
+            ),
             None => ReportOptions::shipped(args.data.clone()).map_err(|e| anyhow!("--data: {e}"))?,
         };
         with_flags(&mut options.config, &args);
