@@ -220,6 +220,9 @@ pub enum Error {
     /// A report could not be built.
     #[error(transparent)]
     Report(#[from] crate::report::ReportError),
+    /// A convergence study gives no discretisation error.
+    #[error(transparent)]
+    Convergence(#[from] crate::sph::convergence::ConvergenceError),
     /// An SPH run was refused or failed.
     #[error(transparent)]
     Sph(#[from] crate::sph::SphError),

@@ -23,6 +23,7 @@
 //! - [`shock_library`]: Mie-Gruneisen constants by target name (data/sph_eos.csv);
 //! - [`snapshot`]: the final state as CSV and the crater as an SVG chart.
 
+pub mod convergence;
 pub mod eos;
 pub mod indentation;
 pub mod kernel;

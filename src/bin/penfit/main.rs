@@ -2,6 +2,7 @@
 
 mod data;
 mod fit;
+mod gci;
 mod mc;
 mod predict;
 mod progress;

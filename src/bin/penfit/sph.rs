@@ -25,6 +25,9 @@ pub enum Command {
     Sweep(SweepArgs),
     /// Merge the shot files of a sweep's directory into one data set.
     Merge(MergeArgs),
+    /// The discretisation error of a number simulated at three spacings:
+    /// observed order, extrapolation and grid convergence index.
+    Gci(crate::gci::GciArgs),
 }
 
 #[derive(ClapArgs)]
@@ -242,6 +245,7 @@ pub fn run(command: Command) -> Result<()> {
             Ok(())
         }
         Command::Merge(a) => merge(&a),
+        Command::Gci(a) => crate::gci::run(&a),
     }
 }
 
