@@ -1175,3 +1175,82 @@ fn a_cylinder_upset_between_frictionless_platens_flows_at_the_yield_stress() {
         "mid-height von Mises stress {m:e} Pa: not at yield"
     );
 }
+
+/// `sph run --convergence` runs the shot at sqrt(2) and 2 times its spacing
+/// and writes the final depth's grid convergence index, read as a 95% band,
+/// as its standard uncertainty; where the three depths give no order it
+/// refuses and writes nothing.
+#[test]
+fn sph_run_states_the_final_depths_discretisation_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |speed: &str, name: &str| {
+        common::penfit()
+            .args([
+                "sph",
+                "run",
+                "--target",
+                "aluminium-1",
+                "--mass",
+                "3.6g",
+                "--diameter",
+                "6.4mm",
+            ])
+            .args(["--speed", speed, "--target-radius", "20mm", "--target-depth", "40mm"])
+            .args(["--convergence", "--quiet", "--name", name, "--out"])
+            .arg(dir.path())
+            .output()
+            .unwrap()
+    };
+    let out = run("0.4km/s", "slow");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("discretisation: "))
+        .expect("the estimate is printed");
+    // The three depths, fine to coarse, as printed (mm), give the index again.
+    let numbers: Vec<f64> = line
+        .trim_start_matches("discretisation: final depths ")
+        .split(" mm at ")
+        .next()
+        .unwrap()
+        .split(", ")
+        .map(|d| d.parse().unwrap())
+        .collect();
+    assert_eq!(numbers.len(), 3, "{line}");
+    let rows = common::csv_rows(dir.path().join("slow_shots.csv").to_str().unwrap());
+    let depth: f64 = rows[0]["final_depth_mm"].parse().unwrap();
+    let sd: f64 = rows[0]["final_depth_sd_mm"].parse().unwrap();
+    assert!((depth - numbers[0]).abs() < 0.005, "{depth} against {line}");
+    // The coarse depths are printed to 0.01 mm, to which the index is
+    // sensitive: their index lies near the printed one.
+    let c = penfit::sph::convergence::grid_convergence([0.8, 0.8 * 2f64.sqrt(), 1.6], [depth, numbers[1], numbers[2]])
+        .unwrap();
+    let gci: f64 = line
+        .split("GCI ")
+        .nth(1)
+        .unwrap()
+        .split('%')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((c.gci_fine * 100.0 - gci).abs() < 0.05 * gci, "{gci}% against {c:?}");
+    // The sd written is the printed index, read as a 95% band.
+    assert!(
+        (sd / (gci / 100.0 * depth / 1.96) - 1.0).abs() < 0.003,
+        "sd {sd} against GCI {gci}%"
+    );
+    assert!(line.contains(&format!("final_depth_sd {sd:.3} mm")), "{line}");
+    assert!(sd > 0.5 * 0.8 / 2.0, "larger than the half spacing stated without it");
+    // At 1 km/s the coarse runs are not yet converging: refused, nothing written.
+    let out = run("1km/s", "fast");
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--convergence: the final depths ")
+            && err.contains("the differences do not shrink as the spacing does"),
+        "{err}"
+    );
+    assert!(!dir.path().join("fast_shots.csv").exists());
+}

@@ -195,6 +195,13 @@ pub struct SceneArgs {
     /// default absorbing (non-reflecting) side and bottom.
     #[arg(long)]
     reflecting: bool,
+    /// Also run the shot at sqrt(2) and 2 times the spacing, and write the
+    /// final depth's discretisation error (its grid convergence index read
+    /// as a 95% band, docs/sph.md) as its standard uncertainty,
+    /// final_depth_sd_mm; about 1.5 times the run's cost. Without it the
+    /// shots table states half a spacing.
+    #[arg(long)]
+    convergence: bool,
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
@@ -259,6 +266,77 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
     // The shot's files are named after it: refuse a name that leaves the
     // output folder before any work is done.
     penfit::io::check_file_stem("--name", name).map_err(crate::write_error)?;
+    let (scene, target) = scene_of(a, target_name, speed)?;
+    let threads = a.threads.unwrap_or_else(penfit::threads::available);
+    // Refuse to overwrite before spending the run's time.
+    if std::fs::metadata(&a.out).is_ok_and(|m| !m.is_dir()) {
+        bail!(
+            "--out {}: exists and is not a folder; give a folder for the shot's files",
+            a.out.display()
+        );
+    }
+    let [shots_path, histories_path, snapshot_path, crater_path] = outputs(&a.out, name);
+    for p in [&shots_path, &histories_path, &snapshot_path, &crater_path] {
+        if std::fs::metadata(p).is_ok_and(|m| !m.is_file()) {
+            bail!(
+                "{} exists and is not a regular file; penfit writes only regular files",
+                p.display()
+            );
+        }
+        if p.exists() && !a.force {
+            bail!("{} exists; pass --force to replace it", p.display());
+        }
+    }
+    let bar = crate::progress::progress_bar("SPH", a.quiet);
+    let start = std::time::Instant::now();
+    let outcome = scene.run(threads, &bar)?;
+    let wall = start.elapsed().as_secs_f64();
+    let last = outcome.history.last().map_or(0.0, |s| s.depth);
+    let convergence = if a.convergence {
+        Some(discretisation(&scene, threads, last, outcome.stopped)?)
+    } else {
+        None
+    };
+    // Every file first, then the summary: a closed stdout cannot cost the run.
+    std::fs::create_dir_all(&a.out)?;
+    let mut shot = scene.to_shot(&outcome, &target, name, &format!("penfit sph run ({name})"))?;
+    if let (Some((c, _)), Some(depth)) = (&convergence, shot.final_depth.as_mut()) {
+        depth.uncertainty = penfit::data::Uncertainty::StandardDeviation(c.standard_uncertainty());
+    }
+    let data = Dataset {
+        shots: vec![shot],
+        files: vec![],
+    };
+    let mut written = write_dataset(&data, &a.out, name, Format::Csv, a.force).map_err(crate::write_error)?;
+    let csv = snapshot::csv(&outcome.target, &scene.material);
+    atomic_write(&snapshot_path, csv.as_bytes(), a.force).map_err(crate::write_error)?;
+    written.push(snapshot_path);
+    let title = format!(
+        "{name}: {} at {:.0} m/s, final state ({:.2} mm spacing)",
+        target.name(),
+        speed,
+        scene.spacing * 1e3
+    );
+    let chart = penfit::report::crater_chart(
+        &snapshot::FinalState::of(&outcome.target),
+        last,
+        scene.diameter,
+        &scene.nose,
+        &title,
+    )?;
+    atomic_write(&crater_path, chart.render().as_bytes(), a.force).map_err(crate::write_error)?;
+    written.push(crater_path);
+    print_summary(name, &scene, &outcome, wall, convergence.as_ref());
+    for p in &written {
+        println!("wrote {}", p.display());
+    }
+    Ok(())
+}
+
+/// The shot's scene from the flags: the target (shipped or from
+/// --targets-file), its shock constants, the projectile and every numerical
+/// setting, validated.
+fn scene_of(a: &SceneArgs, target_name: &str, speed: f64) -> Result<(Penetration, penfit::Target)> {
     let mut targets = TargetLibrary::shipped();
     if let Some(p) = &a.targets_file {
         targets.extend(TargetLibrary::from_file(p)?);
@@ -335,57 +413,19 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
         penfit::sph::SphError::Setting { field, .. } => anyhow::anyhow!("--{}: {e}", field.replace('_', "-")),
         _ => anyhow::Error::new(e),
     })?;
-    let threads = a.threads.unwrap_or_else(penfit::threads::available);
-    // Refuse to overwrite before spending the run's time.
-    if std::fs::metadata(&a.out).is_ok_and(|m| !m.is_dir()) {
-        bail!(
-            "--out {}: exists and is not a folder; give a folder for the shot's files",
-            a.out.display()
-        );
-    }
-    let [shots_path, histories_path, snapshot_path, crater_path] = outputs(&a.out, name);
-    for p in [&shots_path, &histories_path, &snapshot_path, &crater_path] {
-        if std::fs::metadata(p).is_ok_and(|m| !m.is_file()) {
-            bail!(
-                "{} exists and is not a regular file; penfit writes only regular files",
-                p.display()
-            );
-        }
-        if p.exists() && !a.force {
-            bail!("{} exists; pass --force to replace it", p.display());
-        }
-    }
-    let bar = crate::progress::progress_bar("SPH", a.quiet);
-    let start = std::time::Instant::now();
-    let outcome = scene.run(threads, &bar)?;
-    let wall = start.elapsed().as_secs_f64();
+    Ok((scene, target))
+}
+
+/// The run's summary: particles, steps, speed, final depth, energy balance,
+/// the energies, and the discretisation error if it was estimated.
+fn print_summary(
+    name: &str,
+    scene: &Penetration,
+    outcome: &penfit::sph::penetration::Outcome,
+    wall: f64,
+    convergence: Option<&(penfit::sph::convergence::GridConvergence, [f64; 3])>,
+) {
     let last = outcome.history.last().map_or(0.0, |s| s.depth);
-    // Every file first, then the summary: a closed stdout cannot cost the run.
-    std::fs::create_dir_all(&a.out)?;
-    let shot = scene.to_shot(&outcome, &target, name, &format!("penfit sph run ({name})"))?;
-    let data = Dataset {
-        shots: vec![shot],
-        files: vec![],
-    };
-    let mut written = write_dataset(&data, &a.out, name, Format::Csv, a.force).map_err(crate::write_error)?;
-    let csv = snapshot::csv(&outcome.target, &scene.material);
-    atomic_write(&snapshot_path, csv.as_bytes(), a.force).map_err(crate::write_error)?;
-    written.push(snapshot_path);
-    let title = format!(
-        "{name}: {} at {:.0} m/s, final state ({:.2} mm spacing)",
-        target.name(),
-        speed,
-        scene.spacing * 1e3
-    );
-    let chart = penfit::report::crater_chart(
-        &snapshot::FinalState::of(&outcome.target),
-        last,
-        scene.diameter,
-        &scene.nose,
-        &title,
-    )?;
-    atomic_write(&crater_path, chart.render().as_bytes(), a.force).map_err(crate::write_error)?;
-    written.push(crater_path);
     println!(
         "{name}: {} particles, {} steps ({} integrator, {} rate evaluations) in {:.1} s ({:.2e} particle-steps/s); final depth {:.2} mm{}; energy balance {:+.2}%; {} contact corrections ({:.1}% of the impact momentum)",
         outcome.particles,
@@ -412,10 +452,68 @@ fn shoot(a: &SceneArgs, target_name: &str, speed: f64, name: &str) -> Result<()>
         e.absorbed,
         e.contact
     );
-    for p in &written {
-        println!("wrote {}", p.display());
+    if let Some((c, depths)) = convergence {
+        println!(
+            "discretisation: final depths {:.2}, {:.2}, {:.2} mm at {:.3}, {:.3}, {:.3} mm spacing; observed order {:.2}{}, extrapolated {:.2} mm, GCI {:.1}%: final_depth_sd {:.3} mm",
+            depths[0] * 1e3,
+            depths[1] * 1e3,
+            depths[2] * 1e3,
+            scene.spacing * 1e3,
+            scene.spacing * 2f64.sqrt() * 1e3,
+            scene.spacing * 2.0 * 1e3,
+            c.order,
+            if c.oscillatory { " (oscillatory)" } else { "" },
+            c.extrapolated * 1e3,
+            c.gci_fine * 100.0,
+            c.standard_uncertainty() * 1e3
+        );
     }
-    Ok(())
+}
+
+/// The final depth's grid convergence over the run's spacing and sqrt(2)
+/// and 2 times it (the coarser runs cost about half the fine one), with the
+/// three depths, fine to coarse.
+fn discretisation(
+    scene: &Penetration,
+    threads: usize,
+    fine: f64,
+    stopped: bool,
+) -> Result<(penfit::sph::convergence::GridConvergence, [f64; 3])> {
+    let stop_first = |h: f64| {
+        format!("the shot at {:.3} mm spacing did not stop within its time limit, so its final depth cannot enter a convergence estimate", h * 1e3)
+    };
+    if !stopped {
+        bail!("--convergence: {}", stop_first(scene.spacing));
+    }
+    let mut depths = [fine, 0.0, 0.0];
+    for (k, factor) in [2f64.sqrt(), 2.0].into_iter().enumerate() {
+        let mut coarse = scene.clone();
+        coarse.spacing = scene.spacing * factor;
+        let outcome = coarse.run(threads, &crate::progress::progress_bar("SPH", true))?;
+        if !outcome.stopped {
+            bail!("--convergence: {}", stop_first(coarse.spacing));
+        }
+        depths[k + 1] = outcome.history.last().map_or(0.0, |s| s.depth);
+    }
+    let spacings = [scene.spacing, scene.spacing * 2f64.sqrt(), scene.spacing * 2.0];
+    let c = penfit::sph::convergence::grid_convergence(spacings, depths).map_err(|e| {
+        let why = match e {
+            penfit::sph::convergence::ConvergenceError::NoOrder { .. } => {
+                "the differences do not shrink as the spacing does: the runs are not yet in the range where the depth converges"
+            }
+            _ => "two of them are equal",
+        };
+        anyhow::anyhow!(
+            "--convergence: the final depths {:.2}, {:.2} and {:.2} mm at {:.3}, {:.3} and {:.3} mm spacing give no discretisation error ({why}); use a finer --spacing",
+            depths[0] * 1e3,
+            depths[1] * 1e3,
+            depths[2] * 1e3,
+            spacings[0] * 1e3,
+            spacings[1] * 1e3,
+            spacings[2] * 1e3
+        )
+    })?;
+    Ok((c, depths))
 }
 
 /// Loads every shot file in the directory (the loader refuses duplicate ids)
