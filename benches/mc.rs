@@ -30,10 +30,7 @@ fn benches(c: &mut Criterion) {
         model_error: penfit::mc::ModelErrorDraw::None,
     };
     let samples = 1 << 20;
-    let options = McOptions {
-        samples,
-        ..Default::default()
-    };
+    let options = McOptions::default().with_samples(samples).unwrap();
     let mut g = c.benchmark_group("Monte Carlo, closed form, 3 random inputs");
     g.sample_size(10);
     g.throughput(Throughput::Elements(samples as u64));
@@ -61,10 +58,7 @@ fn benches(c: &mut Criterion) {
         ..inputs
     };
     let samples = 1 << 18;
-    let options = McOptions {
-        samples,
-        ..Default::default()
-    };
+    let options = McOptions::default().with_samples(samples).unwrap();
     let mut g = c.benchmark_group("Monte Carlo, closed form, 3 random inputs, 8 speeds");
     g.sample_size(10);
     g.throughput(Throughput::Elements((samples * 8) as u64));

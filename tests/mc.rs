@@ -36,11 +36,11 @@ fn bands_equal_the_exact_quantiles_for_a_monotone_model() {
     // v0 ~ Normal(grid, 20 m/s), all else fixed: Lf(v0) is increasing, so the
     // p-quantile of Lf is Lf at the p-quantile of v0.
     let v0 = Dist::Normal { mean: 0.0, sd: 20.0 };
-    let opts = McOptions {
-        samples: 40_000,
-        percentiles: vec![2.5, 16.0, 50.0, 84.0, 97.5],
-        ..Default::default()
-    };
+    let opts = McOptions::default()
+        .with_samples(40_000)
+        .unwrap()
+        .with_percentiles(vec![2.5, 16.0, 50.0, 84.0, 97.5])
+        .unwrap();
     let r = propagate(&inputs(constant_law(), v0), &opts, &|_, _| {}).unwrap();
     let t = TargetLibrary::shipped().get("aluminium-1").unwrap().clone();
     let p = Projectile::new(3.6e-3, 6.4e-3, Nose::Flat(Flat), 0.0).unwrap();
@@ -78,33 +78,24 @@ fn same_seed_same_numbers_with_one_and_two_threads() {
     x.friction = Dist::Uniform { low: 0.0, high: 0.1 };
     let one = propagate(
         &x,
-        &McOptions {
-            samples: 20_000,
-            threads: 1,
-            ..Default::default()
-        },
+        &McOptions::default().with_samples(20_000).unwrap().with_threads(1),
         &|_, _| {},
     )
     .unwrap();
     let two = propagate(
         &x,
-        &McOptions {
-            samples: 20_000,
-            threads: 2,
-            ..Default::default()
-        },
+        &McOptions::default().with_samples(20_000).unwrap().with_threads(2),
         &|_, _| {},
     )
     .unwrap();
     assert_eq!(one, two);
     let other = propagate(
         &x,
-        &McOptions {
-            samples: 20_000,
-            threads: 2,
-            seed: 7,
-            ..Default::default()
-        },
+        &McOptions::default()
+            .with_samples(20_000)
+            .unwrap()
+            .with_threads(2)
+            .with_seed(7),
         &|_, _| {},
     )
     .unwrap();
@@ -116,11 +107,11 @@ fn precision_keeps_sampling_until_every_edge_is_known() {
     let x = inputs(constant_law(), Dist::Normal { mean: 0.0, sd: 50.0 });
     let r = propagate(
         &x,
-        &McOptions {
-            samples: 4096,
-            precision: Some(0.005e-3),
-            ..Default::default()
-        },
+        &McOptions::default()
+            .with_samples(4096)
+            .unwrap()
+            .with_precision(0.005e-3, 5_000_000)
+            .unwrap(),
         &|_, _| {},
     )
     .unwrap();
@@ -129,15 +120,7 @@ fn precision_keeps_sampling_until_every_edge_is_known() {
     assert!(r.notes.iter().any(|n| n.contains("known to")), "{:?}", r.notes);
     // The doublings keep the chunks already run (a chunk's draws depend only on
     // the seed and its index), so the bands are those of one run of that size.
-    let plain = propagate(
-        &x,
-        &McOptions {
-            samples: r.samples,
-            ..Default::default()
-        },
-        &|_, _| {},
-    )
-    .unwrap();
+    let plain = propagate(&x, &McOptions::default().with_samples(r.samples).unwrap(), &|_, _| {}).unwrap();
     assert_eq!(plain.samples, r.samples);
     for (a, b) in r.bands.iter().zip(&plain.bands) {
         assert_eq!(a.depth, b.depth);
@@ -150,15 +133,7 @@ fn precision_keeps_sampling_until_every_edge_is_known() {
 fn fitted_coefficients_are_drawn_jointly_from_the_artifact() {
     let a = Artifact::load(&repo("fits/aluminium-1-b0.toml")).unwrap();
     let x = inputs(LawDraw::Artifact(Box::new(a)), Dist::Fixed(0.0));
-    let r = propagate(
-        &x,
-        &McOptions {
-            samples: 40_000,
-            ..Default::default()
-        },
-        &|_, _| {},
-    )
-    .unwrap();
+    let r = propagate(&x, &McOptions::default().with_samples(40_000).unwrap(), &|_, _| {}).unwrap();
     for b in &r.bands {
         // Only the law is uncertain: the median is the nominal depth, the band is
         // not degenerate, and first-order propagation agrees for this small spread.
@@ -178,15 +153,7 @@ fn a_strongly_nonlinear_spread_is_flagged_against_the_delta_method() {
         median: 0.4e9,
         sigma: 1.2,
     };
-    let r = propagate(
-        &x,
-        &McOptions {
-            samples: 20_000,
-            ..Default::default()
-        },
-        &|_, _| {},
-    )
-    .unwrap();
+    let r = propagate(&x, &McOptions::default().with_samples(20_000).unwrap(), &|_, _| {}).unwrap();
     assert!(r.bands.iter().any(|b| !b.delta_agrees), "{:?}", r.bands);
     assert!(r.notes.iter().any(|n| n.contains("delta method")));
 }
@@ -229,24 +196,17 @@ fn the_model_error_spreads_lf_as_a_lognormal_factor() {
     let law = LawDraw::Fixed(LawLibrary::shipped().resolve("quartic", Some("aluminium-1")).unwrap());
     let mut i = inputs(law, Dist::Fixed(0.0));
     i.speeds = vec![1000.0];
-    let nominal = propagate(
-        &i,
-        &McOptions {
-            samples: 4096,
-            ..Default::default()
-        },
-        &|_, _| {},
-    )
-    .unwrap()
-    .bands[0]
+    let nominal = propagate(&i, &McOptions::default().with_samples(4096).unwrap(), &|_, _| {})
+        .unwrap()
+        .bands[0]
         .depth_nominal;
     for draw in [ModelErrorDraw::LnDepth(0.1), ModelErrorDraw::LnB0(0.3)] {
         i.model_error = draw;
-        let o = McOptions {
-            samples: 200_000,
-            percentiles: vec![2.5, 50.0, 97.5],
-            ..Default::default()
-        };
+        let o = McOptions::default()
+            .with_samples(200_000)
+            .unwrap()
+            .with_percentiles(vec![2.5, 50.0, 97.5])
+            .unwrap();
         let b = &propagate(&i, &o, &|_, _| {}).unwrap().bands[0];
         let want: Vec<f64> = match draw {
             ModelErrorDraw::LnDepth(t) => [-1.959964, 0.0, 1.959964]
@@ -282,4 +242,24 @@ fn the_model_error_spreads_lf_as_a_lognormal_factor() {
         // The delta method carries the model error too.
         assert!(b.delta_agrees, "{draw:?}: delta sd {} vs MC {}", b.delta_sd, b.depth_sd);
     }
+}
+
+/// Options are checked as they are set, so a run never starts with options
+/// that cannot give bands.
+#[test]
+fn options_refuse_what_cannot_give_bands_when_set() {
+    let o = McOptions::default();
+    assert!(o.clone().with_samples(0).is_err());
+    assert!(o.clone().with_percentiles(vec![]).is_err());
+    for bad in [0.0, 100.0, -1.0, f64::NAN] {
+        let e = o.clone().with_percentiles(vec![50.0, bad]).unwrap_err();
+        assert!(e.to_string().contains("must be between 0 and 100"), "{bad}: {e}");
+    }
+    for bad in [0.0, -1e-3, f64::NAN, f64::INFINITY] {
+        assert!(o.clone().with_precision(bad, 1 << 20).is_err(), "{bad}");
+    }
+    assert_eq!(o.clone().with_threads(0).threads(), 1);
+    assert_eq!(o.clone().with_threads(1000).threads(), penfit::threads::MAX_THREADS);
+    let set = o.with_samples(8192).unwrap().with_precision(1e-5, 1 << 20).unwrap();
+    assert_eq!((set.samples(), set.precision()), (8192, Some(1e-5)));
 }

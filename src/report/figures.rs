@@ -201,11 +201,7 @@ pub(crate) fn prediction_and_confidence(
         );
         scatter(&mut inputs);
         let inputs = inputs.for_band(kind)?;
-        let options = McOptions {
-            samples,
-            seed,
-            ..Default::default()
-        };
+        let options = McOptions::default().with_samples(samples)?.with_seed(seed);
         propagate(&inputs, &options, &|_, _| {})
     };
     Ok([run(BandKind::Prediction)?, run(BandKind::Confidence)?])

@@ -148,24 +148,26 @@ pub fn build(args: &Args) -> Result<(McInputs, McOptions)> {
     let band =
         BandKind::parse(&args.band).ok_or_else(|| anyhow!("--band '{}' is not prediction or confidence", args.band))?;
     let inputs = inputs.for_band(band).map_err(|e| anyhow!("--b0 {}: {e}", args.b0))?;
-    let mut options = McOptions {
-        samples: args.samples,
-        seed: args.seed,
-        percentiles: args.percentiles.clone(),
-        ..Default::default()
-    };
+    let mut options = McOptions::default()
+        .with_samples(args.samples)
+        .map_err(|e| anyhow!("--samples: {e}"))?
+        .with_seed(args.seed)
+        .with_percentiles(args.percentiles.clone())
+        .map_err(|e| anyhow!("--percentiles: {e}"))?;
     if let Some(t) = args.threads {
         if t == 0 {
             bail!("--threads must be at least 1");
         }
-        options.threads = t;
+        options = options.with_threads(t);
     }
     if let Some(p) = &args.precision {
         let v = parse_quantity(p, Quantity::Length).map_err(|e| anyhow!("--precision: {e}"))?;
         if !(v.is_finite() && v > 0.0) {
             bail!("--precision '{p}' must be a positive length, e.g. 0.01mm");
         }
-        options.precision = Some(v);
+        options = options
+            .with_precision(v, 5_000_000)
+            .map_err(|e| anyhow!("--precision: {e}"))?;
     }
     if let Some(n) = args.sobol {
         penfit::mc::sobol_memory(n).map_err(|e| anyhow!("--sobol: {e}"))?;

@@ -359,11 +359,9 @@ fn fit_bands(s: &penfit::Scene, path: &std::path::Path) -> Result<FitBands> {
     use penfit::mc::{propagate, BandKind, LawDraw, McInputs, McOptions};
     let artifact = penfit::fit::artifact::Artifact::load(path).map_err(anyhow::Error::msg)?;
     let tau = artifact.model_error_draw().map_err(anyhow::Error::msg)?;
-    let options = McOptions {
-        samples: BAND_SAMPLES,
-        percentiles: vec![2.5, 97.5],
-        ..Default::default()
-    };
+    let options = McOptions::default()
+        .with_samples(BAND_SAMPLES)?
+        .with_percentiles(vec![2.5, 97.5])?;
     let mut edges = vec![[(f64::NAN, f64::NAN); 2]; s.speeds.len()];
     for (k, kind) in [BandKind::Confidence, BandKind::Prediction].into_iter().enumerate() {
         let inputs = McInputs::nominal(
@@ -395,7 +393,7 @@ fn fit_bands(s: &penfit::Scene, path: &std::path::Path) -> Result<FitBands> {
         edges,
         note: format!(
             "bands: Monte Carlo, {BAND_SAMPLES} samples per speed, seed {}; confidence = the law's coefficients, prediction = coefficients and {error}; the scene's inputs are fixed (penfit mc adds their scatter)",
-            options.seed
+            options.seed()
         ),
     })
 }

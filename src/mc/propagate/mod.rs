@@ -112,25 +112,29 @@ impl McInputs {
     }
 }
 
-/// Options of a run.
+/// Options of a run, each checked as it is set: samples >= 1, percentiles in
+/// (0, 100), a precision that is a positive length.
+///
+/// ```
+/// use penfit::mc::McOptions;
+/// let o = McOptions::default().with_samples(40_000)?.with_seed(7).with_percentiles(vec![5.0, 50.0, 95.0])?;
+/// assert_eq!((o.samples(), o.seed(), o.percentiles()), (40_000, 7, &[5.0, 50.0, 95.0][..]));
+/// assert!(McOptions::default().with_percentiles(vec![0.0, 50.0]).is_err());
+/// # Ok::<(), penfit::mc::McError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct McOptions {
-    /// Samples per grid speed (rounded up to whole chunks of 4096).
-    pub samples: usize,
-    /// Seed.
-    pub seed: u64,
-    /// Worker threads (the numbers do not depend on it).
-    pub threads: usize,
-    /// Percentiles of the bands, in (0, 100).
-    pub percentiles: Vec<f64>,
-    /// Keep doubling the samples until every Lf band edge's MC standard error is
-    /// at most this (m).
-    pub precision: Option<f64>,
-    /// The most samples `precision` may use.
-    pub max_samples: usize,
+    samples: usize,
+    seed: u64,
+    threads: usize,
+    percentiles: Vec<f64>,
+    precision: Option<f64>,
+    max_samples: usize,
 }
 
 impl Default for McOptions {
+    /// 20,000 samples per speed, seed 20120322, every core, the 2.5, 50 and
+    /// 97.5 percentiles, no precision target (at most 5,000,000 samples).
     fn default() -> Self {
         McOptions {
             samples: 20_000,
@@ -140,6 +144,90 @@ impl Default for McOptions {
             precision: None,
             max_samples: 5_000_000,
         }
+    }
+}
+
+impl McOptions {
+    /// Samples per grid speed (rounded up to whole chunks of 4096).
+    ///
+    /// # Errors
+    /// [`McError::Request`] for 0.
+    pub fn with_samples(mut self, samples: usize) -> Result<Self, McError> {
+        if samples == 0 {
+            return Err(McError::Request("expected at least 1 sample per speed".into()));
+        }
+        self.samples = samples;
+        Ok(self)
+    }
+
+    /// The seed: the same seed gives the same draws, whatever the threads.
+    pub fn with_seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+
+    /// Worker threads (the numbers do not depend on it), within
+    /// 1..=[`crate::threads::MAX_THREADS`].
+    pub fn with_threads(mut self, threads: usize) -> Self {
+        self.threads = crate::threads::clamp(threads);
+        self
+    }
+
+    /// The percentiles of the bands.
+    ///
+    /// # Errors
+    /// [`McError::Request`] for an empty list or a percentile outside (0, 100).
+    pub fn with_percentiles(mut self, percentiles: Vec<f64>) -> Result<Self, McError> {
+        if percentiles.is_empty() {
+            return Err(McError::Request("expected at least one percentile".into()));
+        }
+        if let Some(p) = percentiles.iter().find(|p| !(**p > 0.0 && **p < 100.0)) {
+            return Err(McError::Request(format!("percentile {p} must be between 0 and 100")));
+        }
+        self.percentiles = percentiles;
+        Ok(self)
+    }
+
+    /// Keep doubling the samples until every Lf band edge's Monte Carlo
+    /// standard error is at most `precision` (m), using at most
+    /// `max_samples`.
+    ///
+    /// # Errors
+    /// [`McError::Request`] for a precision that is not a positive length.
+    pub fn with_precision(mut self, precision: f64, max_samples: usize) -> Result<Self, McError> {
+        if !(precision.is_finite() && precision > 0.0) {
+            return Err(McError::Request(format!(
+                "the precision must be a positive length (m), got {precision}"
+            )));
+        }
+        self.precision = Some(precision);
+        self.max_samples = max_samples;
+        Ok(self)
+    }
+
+    /// Samples per grid speed.
+    pub fn samples(&self) -> usize {
+        self.samples
+    }
+
+    /// The seed.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// Worker threads.
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+
+    /// The percentiles of the bands.
+    pub fn percentiles(&self) -> &[f64] {
+        &self.percentiles
+    }
+
+    /// The precision asked for (m), if any.
+    pub fn precision(&self) -> Option<f64> {
+        self.precision
     }
 }
 

@@ -17,7 +17,7 @@ pub fn propagate(
     options: &McOptions,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<McResult, McError> {
-    check_request(inputs, options)?;
+    check_request(inputs)?;
     let g = inputs.speeds.len();
     let mut samples = options.samples.max(CHUNK);
     memory(g, samples.div_ceil(CHUNK) * CHUNK)?;
@@ -67,25 +67,14 @@ pub fn propagate(
     }
 }
 
-/// Refuses a request that cannot give bands: no speeds, a percentile outside
-/// (0, 100), an invalid distribution or a precision that is not a positive
-/// length.
-fn check_request(inputs: &McInputs, options: &McOptions) -> Result<(), McError> {
+/// Refuses a request that cannot give bands: no speeds or an invalid
+/// distribution (the options were checked as they were set).
+fn check_request(inputs: &McInputs) -> Result<(), McError> {
     if inputs.speeds.is_empty() {
         return Err(McError::Request("no impact speeds to propagate at".into()));
     }
-    if let Some(p) = options.percentiles.iter().find(|p| !(**p > 0.0 && **p < 100.0)) {
-        return Err(McError::Request(format!("percentile {p} must be between 0 and 100")));
-    }
     for (input, d) in inputs.dists() {
         d.validate().map_err(|source| McError::Input { input, source })?;
-    }
-    if let Some(p) = options.precision {
-        if !(p.is_finite() && p > 0.0) {
-            return Err(McError::Request(format!(
-                "the precision must be a positive length (m), got {p}"
-            )));
-        }
     }
     Ok(())
 }

@@ -80,11 +80,9 @@ pub(crate) fn measure(
         .ok_or("never stops")?;
     let mut mc = Vec::new();
     for samples in [4096usize, 16384, 65536, 262144] {
-        let opts = McOptions {
-            samples,
-            percentiles: vec![97.5],
-            ..Default::default()
-        };
+        let opts = McOptions::default()
+            .with_samples(samples)?
+            .with_percentiles(vec![97.5])?;
         let start = Instant::now();
         let r = propagate(&inputs, &opts, &|_, _| {})?;
         let t = start.elapsed().as_secs_f64();

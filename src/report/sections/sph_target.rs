@@ -196,11 +196,9 @@ fn bands(
         LawDraw::Artifact(Box::new(artifact)),
     );
     config.scatter.apply(&bp, &mut inputs);
-    let options = McOptions {
-        samples: config.samples,
-        seed: config.seed,
-        ..Default::default()
-    };
+    let options = McOptions::default()
+        .with_samples(config.samples)?
+        .with_seed(config.seed);
     Ok(propagate(&inputs, &options, &|_, _| {})?)
 }
 
