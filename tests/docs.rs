@@ -125,3 +125,16 @@ fn the_readme_library_example_is_the_example_ci_builds() {
         "README.md's library example differs from examples/library.rs"
     );
 }
+
+/// docs/sph.md shows scripts/sweep.sbatch, the job array CI submits to
+/// Slurm, as it is (less its comment lines).
+#[test]
+fn the_documented_job_array_is_the_shipped_script() {
+    let script = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/sweep.sbatch")).unwrap();
+    let shown: Vec<&str> = script.lines().filter(|l| !l.starts_with("# ") && *l != "#").collect();
+    let docs = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/sph.md")).unwrap();
+    assert!(
+        docs.contains(&shown.join("\n")),
+        "docs/sph.md does not show scripts/sweep.sbatch as it is"
+    );
+}
