@@ -3,7 +3,7 @@
 //! Each area has its own error type ([`ParamError`] and [`PhysicsError`] here
 //! for the physics core, [`ParseError`] for text read from flags and files,
 //! and one in each of `data`, `fit`, `mc`, `report`, `sph` and `io`);
-//! [`Error`] holds any of them. The binary turns them into one line each with
+//! [`enum@Error`] holds any of them. The binary turns them into one line each with
 //! `anyhow`. Every message names the quantity, its unit and what was expected.
 
 use thiserror::Error;
