@@ -9,23 +9,7 @@ use std::path::Path;
 /// A small data set of its own: synthetic aluminium-1 and -2 shots at
 /// speeds and a seed the shipped data do not use.
 fn own_data(dir: &Path) -> Vec<std::path::PathBuf> {
-    let out = penfit()
-        .args([
-            "data",
-            "synth",
-            "--seed",
-            "99",
-            "--speeds",
-            "0.6:2.2:0.4km/s",
-            "--samples",
-            "60",
-            "--out",
-        ])
-        .arg(dir)
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    vec![dir.join("synthetic_shots.csv"), dir.join("synthetic_histories.csv")]
+    common::synthetic_data(dir, &["--seed", "99", "--speeds", "0.6:2.2:0.4km/s", "--samples", "60"])
 }
 
 fn report(files: &[std::path::PathBuf], out: &Path, extra: &[&str]) -> std::process::Output {
@@ -283,26 +267,19 @@ fn a_report_on_a_target_of_its_own_in_imperial_units() {
 #[test]
 fn a_report_on_many_shots_holds_out_ten_folds_and_stays_small() {
     let dir = tempfile::tempdir().unwrap();
-    let out = penfit()
-        .args([
-            "data",
-            "synth",
+    let files = common::synthetic_data(
+        dir.path(),
+        &[
             "--seed",
             "7",
             "--speeds",
             "0.5:2.46:0.04km/s",
             "--samples",
             "200",
-        ])
-        .args(["--truth", "aluminium-1=quartic-0.4gpa", "--out"])
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let files = vec![
-        dir.path().join("synthetic_shots.csv"),
-        dir.path().join("synthetic_histories.csv"),
-    ];
+            "--truth",
+            "aluminium-1=quartic-0.4gpa",
+        ],
+    );
     let out_dir = dir.path().join("reports");
     let out = report(&files, &out_dir, &[]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));

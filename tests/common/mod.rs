@@ -59,6 +59,20 @@ pub fn sph_run_al1() -> std::process::Command {
 /// Shaw's 3.6 g, 6.4 mm projectile into aluminium-1, as flags.
 pub const SHAW_FLAT_AL1: [&str; 6] = ["--target", "aluminium-1", "--mass", "3.6g", "--diameter", "6.4mm"];
 
+/// `penfit data synth ARGS --out OUT`: the synthetic shots and histories
+/// tables it writes (shots, then histories).
+pub fn synthetic_data(out: &std::path::Path, args: &[&str]) -> Vec<std::path::PathBuf> {
+    let run = penfit()
+        .args(["data", "synth"])
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    vec![out.join("synthetic_shots.csv"), out.join("synthetic_histories.csv")]
+}
+
 /// A data set of its own: synthetic shots on a target defined in a targets
 /// file ("my-alloy", with aluminium-1's properties), written twice, in SI and
 /// in the units of a US range (grains, inches, feet per second, ksi,
@@ -82,22 +96,19 @@ pub struct OwnData {
 /// Writes [`OwnData`] under `dir`.
 pub fn own_target_data(dir: &std::path::Path) -> OwnData {
     let synth = dir.join("synth");
-    let out = penfit()
-        .args([
-            "data",
-            "synth",
+    synthetic_data(
+        &synth,
+        &[
             "--seed",
             "99",
             "--speeds",
             "0.6:2.2:0.2km/s",
             "--samples",
             "60",
-        ])
-        .args(["--truth", "aluminium-1=quartic-0.4gpa", "--out"])
-        .arg(&synth)
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+            "--truth",
+            "aluminium-1=quartic-0.4gpa",
+        ],
+    );
     let read = |name: &str| {
         let mut r = csv::Reader::from_path(synth.join(name)).unwrap();
         let headers: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
