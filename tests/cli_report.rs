@@ -46,7 +46,7 @@ fn the_main_job_writes_html_markdown_and_plots() {
     }
     for heading in [
         "b0 refitted for aluminium-1",
-        "Confidence bands (the mean law) on the final depth, aluminium-2",
+        "Bands from the law's coefficients and the inputs' scatter on the final depth, aluminium-2",
         "Depth-time fits and their residuals",
         "Constant against velocity-dependent models",
         "Speed against error",
@@ -57,6 +57,12 @@ fn the_main_job_writes_html_markdown_and_plots() {
     ] {
         assert!(html.contains(heading) && md.contains(heading), "{heading}");
     }
+    // The SPH bands draw the inputs' scatter but no model error: named as
+    // neither a confidence nor a prediction band, and said so.
+    assert!(html.contains("95% band: coefficients and input scatter"));
+    assert!(
+        md.contains("Not a prediction band for the next shot: SPH shots at exact inputs have no shot-to-shot scatter")
+    );
     // Held-out calibration on the experiments, and the copper law chosen on
     // its final depths with how sure the choice is.
     assert!(md.contains("19 of 21 held-out shots fall inside"), "calibration");

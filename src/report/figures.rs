@@ -46,11 +46,12 @@ pub(crate) fn lf_curve(target: &crate::Target, law: &NamedLaw, speeds: &[f64]) -
         .collect())
 }
 
-/// The Monte Carlo 2.5-97.5% band of Lf and its median, in mm against km/s.
-pub(crate) fn mc_series(mc: &crate::mc::McResult) -> Vec<Series> {
+/// The Monte Carlo 2.5-97.5% band of Lf, named `name`, and its median, in
+/// mm against km/s.
+pub(crate) fn mc_series(mc: &crate::mc::McResult, name: &str) -> Vec<Series> {
     vec![
         Series::Band {
-            name: "MC 2.5-97.5%".into(),
+            name: name.into(),
             color: COLORS[0],
             x: mc.bands.iter().map(|b| b.v0 / 1e3).collect(),
             low: mc.bands.iter().map(|b| b.depth[0].value * 1e3).collect(),

@@ -212,16 +212,27 @@ fn bands_section(
     config: &ReportConfig,
 ) -> Result<Section, ReportError> {
     let bp = band_projectile(config)?;
-    let drawn: Vec<String> = config.scatter.given.iter().chain(&bp.given).cloned().collect();
-    let drawn = if drawn.is_empty() {
+    let drawn_inputs: Vec<String> = config.scatter.given.iter().chain(&bp.given).cloned().collect();
+    let drawn = if drawn_inputs.is_empty() {
         "no input scatter".to_string()
     } else {
-        format!("the inputs drawn as the report config says: {}", drawn.join("; "))
+        format!(
+            "the inputs drawn as the report config says: {}",
+            drawn_inputs.join("; ")
+        )
     };
     let laws = LawLibrary::shipped();
     let target = &r.target;
     let speeds = grid(500.0, 2500.0, 40);
-    let mut series = mc_series(mc);
+    // A band with input scatter but no model error is neither the mean
+    // law's confidence band nor the next shot's prediction band.
+    let scattered = !drawn_inputs.is_empty();
+    let band_name = if scattered {
+        "95% band: coefficients and input scatter"
+    } else {
+        "95% confidence band"
+    };
+    let mut series = mc_series(mc, band_name);
     for (j, name) in ["quartic", "forrestal1988", "masri-durban"].iter().enumerate() {
         let law = laws.resolve(name, Some(target_name)).map_err(|e| e.to_string())?;
         series.push(Series::Line {
@@ -253,9 +264,18 @@ fn bands_section(
         series,
     };
     Ok(Section {
-        heading: format!("Confidence bands (the mean law) on the final depth, {target_name}"),
+        heading: if scattered {
+            format!("Bands from the law's coefficients and the inputs' scatter on the final depth, {target_name}")
+        } else {
+            format!("Confidence bands (the mean law) on the final depth, {target_name}")
+        },
         text: vec![format!(
-            "Confidence bands for the mean law, not for the next shot: Monte Carlo, {} samples per speed, seed {}: the chosen law's coefficients drawn jointly from their covariance; {drawn} (this target's Y0 is {} GPa). Each band edge is given +- its Monte Carlo standard error. Dashed: the constant (1.041), Shaw's quartic and the Masri-Durban models at nominal inputs.",
+            "{} Monte Carlo, {} samples per speed, seed {}: the chosen law's coefficients drawn jointly from their covariance; {drawn} (this target's Y0 is {} GPa). Each band edge is given +- its Monte Carlo standard error. Dashed: the constant (1.041), Shaw's quartic and the Masri-Durban models at nominal inputs.",
+            if scattered {
+                "Not a prediction band for the next shot: SPH shots at exact inputs have no shot-to-shot scatter to calibrate a model error on, so none is drawn; the band holds the law's coefficients and the stated scatter of the inputs, wider than the mean law's confidence band."
+            } else {
+                "Confidence bands for the mean law, not for the next shot."
+            },
             mc.samples,
             mc.seed,
             target.yield_stress() / 1e9
