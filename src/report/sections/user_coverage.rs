@@ -1,13 +1,14 @@
 //! A report on the user's data: coverage of the prediction bands on shots
-//! the fit did not see, holding out one nose, and one shot, at a time.
+//! the fit did not see, holding out one nose, and one shot, at a time (ten
+//! folds of shots above 40).
 
 use crate::fit::validate::{validate, validate_in_folds, GroupBy, Validation};
-
-/// The most shots held out one at a time; above it, ten folds.
-const MAX_ONE_AT_A_TIME: usize = 40;
 use crate::fit::{DepthLawOptions, DepthObservation, DEFAULT_FORMS};
 use crate::report::sections::calibration::{pit_chart, summary_header, summary_row};
 use crate::report::{Section, Table};
+
+/// The most shots held out one at a time; above it, ten folds.
+const MAX_ONE_AT_A_TIME: usize = 40;
 
 /// The coverage section for `obs`; `files` is the data's files as a
 /// command line gives them (for the reproduction command).
@@ -29,11 +30,7 @@ pub(crate) fn section(obs: &[DepthObservation], files: &str) -> Section {
     }
     for (label, by, enough) in [
         ("one nose at a time", GroupBy::Nose, noses.len() >= 2),
-        (
-            "one shot at a time",
-            GroupBy::Shot,
-            (4..=MAX_ONE_AT_A_TIME).contains(&obs.len()),
-        ),
+        ("one shot at a time", GroupBy::Shot, obs.len() >= 4),
     ] {
         if by == GroupBy::Shot && obs.len() > MAX_ONE_AT_A_TIME {
             continue;
