@@ -24,17 +24,21 @@ pub(crate) fn flat_projectile() -> Result<Projectile, ReportError> {
     Ok(Projectile::new(3.6e-3, 6.4e-3, Nose::Flat(Flat), 0.0)?)
 }
 
-/// The final depth (mm) against speed (km/s) of the flat projectile into
-/// `target` under `law`, at nominal inputs.
-pub(crate) fn lf_curve(target: &crate::Target, law: &NamedLaw, speeds: &[f64]) -> Result<Vec<(f64, f64)>, ReportError> {
+/// The final depth (mm) against speed (km/s) of `projectile` into `target`
+/// under `law`, at nominal inputs.
+pub(crate) fn lf_curve(
+    target: &crate::Target,
+    projectile: &Projectile,
+    law: &NamedLaw,
+    speeds: &[f64],
+) -> Result<Vec<(f64, f64)>, ReportError> {
     let s = PreparedScene::new(Scene::new(
         target.clone(),
-        flat_projectile()?,
+        projectile.clone(),
         vec![],
         law.clone(),
         A0Law::Bishop,
-    ))
-    .map_err(|e| e.to_string())?;
+    ))?;
     Ok(speeds
         .iter()
         .filter_map(|&v| {

@@ -238,7 +238,7 @@ fn bands_section(
         series.push(Series::Line {
             name: format!("{} model", law.name),
             color: COLORS[1 + j],
-            points: lf_curve(target, &law, &speeds)?,
+            points: lf_curve(target, &flat_projectile()?, &law, &speeds)?,
             dashed: true,
         });
     }

@@ -9,7 +9,7 @@ use crate::fit::{Calibration, DepthLawFit, DepthObservation};
 use crate::mc::McInputs;
 use crate::projectile::Projectile;
 use crate::report::config::{BandProjectile, ReportConfig};
-use crate::report::figures::{grid, mc_band, prediction_and_confidence, COLORS};
+use crate::report::figures::{grid, lf_curve, mc_band, prediction_and_confidence, COLORS};
 use crate::report::sections::comparison::{table, Model};
 use crate::report::svg::{Chart, Series};
 use crate::report::ReportError;
@@ -174,30 +174,6 @@ fn counts(name: &str, fit: &DepthLawFit, own: &[&&Shot], obs: &[DepthObservation
     )
 }
 
-/// Lf (mm) against v0 (km/s) of `projectile` into `target` under `law`, at
-/// nominal inputs.
-fn lf_curve_of(
-    target: &crate::Target,
-    projectile: &Projectile,
-    law: &NamedLaw,
-    speeds: &[f64],
-) -> Result<Vec<(f64, f64)>, ReportError> {
-    let scene = crate::scene::PreparedScene::new(crate::scene::Scene::new(
-        target.clone(),
-        projectile.clone(),
-        vec![],
-        law.clone(),
-        crate::A0Law::Bishop,
-    ))?;
-    Ok(speeds
-        .iter()
-        .filter_map(|&v| {
-            let p = scene.predict(v).ok()?;
-            p.result.stop.depth().map(|d| (v / 1e3, d * 1e3))
-        })
-        .collect())
-}
-
 /// Bias, RMSE and maximum error of the calibrated law (in-sample) and of
 /// each compared law on the shots with a final depth, each at its own speed
 /// and projectile.
@@ -255,7 +231,7 @@ fn band_chart(
         series.push(Series::Line {
             name: law.name.clone(),
             color: COLORS[(k + 1) % COLORS.len()],
-            points: lf_curve_of(target, &bp.projectile, law, speeds)?,
+            points: lf_curve(target, &bp.projectile, law, speeds)?,
             dashed: true,
         });
     }
