@@ -128,6 +128,19 @@ fn the_same_seed_gives_the_same_report_numbers() {
     assert_eq!(strip(a.path()), strip(b.path()));
 }
 
+/// `penfit report --data DATA --out OUT` with 1024 samples.
+fn shipped_report(data: &std::path::Path, out: &std::path::Path) -> std::process::Output {
+    penfit()
+        .arg("report")
+        .arg("--data")
+        .arg(data)
+        .arg("--out")
+        .arg(out)
+        .args(["--samples", "1024"])
+        .output()
+        .unwrap()
+}
+
 /// `from` copied into `to`, folders and all.
 fn copy_tree(from: &std::path::Path, to: &std::path::Path) {
     std::fs::create_dir_all(to).unwrap();
@@ -156,15 +169,7 @@ fn a_broken_snapshot_stops_the_report_naming_its_row_and_column_and_writes_nothi
     lines[2] = fields.join(",");
     std::fs::write(&snapshot, lines.join("\n")).unwrap();
     let out_dir = tempfile::tempdir().unwrap();
-    let out = penfit()
-        .arg("report")
-        .arg("--data")
-        .arg(data.path())
-        .arg("--out")
-        .arg(out_dir.path())
-        .args(["--samples", "1024"])
-        .output()
-        .unwrap();
+    let out = shipped_report(data.path(), out_dir.path());
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
@@ -189,15 +194,7 @@ fn the_shipped_report_needs_its_config_and_refuses_a_bad_one() {
     let config = data.path().join("report.toml");
     let run = || {
         let out_dir = tempfile::tempdir().unwrap();
-        let out = penfit()
-            .arg("report")
-            .arg("--data")
-            .arg(data.path())
-            .arg("--out")
-            .arg(out_dir.path())
-            .args(["--samples", "1024"])
-            .output()
-            .unwrap();
+        let out = shipped_report(data.path(), out_dir.path());
         assert_eq!(out.status.code(), Some(2));
         assert!(
             std::fs::read_dir(out_dir.path()).unwrap().next().is_none(),

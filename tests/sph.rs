@@ -1184,17 +1184,7 @@ fn a_cylinder_upset_between_frictionless_platens_flows_at_the_yield_stress() {
 fn sph_run_states_the_final_depths_discretisation_error() {
     let dir = tempfile::tempdir().unwrap();
     let run = |speed: &str, name: &str| {
-        common::penfit()
-            .args([
-                "sph",
-                "run",
-                "--target",
-                "aluminium-1",
-                "--mass",
-                "3.6g",
-                "--diameter",
-                "6.4mm",
-            ])
+        common::sph_run_al1()
             .args(["--speed", speed, "--target-radius", "20mm", "--target-depth", "40mm"])
             .args(["--convergence", "--quiet", "--name", name, "--out"])
             .arg(dir.path())
